@@ -1,0 +1,208 @@
+#!/usr/bin/env python3
+"""Writes scenes/cornell-box.gltf: the classic Cornell box as one glTF 2.0 file.
+
+Python 3 standard library only. Run it from anywhere: `python3 scenes/make_cornell_box.py`.
+
+Geometry follows the Cornell box data (https://www.graphics.cornell.edu/online/box/data.html)
+with one scene unit per 100 mm, so the box spans x 0..5.56, y 0..5.488, z 0..5.592 (the walls
+are made exactly rectangular; the blocks and the light keep their measured corners). +Y is up. The open side is z = 0 and the
+camera stands at (2.78, 2.73, -8.0) looking along +Z (its node is turned 180 degrees about Y,
+since glTF cameras look down their local -Z). From the camera the red wall (x = 5.56) is on the
+left and the green wall (x = 0) on the right.
+
+Emission convention (see src/scene/mod.rs): a triangle's front face is the side from which its
+vertices run counter-clockwise; single-sided emitters emit from the front only. Every face here is
+oriented explicitly: walls face the inside of the box, block faces face outwards, and the light
+faces down. The script asserts each orientation before writing.
+
+Albedos are the usual RGB stand-ins for the measured spectra; the light's radiance is
+(17, 12, 4), written as emissiveFactor (1, 12/17, 4/17) times KHR_materials_emissive_strength 17.
+"""
+
+import base64
+import json
+import math
+import os
+import struct
+
+S = 0.01  # millimetres to scene units
+
+# Box extents (rectangularised).
+X1, Y1, Z1 = 556.0 * S, 548.8 * S, 559.2 * S
+CENTRE = (X1 / 2, Y1 / 2, Z1 / 2)
+
+# The light: a 130 x 105 mm square-ish patch 0.1 mm under the ceiling.
+LIGHT_Y = 548.7 * S
+LIGHT = [(343.0 * S, LIGHT_Y, 227.0 * S), (343.0 * S, LIGHT_Y, 332.0 * S),
+         (213.0 * S, LIGHT_Y, 332.0 * S), (213.0 * S, LIGHT_Y, 227.0 * S)]
+
+# Block footprints (x, z) from the Cornell data, and their heights.
+SHORT_BLOCK = ([(130.0, 65.0), (82.0, 225.0), (240.0, 272.0), (290.0, 114.0)], 165.0)
+TALL_BLOCK = ([(423.0, 247.0), (265.0, 296.0), (314.0, 456.0), (472.0, 406.0)], 330.0)
+
+
+def sub(a, b):
+    return tuple(x - y for x, y in zip(a, b))
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def dot(a, b):
+    return sum(x * y for x, y in zip(a, b))
+
+
+def normalise(a):
+    n = math.sqrt(dot(a, a))
+    return tuple(x / n for x in a)
+
+
+def quad_normal(q):
+    return normalise(cross(sub(q[1], q[0]), sub(q[2], q[0])))
+
+
+def orient(quad, towards):
+    """Returns the quad wound so that its front face normal has a positive dot with `towards`."""
+    if dot(quad_normal(quad), towards) < 0:
+        quad = [quad[0], quad[3], quad[2], quad[1]]
+    assert dot(quad_normal(quad), towards) > 0
+    return quad
+
+
+def centroid(points):
+    return tuple(sum(c) / len(points) for c in zip(*points))
+
+
+def box_walls():
+    """Floor, ceiling and back wall (white), left wall (red), right wall (green), facing in."""
+    def inward(q):
+        return orient(q, sub(CENTRE, centroid(q)))
+    floor = inward([(0, 0, 0), (X1, 0, 0), (X1, 0, Z1), (0, 0, Z1)])
+    ceiling = inward([(0, Y1, 0), (X1, Y1, 0), (X1, Y1, Z1), (0, Y1, Z1)])
+    back = inward([(0, 0, Z1), (X1, 0, Z1), (X1, Y1, Z1), (0, Y1, Z1)])
+    red = inward([(X1, 0, 0), (X1, 0, Z1), (X1, Y1, Z1), (X1, Y1, 0)])
+    green = inward([(0, 0, 0), (0, 0, Z1), (0, Y1, Z1), (0, Y1, 0)])
+    return [floor, ceiling, back], [red], [green]
+
+
+def block(footprint, height):
+    """The top and four sides of a block standing on the floor (its bottom is never seen)."""
+    base = [(x * S, 0.0, z * S) for x, z in footprint]
+    top = [(x * S, height * S, z * S) for x, z in footprint]
+    middle = centroid(base + top)
+
+    def outward(q):
+        return orient(q, sub(centroid(q), middle))
+    faces = [outward(top)]
+    for i in range(4):
+        j = (i + 1) % 4
+        faces.append(outward([base[i], base[j], top[j], top[i]]))
+    return faces
+
+
+class Builder:
+    def __init__(self):
+        self.data = bytearray()
+        self.views = []
+        self.accessors = []
+
+    def _view(self, payload, target):
+        while len(self.data) % 4:
+            self.data.append(0)
+        self.views.append({"buffer": 0, "byteOffset": len(self.data),
+                           "byteLength": len(payload), "target": target})
+        self.data += payload
+        return len(self.views) - 1
+
+    def primitive(self, quads, material):
+        """Flat-shaded quads: four vertices each (own normals), two triangles (0,1,2), (0,2,3)."""
+        positions, normals, indices = [], [], []
+        for q in quads:
+            n = quad_normal(q)
+            base = len(positions)
+            positions += q
+            normals += [n] * 4
+            indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+        pos_bytes = b"".join(struct.pack("<3f", *p) for p in positions)
+        nrm_bytes = b"".join(struct.pack("<3f", *n) for n in normals)
+        idx_bytes = b"".join(struct.pack("<H", i) for i in indices)
+        lo = [min(p[k] for p in positions) for k in range(3)]
+        hi = [max(p[k] for p in positions) for k in range(3)]
+        # min/max as the float32 values actually stored.
+        f32 = lambda v: struct.unpack("<f", struct.pack("<f", v))[0]
+        pos = self._accessor(self._view(pos_bytes, 34962), 5126, len(positions), "VEC3",
+                             [f32(v) for v in lo], [f32(v) for v in hi])
+        nrm = self._accessor(self._view(nrm_bytes, 34962), 5126, len(normals), "VEC3")
+        idx = self._accessor(self._view(idx_bytes, 34963), 5123, len(indices), "SCALAR")
+        return {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx,
+                "material": material}
+
+    def _accessor(self, view, component, count, kind, lo=None, hi=None):
+        a = {"bufferView": view, "componentType": component, "count": count, "type": kind}
+        if lo is not None:
+            a["min"], a["max"] = lo, hi
+        self.accessors.append(a)
+        return len(self.accessors) - 1
+
+
+def material(name, rgb, emission=None):
+    m = {"name": name,
+         "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1.0],
+                                  "metallicFactor": 0.0, "roughnessFactor": 1.0}}
+    if emission is not None:
+        peak = max(emission)
+        m["emissiveFactor"] = [c / peak for c in emission]
+        m["extensions"] = {"KHR_materials_emissive_strength": {"emissiveStrength": peak}}
+    return m
+
+
+def main():
+    white, red, green = box_walls()
+    light = orient(LIGHT, (0.0, -1.0, 0.0))
+    short_block = block(*SHORT_BLOCK)
+    tall_block = block(*TALL_BLOCK)
+
+    materials = [
+        material("white", (0.725, 0.71, 0.68)),
+        material("red", (0.63, 0.065, 0.05)),
+        material("green", (0.14, 0.45, 0.091)),
+        material("light", (0.78, 0.78, 0.78), emission=(17.0, 12.0, 4.0)),
+    ]
+    b = Builder()
+    parts = [("walls", white, 0), ("red wall", red, 1), ("green wall", green, 2),
+             ("light", [light], 3), ("short block", short_block, 0),
+             ("tall block", tall_block, 0)]
+    meshes = [{"name": name, "primitives": [b.primitive(quads, m)]} for name, quads, m in parts]
+    nodes = [{"name": name, "mesh": i} for i, (name, _, _) in enumerate(parts)]
+    # Camera: 35 mm lens on a 25 mm film, as in the Cornell data; turned to look along +Z.
+    yfov = 2.0 * math.atan(12.5 / 35.0)
+    nodes.append({"name": "camera", "camera": 0, "translation": [2.78, 2.73, -8.0],
+                  "rotation": [0.0, 1.0, 0.0, 0.0]})
+
+    doc = {
+        "asset": {"version": "2.0", "generator": "pathlab scenes/make_cornell_box.py"},
+        "extensionsUsed": ["KHR_materials_emissive_strength"],
+        "scene": 0,
+        "scenes": [{"name": "Cornell box", "nodes": list(range(len(nodes)))}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
+        "cameras": [{"name": "camera", "type": "perspective",
+                     "perspective": {"yfov": yfov, "aspectRatio": 1.0, "znear": 0.01}}],
+        "buffers": [{"byteLength": len(b.data),
+                     "uri": "data:application/octet-stream;base64,"
+                            + base64.b64encode(bytes(b.data)).decode("ascii")}],
+        "bufferViews": b.views,
+        "accessors": b.accessors,
+    }
+    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "cornell-box.gltf")
+    with open(out, "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    triangles = 2 * sum(len(quads) for _, quads, _ in parts)
+    print(f"wrote {out}: {triangles} triangles")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+// Ray-cast test kernel: one ray per invocation, closest and any hit. Appended to traverse.wgsl
+// by src/bvh/gpu.rs.
+
+struct cast_Ray {
+    origin: vec3<f32>,
+    t_min: f32,
+    dir: vec3<f32>,
+    t_max: f32,
+}
+
+struct cast_Out {
+    t: f32,
+    tri: u32,
+    u: f32,
+    v: f32,
+    any_hit: u32,
+}
+
+@group(0) @binding(2) var<storage, read> cast_rays: array<cast_Ray>;
+@group(0) @binding(3) var<storage, read_write> cast_out: array<cast_Out>;
+
+@compute @workgroup_size(64)
+fn cast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= arrayLength(&cast_out)) {
+        return;
+    }
+    let ray = cast_rays[i];
+    let h = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, false);
+    let a = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, true);
+    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, select(0u, 1u, a.tri != bvh_MISS));
+}
+
+// The same through the public interface, t in (0, t_max] (the rays' t_min is ignored).
+@compute @workgroup_size(64)
+fn cast_main_public(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= arrayLength(&cast_out)) {
+        return;
+    }
+    let ray = cast_rays[i];
+    let h = trace_closest(ray.origin, ray.dir, ray.t_max);
+    let a = trace_any(ray.origin, ray.dir, ray.t_max);
+    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, select(0u, 1u, a));
+}

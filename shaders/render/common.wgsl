@@ -1,0 +1,83 @@
+// ---------------------------------------------------------------------------------------------
+// Shared declarations of the render kernels: per-pass parameters and small math helpers.
+// The Rust twin of `Params` is `render::kernel::Params`; tests/layout.rs checks they agree.
+// ---------------------------------------------------------------------------------------------
+
+const PI: f32 = 3.14159265358979;
+const INV_PI: f32 = 0.318309886183791;
+const MISS: u32 = 0xffffffffu;
+const F32_MAX: f32 = 3.40282347e38;
+
+struct Params {
+    cam_pos: vec3<f32>,
+    tan_half_fov: f32,
+    cam_forward: vec3<f32>,
+    aspect: f32,
+    cam_right: vec3<f32>,
+    max_depth: u32,
+    cam_up: vec3<f32>,
+    // Path depth (in segments) from which Russian roulette may end a path; 0 turns it off.
+    rr_depth: u32,
+    width: u32,
+    height: u32,
+    // Samples per pixel in this pass, and the index of the pass's first sample.
+    spp: u32,
+    sample_base: u32,
+    seed: u32,
+    light_count: u32,
+    // Size of the scene's bounding box: the floor of the ray-offset scale.
+    scene_scale: f32,
+    // Samples per pixel the whole render plans (for samplers that stratify over them).
+    total_spp: u32,
+}
+
+@group(1) @binding(0) var<uniform> params: Params;
+
+fn max3(v: vec3<f32>) -> f32 {
+    return max(v.x, max(v.y, v.z));
+}
+
+fn luminance(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
+// True when every component is finite (no NaN, no ±Inf), by the exponent bits so that no
+// compiler can fold the test away.
+fn all_finite(v: vec4<f32>) -> bool {
+    let e = bitcast<vec4<u32>>(v) & vec4<u32>(0x7f800000u);
+    return all(e != vec4<u32>(0x7f800000u));
+}
+
+// Moves a surface point off its surface along the normal `n` (pointing to the side the new ray
+// leaves from), by a margin relative to the point's magnitude (the rounding error of
+// origin + t·dir grows with it) and never below a fraction of the scene's size.
+fn offset_ray(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let e = max(max3(abs(p)), params.scene_scale) * 3.0e-5;
+    return p + n * e;
+}
+
+// An orthonormal basis around unit `n` (Duff et al. 2017, "Building an Orthonormal Basis,
+// Revisited"); returns the tangent pair.
+fn onb(n: vec3<f32>) -> mat3x3<f32> {
+    let s = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    let t = vec3<f32>(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    let bt = vec3<f32>(b, s + n.y * n.y * a, -n.y);
+    return mat3x3<f32>(t, bt, n);
+}
+
+// Cosine-weighted direction about unit `n`, pdf cos θ / π (Malley's method).
+fn sample_cosine(n: vec3<f32>, u: vec2<f32>) -> vec3<f32> {
+    let r = sqrt(u.x);
+    let phi = 2.0 * PI * u.y;
+    let z = sqrt(max(0.0, 1.0 - u.x));
+    return onb(n) * vec3<f32>(r * cos(phi), r * sin(phi), z);
+}
+
+// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    let b2 = b * b;
+    return select(0.0, a2 / (a2 + b2), a2 > 0.0);
+}

@@ -1,0 +1,55 @@
+// ---------------------------------------------------------------------------------------------
+// The render kernel's entry point. A workgroup is 8 pixels of one row × 8 samples each: the
+// eight SIMD lanes llvmpipe runs together are eight samples of one pixel (coherent camera rays),
+// and each invocation traces exactly one path. That bound matters: llvmpipe ends a shader loop
+// after 65 535 iterations counted over the whole invocation, so an invocation that looped over
+// many samples would silently lose paths. The eight samples are summed in workgroup memory, in
+// a fixed order (deterministic), and one invocation per pixel adds them to the accumulator.
+// ---------------------------------------------------------------------------------------------
+
+// Whether to count rays (for `pathlab bench`); rendering leaves it off.
+override COUNT_RAYS: bool = false;
+
+const LANES: u32 = 8u;
+
+var<workgroup> wg_sum: array<vec4<f32>, 64>;
+var<workgroup> wg_sq: array<vec4<f32>, 64>;
+
+@compute @workgroup_size(8, 8, 1)
+fn render(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    // lid.x: the sample lane, lid.y: the pixel within the run of eight.
+    let px = vec2<u32>(wg.x * LANES + lid.y, wg.y);
+    let pixel = px.y * params.width + px.x;
+    let in_image = px.x < params.width;
+    var v = vec4<f32>(0.0);
+    if in_image && lid.x < params.spp {
+        var rays = 0u;
+        var s = sampler_start(pixel, params.sample_base + lid.x, params.seed, params.total_spp);
+        let l = estimate(px, &s, &rays);
+        v = vec4<f32>(l, luminance(l));
+        // NaN and Inf never reach the image: such a sample is dropped and counted.
+        if !all_finite(v) {
+            v = vec4<f32>(0.0);
+            atomicAdd(&counters[1], 1u);
+        }
+        if COUNT_RAYS {
+            atomicAdd(&counters[0], rays);
+        }
+    }
+    wg_sum[li] = v;
+    wg_sq[li] = v * v;
+    workgroupBarrier();
+    if lid.x == 0u && in_image {
+        var sum = vec4<f32>(0.0);
+        var sq = vec4<f32>(0.0);
+        for (var k = 0u; k < LANES; k++) {
+            sum += wg_sum[li + k];
+            sq += wg_sq[li + k];
+        }
+        accumulate(pixel, sum, sq);
+    }
+}

@@ -1,0 +1,63 @@
+// ---------------------------------------------------------------------------------------------
+// Next-event estimation on triangle area lights: pick a light by power (alias table, O(1)),
+// then a point uniformly by area. Rust twin of `Light`: render::scene_data::GpuLight.
+// ---------------------------------------------------------------------------------------------
+
+struct Light {
+    p0: vec3<f32>,
+    tri: u32,
+    e1: vec3<f32>,
+    // Alias method: keep this light when the second uniform is below `threshold`.
+    threshold: f32,
+    e2: vec3<f32>,
+    alias_index: u32,
+}
+
+@group(0) @binding(4) var<storage, read> lights: array<Light>;
+
+// Solid-angle pdf of light sampling having produced the emitter point hit at distance `dist`
+// along a unit direction, where `cos_l` is the cosine at the emitter.
+fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
+    return st.light_pmf * dist * dist / (cos_l * st.area);
+}
+
+// Direct light at `x` (already offset) with shading normal `ns` and geometric normal `ng`, both
+// on the side the path arrived from. Returns Le · (cos/π) · w / pdf: the caller multiplies by
+// the albedo. `u` holds four uniforms. Counts its shadow ray in `rays`.
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+    let n = params.light_count;
+    var li = min(u32(u.x * f32(n)), n - 1u);
+    if u.y >= lights[li].threshold {
+        li = lights[li].alias_index;
+    }
+    let light = lights[li];
+    let su = sqrt(u.z);
+    let y = light.p0 + light.e1 * (su * (1.0 - u.w)) + light.e2 * (su * u.w);
+    let st = shade_tris[light.tri];
+    let d = y - x;
+    let dist2 = dot(d, d);
+    let dist = sqrt(dist2);
+    let wi = d / dist;
+    let cos_x = dot(ns, wi);
+    if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || !(dist2 > 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let mat = materials[st.material];
+    var cos_l = -dot(st.ng, wi);
+    if mat.emission.w > 0.0 {
+        cos_l = abs(cos_l);
+    }
+    if cos_l <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let pdf_l = light_pdf(st, dist, cos_l);
+    // The shadow ray ends just before the light: its end is pulled back toward x.
+    let y_off = offset_ray(y, select(-st.ng, st.ng, dot(st.ng, wi) < 0.0));
+    *rays += 1u;
+    if trace_any(x, y_off - x, 1.0) {
+        return vec3<f32>(0.0);
+    }
+    let pdf_b = cos_x * INV_PI;
+    let w = power_heuristic(pdf_l, pdf_b);
+    return mat.emission.xyz * (cos_x * INV_PI * w / pdf_l);
+}

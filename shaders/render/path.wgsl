@@ -1,0 +1,77 @@
+// ---------------------------------------------------------------------------------------------
+// Unidirectional path tracer: Lambertian surfaces, emission, next-event estimation on area
+// lights, cosine (BSDF) sampling, combined by multiple importance sampling with the power
+// heuristic; Russian roulette that keeps the estimate unbiased.
+//
+// Depth counts path segments (Mitsuba's convention): max_depth 1 shows emitters seen directly,
+// 2 is direct lighting, D allows D − 1 bounces.
+// ---------------------------------------------------------------------------------------------
+
+fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> vec3<f32> {
+    var origin = params.cam_pos;
+    var dir = camera_ray_dir(px, sampler_next_2d(s));
+    var throughput = vec3<f32>(1.0);
+    var radiance = vec3<f32>(0.0);
+    // Solid-angle pdf of the BSDF sample that made the current ray; 0 for the camera ray.
+    var bsdf_pdf = 0.0;
+
+    for (var depth = 1u; depth <= params.max_depth; depth++) {
+        *rays += 1u;
+        let hit = trace_closest(origin, dir, F32_MAX);
+        if hit.tri == MISS {
+            break;
+        }
+        let st = shade_tris[hit.tri];
+        let mat = materials[st.material];
+        let wo = -dir;
+        let front = dot(st.ng, wo) > 0.0;
+        let ng = select(-st.ng, st.ng, front);
+        var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
+        if dot(ns, ng) < 0.0 {
+            ns = -ns;
+        }
+
+        // Emission, weighted against light sampling when light sampling could have found it.
+        if (front || mat.emission.w > 0.0) && max3(mat.emission.xyz) > 0.0 {
+            var w = 1.0;
+            if bsdf_pdf > 0.0 && st.light_pmf > 0.0 {
+                w = power_heuristic(bsdf_pdf, light_pdf(st, hit.t, abs(dot(st.ng, wo))));
+            }
+            radiance += throughput * mat.emission.xyz * w;
+        }
+        if depth == params.max_depth {
+            break;
+        }
+
+        let albedo = mat.base_color.xyz;
+        let p = origin + hit.t * dir;
+        let x = offset_ray(p, ng);
+
+        // Next-event estimation: a path of depth + 1 segments ending on a light.
+        let u_light = vec4<f32>(sampler_next_2d(s), sampler_next_2d(s));
+        if params.light_count > 0u {
+            radiance += throughput * albedo * direct_light(x, ns, ng, u_light, rays);
+        }
+
+        // BSDF sampling: f cos / pdf = (ρ/π) cos / (cos/π) = ρ.
+        let wi = sample_cosine(ns, sampler_next_2d(s));
+        let cos_i = dot(wi, ns);
+        if cos_i <= 0.0 || dot(wi, ng) <= 0.0 {
+            break;
+        }
+        bsdf_pdf = cos_i * INV_PI;
+        throughput *= albedo;
+
+        // Russian roulette: continue with probability q and divide by it, so E[estimate] holds.
+        if params.rr_depth > 0u && depth >= params.rr_depth {
+            let q = min(max3(throughput), 0.95);
+            if sampler_next_1d(s) >= q {
+                break;
+            }
+            throughput /= q;
+        }
+        origin = x;
+        dir = wi;
+    }
+    return radiance;
+}

@@ -1,0 +1,51 @@
+// ---------------------------------------------------------------------------------------------
+// Independent sampler: a counter-based hash, so no per-pixel state is stored between passes.
+//
+// Every random number is a pure function of (pixel, sample index, dimension, seed), hashed with
+// pcg4d (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"). The Rust twin in
+// src/sampler/independent.rs computes the same bits.
+//
+// Sampler interface (every file in shaders/sampler/ provides it):
+//   sampler_start(pixel, index, seed, total) -> Sampler   (total: planned samples per pixel)
+//   sampler_next_1d(&s) -> f32,  sampler_next_2d(&s) -> vec2<f32>   (each call: a new dimension)
+// ---------------------------------------------------------------------------------------------
+
+struct Sampler {
+    pixel: u32,
+    index: u32,
+    dim: u32,
+    seed: u32,
+}
+
+fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
+    var v = v_in * 1664525u + 1013904223u;
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    v = v ^ (v >> vec4<u32>(16u));
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    return v;
+}
+
+// Top 24 bits to a float in [0, 1): exact, and never 1.0.
+fn u32_to_unit(x: u32) -> f32 {
+    return f32(x >> 8u) * 5.9604645e-8;
+}
+
+fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
+    return Sampler(pixel, index, 0u, seed);
+}
+
+fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
+    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, (*s).dim, (*s).seed));
+    (*s).dim += 1u;
+    return vec2<f32>(u32_to_unit(h.x), u32_to_unit(h.y));
+}
+
+fn sampler_next_1d(s: ptr<function, Sampler>) -> f32 {
+    return sampler_next_2d(s).x;
+}

@@ -1,0 +1,78 @@
+// ---------------------------------------------------------------------------------------------
+// Sobol sampler: Owen-scrambled Sobol (0,2)-sequence, shuffled per call (Burley 2020,
+// "Practical Hash-based Owen Scrambling", JCGT 9(4)).
+//
+// Each 2D call takes Sobol dimensions 0 (van der Corput: bit reversal of the index) and 1
+// (Joe-Kuo d=2, s=1, a=0, m1=1: Pascal's matrix mod 2, a superset-xor transform of the index,
+// bit-reversed); a 1D call takes dimension 0. Per call, pcg4d(pixel, tag, dim, seed) seeds a
+// nested uniform scramble of the sample index (padding) and one Owen scramble per coordinate.
+// Progressive: every prefix of 2^k samples is a (0,k,2)-net; `total` is unused. The Rust twin
+// is src/sampler/sobol.rs.
+// ---------------------------------------------------------------------------------------------
+
+struct Sampler {
+    pixel: u32,
+    index: u32,
+    seed: u32,
+    dim: u32,
+}
+
+// pcg4d (Jarzynski & Olano 2020) and u32_to_unit: the same as independent.wgsl's.
+fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
+    var v = v_in * 1664525u + 1013904223u;
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    v = v ^ (v >> vec4<u32>(16u));
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    return v;
+}
+
+fn u32_to_unit(x: u32) -> f32 {
+    return f32(x >> 8u) * 5.9604645e-8;
+}
+
+// Laine-Karras-style hash of a bit-reversed value with Burley's constants: bits affect only
+// higher bits, so reverse(sobol_lk(reverse(v), s)) is an Owen scramble of the fraction v.
+fn sobol_lk(x_in: u32, seed: u32) -> u32 {
+    var x = x_in + seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return x;
+}
+
+fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
+    return Sampler(pixel, index, seed, 0u);
+}
+
+// The call's seeds (x: index shuffle, y and z: coordinate scrambles) with the shuffled index in w.
+fn sobol_seeds(s: ptr<function, Sampler>) -> vec4<u32> {
+    var k = pcg4d(vec4<u32>((*s).pixel, 0x50b01d1du, (*s).dim, (*s).seed));
+    (*s).dim += 1u;
+    k.w = reverseBits(sobol_lk(reverseBits((*s).index), k.x));
+    return k;
+}
+
+fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
+    let k = sobol_seeds(s);
+    var z = k.w;
+    z ^= (z & 0xaaaaaaaau) >> 1u;
+    z ^= (z & 0xccccccccu) >> 2u;
+    z ^= (z & 0xf0f0f0f0u) >> 4u;
+    z ^= (z & 0xff00ff00u) >> 8u;
+    z ^= (z & 0xffff0000u) >> 16u;
+    let x = reverseBits(sobol_lk(k.w, k.y));
+    let y = reverseBits(sobol_lk(z, k.z));
+    return vec2<f32>(u32_to_unit(x), u32_to_unit(y));
+}
+
+fn sampler_next_1d(s: ptr<function, Sampler>) -> f32 {
+    let k = sobol_seeds(s);
+    return u32_to_unit(reverseBits(sobol_lk(k.w, k.y)));
+}

@@ -1,0 +1,180 @@
+//! GPU ray casting through `shaders/bvh/traverse.wgsl`: the driver that tests and measures the
+//! GPU traversal against the CPU reference.
+
+use super::{Bvh, Hit};
+use crate::geometry::Ray;
+use crate::gpu::{util, GpuContext};
+use anyhow::{Context as _, Result};
+use bytemuck::{Pod, Zeroable};
+use std::time::Instant;
+
+/// The traversal fragment (bindings 0 and 1 of group 0, `Hit`, `trace_closest`, `trace_any`).
+pub const TRAVERSE_WGSL: &str = include_str!("../../shaders/bvh/traverse.wgsl");
+
+/// The ray-cast kernel: the traversal fragment followed by `shaders/bvh/raycast.wgsl`.
+pub const RAYCAST_WGSL: &str = concat!(
+    include_str!("../../shaders/bvh/traverse.wgsl"),
+    include_str!("../../shaders/bvh/raycast.wgsl")
+);
+
+/// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.
+const CHUNK: usize = 1 << 20;
+
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy)]
+struct CastRay {
+    origin: [f32; 3],
+    t_min: f32,
+    dir: [f32; 3],
+    t_max: f32,
+}
+
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy)]
+struct CastOut {
+    t: f32,
+    tri: u32,
+    u: f32,
+    v: f32,
+    any_hit: u32,
+}
+
+/// Which kernel entry point casts the rays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CastEntry {
+    /// The internal `bvh_traverse` with each ray's `[t_min, t_max]` (and `t > 0`): the CPU
+    /// reference's semantics whenever `t_min > 0`.
+    Range,
+    /// The public `trace_closest` / `trace_any`: `t` in `(0, t_max]`, `t_min` ignored.
+    Public,
+}
+
+/// One cast result: the closest hit, and what the any-hit query said.
+pub type CastResult = (Option<Hit>, bool);
+
+/// A BVH uploaded to the GPU with the ray-cast pipeline built, for repeated casts.
+pub struct RayCaster<'a> {
+    ctx: &'a GpuContext,
+    pipeline: wgpu::ComputePipeline,
+    nodes: wgpu::Buffer,
+    triangles: wgpu::Buffer,
+}
+
+impl<'a> RayCaster<'a> {
+    pub fn new(ctx: &'a GpuContext, bvh: &Bvh, entry: CastEntry) -> Result<Self> {
+        let name = match entry {
+            CastEntry::Range => "cast_main",
+            CastEntry::Public => "cast_main_public",
+        };
+        let pipeline = util::compute_pipeline(ctx, "bvh raycast", RAYCAST_WGSL, name, &[])?;
+        let nodes = util::storage_buffer(ctx, "bvh nodes", bvh.node_bytes(), wgpu::BufferUsages::empty())?;
+        let triangles = util::storage_buffer(
+            ctx,
+            "bvh triangles",
+            bvh.triangle_bytes(),
+            wgpu::BufferUsages::empty(),
+        )?;
+        Ok(RayCaster {
+            ctx,
+            pipeline,
+            nodes,
+            triangles,
+        })
+    }
+
+    /// Casts `rays`; results in ray order.
+    pub fn cast(&self, rays: &[Ray]) -> Result<Vec<CastResult>> {
+        Ok(self.cast_timed(rays)?.0)
+    }
+
+    /// Casts `rays` and also returns the seconds spent in the dispatches alone (submission to
+    /// completion, without upload and readback). The first cast on a fresh pipeline includes the
+    /// driver's shader compilation.
+    pub fn cast_timed(&self, rays: &[Ray]) -> Result<(Vec<CastResult>, f64)> {
+        let mut results = Vec::with_capacity(rays.len());
+        let mut seconds = 0.0;
+        for chunk in rays.chunks(CHUNK) {
+            let (r, s) = self.cast_chunk(chunk)?;
+            results.extend(r);
+            seconds += s;
+        }
+        Ok((results, seconds))
+    }
+
+    fn cast_chunk(&self, rays: &[Ray]) -> Result<(Vec<CastResult>, f64)> {
+        let ctx = self.ctx;
+        let input: Vec<CastRay> = rays
+            .iter()
+            .map(|r| CastRay {
+                origin: r.origin.to_array(),
+                t_min: r.t_min,
+                dir: r.dir.to_array(),
+                t_max: r.t_max,
+            })
+            .collect();
+        let ray_buf = util::storage_buffer(ctx, "bvh cast rays", bytemuck::cast_slice(&input), wgpu::BufferUsages::empty())?;
+        let out_size = (rays.len() * std::mem::size_of::<CastOut>()) as u64;
+        let out_buf = util::storage_buffer_zeroed(ctx, "bvh cast results", out_size, wgpu::BufferUsages::COPY_SRC)?;
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("bvh raycast"),
+            layout: &self.pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.nodes.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.triangles.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: ray_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: out_buf.as_entire_binding(),
+                },
+            ],
+        });
+        ctx.check().context("binding the ray-cast buffers")?;
+
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bvh raycast") });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("bvh raycast"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.dispatch_workgroups(rays.len().div_ceil(64) as u32, 1, 1);
+        }
+        let clock = Instant::now();
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait().context("casting rays through the BVH")?;
+        let seconds = clock.elapsed().as_secs_f64();
+
+        let out: Vec<CastOut> = util::read_pod(ctx, &out_buf, rays.len())?;
+        let results = out
+            .iter()
+            .map(|o| {
+                let hit = (o.tri != u32::MAX).then_some(Hit {
+                    t: o.t,
+                    triangle: o.tri,
+                    u: o.u,
+                    v: o.v,
+                });
+                (hit, o.any_hit != 0)
+            })
+            .collect();
+        Ok((results, seconds))
+    }
+}
+
+/// Casts `rays` through `bvh` on the GPU: for each ray its closest hit with `t` in
+/// `[t_min, t_max]` and `t > 0`, and the any-hit answer for the same interval.
+pub fn cast_rays(ctx: &GpuContext, bvh: &Bvh, rays: &[Ray]) -> Result<Vec<CastResult>> {
+    RayCaster::new(ctx, bvh, CastEntry::Range)?.cast(rays)
+}

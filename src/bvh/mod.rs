@@ -1,0 +1,432 @@
+//! The bounding volume hierarchy: a binned SAH BVH over the scene's triangles, laid out for the
+//! GPU, with the CPU reference traversal and a brute-force reference beside it.
+//!
+//! ## Layout
+//! The tree is binary and stores only inner nodes. Each [`GpuNode`] (56 bytes) holds the boxes
+//! of its two children and a reference to each; a reference is either the index of another
+//! inner node or a leaf — a run of consecutive entries of the reordered triangle array. A ray
+//! therefore fetches one node per step and tests both children together, and leaves cost no
+//! node of their own. Triangles ([`GpuTriangle`], 40 bytes) carry their three vertices and
+//! their index in the scene's arrays. Node 0 is the root; nodes are in depth-first order.
+//!
+//! ## Guarantees
+//! - No root-to-leaf path has more than [`MAX_DEPTH`] inner nodes, so a traversal stack of
+//!   [`MAX_DEPTH`] entries never overflows (the builder falls back to median splits near the cap).
+//! - Leaves hold at most [`MAX_LEAF_SIZE`] triangles.
+//! - Hit tests are watertight and hit both faces; ties in `t` resolve to the lower original
+//!   triangle index, so the BVH and the brute-force reference return the same hit.
+
+pub mod build;
+pub mod gpu;
+pub mod synth;
+mod intersect;
+
+use crate::geometry::Ray;
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use intersect::PreparedRay;
+
+pub use build::{COST_NODE, COST_TRIANGLE};
+
+// ---------------------------------------------------------------------------------------------
+// Layout constants
+// ---------------------------------------------------------------------------------------------
+
+/// Most inner nodes on any root-to-leaf path, and the traversal stack size on CPU and GPU
+/// (`bvh_STACK_SIZE` in `shaders/bvh/traverse.wgsl` must equal it).
+pub const MAX_DEPTH: u32 = 48;
+
+/// Most triangles in one leaf.
+pub const MAX_LEAF_SIZE: usize = 8;
+
+/// A child reference with this bit set is a leaf.
+pub const LEAF_BIT: u32 = 1 << 31;
+const LEAF_COUNT_SHIFT: u32 = 27;
+const LEAF_FIRST_MASK: u32 = (1 << LEAF_COUNT_SHIFT) - 1;
+
+/// Largest triangle count a leaf reference can address.
+pub const MAX_TRIANGLES: usize = 1 << LEAF_COUNT_SHIFT;
+
+/// Reference to a leaf of `count` (≤ 15) triangles starting at `first` in [`Bvh::triangles`].
+pub(crate) fn leaf_ref(first: u32, count: u32) -> u32 {
+    debug_assert!(count < 16 && (first as usize) < MAX_TRIANGLES);
+    LEAF_BIT | (count << LEAF_COUNT_SHIFT) | first
+}
+
+/// Reference to inner node `index`.
+pub(crate) fn child_ref(index: u32) -> u32 {
+    debug_assert!(index & LEAF_BIT == 0);
+    index
+}
+
+/// `(first, count)` of a leaf reference, `None` for an inner-node reference.
+#[inline(always)]
+pub fn decode_leaf(r: u32) -> Option<(u32, u32)> {
+    if r & LEAF_BIT != 0 {
+        Some((r & LEAF_FIRST_MASK, (r >> LEAF_COUNT_SHIFT) & 0xf))
+    } else {
+        None
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// GPU records
+// ---------------------------------------------------------------------------------------------
+
+/// An inner node: the boxes of both children and a reference to each (see [`decode_leaf`]).
+/// Matches `bvh_Node` in `shaders/bvh/traverse.wgsl`.
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
+pub struct GpuNode {
+    pub left_min: [f32; 3],
+    pub left_max: [f32; 3],
+    pub right_min: [f32; 3],
+    pub right_max: [f32; 3],
+    pub left: u32,
+    pub right: u32,
+}
+
+/// A triangle in BVH order. Matches `bvh_Tri` in `shaders/bvh/traverse.wgsl`.
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
+pub struct GpuTriangle {
+    pub p0: [f32; 3],
+    pub p1: [f32; 3],
+    pub p2: [f32; 3],
+    /// Index of the triangle in the scene's arrays.
+    pub index: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<GpuNode>() == 56);
+const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 40);
+
+// ---------------------------------------------------------------------------------------------
+// Public types
+// ---------------------------------------------------------------------------------------------
+
+/// What the builder made.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BvhStats {
+    pub triangles: usize,
+    /// Inner nodes, i.e. entries of [`Bvh::nodes`].
+    pub nodes: usize,
+    pub leaves: usize,
+    /// Most inner nodes on a root-to-leaf path (≤ [`MAX_DEPTH`]).
+    pub depth: u32,
+    pub min_leaf_size: u32,
+    pub max_leaf_size: u32,
+    pub avg_leaf_size: f32,
+    /// Surface-area-heuristic cost of the tree, `(COST_NODE · Σ_inner A + COST_TRIANGLE ·
+    /// Σ_leaf n·A) / A_root`: the expected cost of a ray through the root box.
+    pub sah_cost: f32,
+    /// Nodes taken by the median fallback (coincident centroids or the depth cap).
+    pub median_splits: usize,
+    /// Size of the node and triangle arrays together.
+    pub bytes: usize,
+    pub bytes_per_triangle: f64,
+    /// Wall-clock build time, including the reordering of triangles.
+    pub build_seconds: f64,
+}
+
+/// A ray–triangle hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    /// Index of the triangle in the scene's arrays.
+    pub triangle: u32,
+    /// Barycentric weights of `p1` and `p2`: the point is `(1 − u − v) p0 + u p1 + v p2`.
+    pub u: f32,
+    pub v: f32,
+}
+
+/// A BVH over a triangle soup in the layout the GPU traverses.
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    pub nodes: Vec<GpuNode>,
+    pub triangles: Vec<GpuTriangle>,
+    pub stats: BvhStats,
+}
+
+impl Bvh {
+    /// Builds a BVH over `positions` (at least one triangle; zero-area triangles are fine, NaN
+    /// coordinates are not).
+    pub fn build(positions: &[[Vec3; 3]]) -> Bvh {
+        let (nodes, triangles, stats) = build::build(positions);
+        Bvh {
+            nodes,
+            triangles,
+            stats,
+        }
+    }
+
+    /// The nearest hit with `t` in `[ray.t_min, ray.t_max]`.
+    pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.traverse::<false>(ray)
+    }
+
+    /// Whether anything is hit with `t` in `[ray.t_min, ray.t_max]`.
+    pub fn any_hit(&self, ray: &Ray) -> bool {
+        self.traverse::<true>(ray).is_some()
+    }
+
+    /// The node array as bytes, for upload.
+    pub fn node_bytes(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.nodes)
+    }
+
+    /// The triangle array as bytes, for upload.
+    pub fn triangle_bytes(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.triangles)
+    }
+
+    /// Stack traversal, nearer child first; leaves met as children are tested at once. With
+    /// `ANY` it returns the first hit found.
+    fn traverse<const ANY: bool>(&self, ray: &Ray) -> Option<Hit> {
+        let r = PreparedRay::new(ray)?;
+        let mut best = Hit {
+            t: r.t_max,
+            triangle: u32::MAX,
+            u: 0.0,
+            v: 0.0,
+        };
+        let mut stack = [0u32; MAX_DEPTH as usize];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        loop {
+            let n = &self.nodes[node];
+            let hl = r.slab(Vec3::from(n.left_min), Vec3::from(n.left_max), best.t);
+            let hr = r.slab(Vec3::from(n.right_min), Vec3::from(n.right_max), best.t);
+            let mut inner = [(0u32, 0f32); 2];
+            let mut inner_count = 0;
+            for (hit, child) in [(hl, n.left), (hr, n.right)] {
+                let Some(t_near) = hit else { continue };
+                match decode_leaf(child) {
+                    Some((first, count)) => {
+                        let tris = &self.triangles[first as usize..(first + count) as usize];
+                        for tri in tris {
+                            let Some((t, u, v)) = r.triangle(
+                                Vec3::from(tri.p0),
+                                Vec3::from(tri.p1),
+                                Vec3::from(tri.p2),
+                                best.t,
+                            ) else {
+                                continue;
+                            };
+                            if t < best.t || tri.index < best.triangle {
+                                best = Hit {
+                                    t,
+                                    triangle: tri.index,
+                                    u,
+                                    v,
+                                };
+                                if ANY {
+                                    return Some(best);
+                                }
+                            }
+                        }
+                    }
+                    None => {
+                        inner[inner_count] = (child, t_near);
+                        inner_count += 1;
+                    }
+                }
+            }
+            // A leaf hit may have brought the closest hit in front of an inner child.
+            let limit = best.t * intersect::FAR_SCALE;
+            let mut pending = [0u32; 2];
+            let mut count = 0;
+            for &(child, t_near) in &inner[..inner_count] {
+                if t_near <= limit {
+                    pending[count] = child;
+                    count += 1;
+                }
+            }
+            node = match count {
+                2 => {
+                    let (near, far) = if inner[0].1 <= inner[1].1 {
+                        (pending[0], pending[1])
+                    } else {
+                        (pending[1], pending[0])
+                    };
+                    stack[sp] = far;
+                    sp += 1;
+                    near as usize
+                }
+                1 => pending[0] as usize,
+                _ => {
+                    if sp == 0 {
+                        break;
+                    }
+                    sp -= 1;
+                    stack[sp] as usize
+                }
+            };
+        }
+        (best.triangle != u32::MAX).then_some(best)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Structural check
+// ---------------------------------------------------------------------------------------------
+
+/// What [`Bvh::validate`] measured by walking the tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutReport {
+    pub depth: u32,
+    pub leaves: usize,
+    pub min_leaf_size: u32,
+    pub max_leaf_size: u32,
+    /// SAH cost with [`COST_NODE`] and [`COST_TRIANGLE`], as in [`BvhStats::sah_cost`].
+    pub sah_cost: f32,
+}
+
+fn half_area(lo: Vec3, hi: Vec3) -> f64 {
+    let e = (hi - lo).max(Vec3::ZERO).as_dvec3();
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+impl Bvh {
+    /// Checks every invariant of the layout against the triangles it was built from: the
+    /// triangle array is a permutation of `positions` carrying the right indices, every node is
+    /// reached exactly once from the root, every triangle lies in exactly one leaf, each child
+    /// box contains everything below it and leaves hold at most [`MAX_LEAF_SIZE`] triangles.
+    /// Returns the first violation found. The depth is reported, not checked, so that trees
+    /// from other builders can be measured too; [`Bvh::build`]'s trees have
+    /// `depth <= MAX_DEPTH`, which traversal relies on.
+    pub fn validate(&self, positions: &[[Vec3; 3]]) -> Result<LayoutReport, String> {
+        if self.triangles.len() != positions.len() {
+            return Err(format!(
+                "{} triangles in the BVH, {} given",
+                self.triangles.len(),
+                positions.len()
+            ));
+        }
+        let mut seen_index = vec![false; positions.len()];
+        for (k, t) in self.triangles.iter().enumerate() {
+            let i = t.index as usize;
+            if i >= positions.len() || std::mem::replace(&mut seen_index[i], true) {
+                return Err(format!("triangles[{k}] has a bad or repeated index {i}"));
+            }
+            let p = &positions[i];
+            if [t.p0, t.p1, t.p2] != [p[0].to_array(), p[1].to_array(), p[2].to_array()] {
+                return Err(format!("triangles[{k}] does not match positions[{i}]"));
+            }
+        }
+        if self.nodes.is_empty() {
+            return Err("no root node".into());
+        }
+
+        let mut node_seen = vec![false; self.nodes.len()];
+        let mut slot_seen = vec![false; self.triangles.len()];
+        let mut report = LayoutReport {
+            depth: 0,
+            leaves: 0,
+            min_leaf_size: u32::MAX,
+            max_leaf_size: 0,
+            sah_cost: 0.0,
+        };
+        let root = &self.nodes[0];
+        let root_lo = Vec3::from(root.left_min).min(Vec3::from(root.right_min));
+        let root_hi = Vec3::from(root.left_max).max(Vec3::from(root.right_max));
+        let (mut inner_area, mut leaf_area) = (0.0f64, 0.0f64);
+        // (reference, box, depth of the reference's node counted in inner nodes)
+        let mut todo = vec![(child_ref(0), root_lo, root_hi, 1u32)];
+        while let Some((r, lo, hi, depth)) = todo.pop() {
+            let inside = |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all();
+            match decode_leaf(r) {
+                Some((first, count)) => {
+                    let (first, count) = (first as usize, count as usize);
+                    if count > MAX_LEAF_SIZE || first + count > self.triangles.len() {
+                        return Err(format!("bad leaf reference {r:#x}"));
+                    }
+                    for k in first..first + count {
+                        if std::mem::replace(&mut slot_seen[k], true) {
+                            return Err(format!("triangles[{k}] is in two leaves"));
+                        }
+                        let t = &self.triangles[k];
+                        if ![t.p0, t.p1, t.p2].into_iter().all(|p| inside(Vec3::from(p))) {
+                            return Err(format!("triangles[{k}] sticks out of its leaf box"));
+                        }
+                    }
+                    if count > 0 {
+                        report.leaves += 1;
+                        report.min_leaf_size = report.min_leaf_size.min(count as u32);
+                        report.max_leaf_size = report.max_leaf_size.max(count as u32);
+                        leaf_area += half_area(lo, hi) * count as f64;
+                    }
+                    report.depth = report.depth.max(depth - 1);
+                }
+                None => {
+                    let i = r as usize;
+                    if i >= self.nodes.len() || std::mem::replace(&mut node_seen[i], true) {
+                        return Err(format!("node {i} is missing or reached twice"));
+                    }
+                    let n = &self.nodes[i];
+                    inner_area += half_area(lo, hi);
+                    for (c, clo, chi) in [
+                        (n.left, n.left_min, n.left_max),
+                        (n.right, n.right_min, n.right_max),
+                    ] {
+                        let (clo, chi) = (Vec3::from(clo), Vec3::from(chi));
+                        let empty_leaf = decode_leaf(c).is_some_and(|(_, count)| count == 0);
+                        if !empty_leaf && !(inside(clo) && inside(chi)) {
+                            return Err(format!("a child box of node {i} sticks out of the node"));
+                        }
+                        todo.push((c, clo, chi, depth + 1));
+                    }
+                }
+            }
+        }
+        if let Some(i) = node_seen.iter().position(|s| !s) {
+            return Err(format!("node {i} is unreachable"));
+        }
+        if let Some(k) = slot_seen.iter().position(|s| !s) {
+            return Err(format!("triangles[{k}] is in no leaf"));
+        }
+        let root_area = half_area(root_lo, root_hi);
+        report.sah_cost = if root_area > 0.0 {
+            ((COST_NODE as f64 * inner_area + COST_TRIANGLE as f64 * leaf_area) / root_area) as f32
+        } else {
+            COST_NODE * self.nodes.len() as f32 + COST_TRIANGLE * self.triangles.len() as f32
+        };
+        Ok(report)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Brute-force references
+// ---------------------------------------------------------------------------------------------
+
+/// The nearest hit over all of `positions` with the same watertight test and tie rule as
+/// [`Bvh::closest_hit`].
+pub fn brute_force_closest(positions: &[[Vec3; 3]], ray: &Ray) -> Option<Hit> {
+    let r = PreparedRay::new(ray)?;
+    let mut best: Option<Hit> = None;
+    let mut t_max = r.t_max;
+    for (i, p) in positions.iter().enumerate() {
+        if let Some((t, u, v)) = r.triangle(p[0], p[1], p[2], t_max) {
+            // Triangles come in index order, so on a tie the first one found stays.
+            if best.is_none() || t < t_max {
+                best = Some(Hit {
+                    t,
+                    triangle: i as u32,
+                    u,
+                    v,
+                });
+                t_max = t;
+            }
+        }
+    }
+    best
+}
+
+/// Whether anything in `positions` is hit, with the same test as [`Bvh::any_hit`].
+pub fn brute_force_any(positions: &[[Vec3; 3]], ray: &Ray) -> bool {
+    let Some(r) = PreparedRay::new(ray) else {
+        return false;
+    };
+    positions
+        .iter()
+        .any(|p| r.triangle(p[0], p[1], p[2], r.t_max).is_some())
+}

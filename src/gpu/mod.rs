@@ -1,0 +1,7 @@
+//! The GPU side: device, buffers and kernel helpers shared by every kernel driver.
+
+pub mod cache;
+pub mod context;
+pub mod util;
+
+pub use context::GpuContext;

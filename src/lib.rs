@@ -1,0 +1,15 @@
+//! pathlab: a Monte Carlo renderer and estimator laboratory.
+//!
+//! The host (this crate) loads a scene, builds a BVH and drives WGSL compute kernels through
+//! wgpu on Vulkan. Each module here has its kernels beside it under `shaders/` with the same
+//! name.
+
+pub mod bvh;
+pub mod geometry;
+pub mod gpu;
+pub mod output;
+pub mod render;
+pub mod sampler;
+pub mod scene;
+pub mod stats;
+pub mod timing;

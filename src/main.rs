@@ -1,0 +1,401 @@
+//! The `pathlab` command line.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use pathlab::bvh::Bvh;
+use pathlab::gpu::GpuContext;
+use pathlab::output::{self, ImageMeta};
+use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::sampler::SamplerKind;
+use pathlab::scene::{self, Scene};
+use pathlab::timing::Stopwatch;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "pathlab", version, about = "A Monte Carlo renderer and estimator laboratory (WGSL kernels on Vulkan)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (the built-in Cornell box when none is given).
+    Render(RenderArgs),
+    /// Describe a scene: triangles, materials, lights, cameras, bounds and its BVH.
+    Info {
+        /// A .gltf or .glb file; the built-in Cornell box when omitted.
+        scene: Option<PathBuf>,
+    },
+    /// List the Vulkan adapters.
+    Adapters,
+    /// Measure samples/s, rays/s and the kernel's first-dispatch compile time.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Clone)]
+struct SceneArgs {
+    /// A .gltf or .glb file; the built-in Cornell box when omitted.
+    scene: Option<PathBuf>,
+    /// Which of the file's cameras to use (0-based); default: the first, else one that frames the scene.
+    #[arg(long)]
+    camera: Option<usize>,
+    /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+    #[arg(long)]
+    adapter: Option<String>,
+}
+
+#[derive(Args, Clone)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Samples per pixel (default 64 when no --time is given).
+    #[arg(long)]
+    spp: Option<u64>,
+    /// Stop after this many seconds (with --spp: whichever comes first).
+    #[arg(long)]
+    time: Option<f64>,
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    /// Default: the width divided by the camera's aspect ratio, else square.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
+    #[arg(long, default_value_t = 8)]
+    max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Output files, .png (sRGB, tone mapped) and/or .exr (linear float, with variance layers).
+    /// Default: <scene name>.png in the current folder.
+    #[arg(short, long = "output")]
+    output: Vec<PathBuf>,
+    /// Exposure in stops for the PNG.
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+    /// Turn Russian roulette off.
+    #[arg(long)]
+    no_rr: bool,
+    /// Depth (segments) from which Russian roulette may end paths.
+    #[arg(long, default_value_t = 4)]
+    rr_depth: u32,
+    /// Samples per pixel per GPU pass (default: chosen from the image size).
+    #[arg(long)]
+    pass_spp: Option<u32>,
+    /// Sample placement: independent, stratified, lhs, sobol or fixed.
+    #[arg(long, default_value = "independent")]
+    sampler: SamplerKind,
+    /// No progress bar or summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(Args, Clone)]
+struct BenchArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    #[arg(long, default_value_t = 256)]
+    height: u32,
+    #[arg(long, default_value_t = 8)]
+    max_depth: u32,
+    /// Samples per pixel measured per kernel variant.
+    #[arg(long, default_value_t = 64)]
+    spp: u64,
+    /// Use Russian roulette (the benchmark's yardstick runs without it).
+    #[arg(long)]
+    rr: bool,
+}
+
+fn main() {
+    pathlab::gpu::cache::configure_mesa_shader_cache();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => render(default_render_args()),
+        Some(Command::Render(a)) => render(a),
+        Some(Command::Info { scene }) => info(scene.as_deref()),
+        Some(Command::Adapters) => adapters(),
+        Some(Command::Bench(a)) => bench(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn default_render_args() -> RenderArgs {
+    match Cli::parse_from(["pathlab", "render"]).command {
+        Some(Command::Render(a)) => a,
+        _ => unreachable!("`render` parses to the render command"),
+    }
+}
+
+fn load_scene(path: Option<&Path>) -> Result<Scene> {
+    let scene = match path {
+        Some(p) => scene::gltf::load(p)?,
+        None => scene::builtin::cornell_box(),
+    };
+    Ok(scene)
+}
+
+fn info(path: Option<&Path>) -> Result<()> {
+    let scene = load_scene(path)?;
+    let b = scene.bounds();
+    println!("scene:        {}", scene.name);
+    println!("triangles:    {}", scene.triangle_count());
+    println!("materials:    {}", scene.materials.len());
+    println!("textures:     {}", scene.textures.len());
+    println!(
+        "area lights:  {} emissive triangles, total power {:.4}",
+        scene.area_lights.len(),
+        scene.total_light_power()
+    );
+    println!("punctual:     {} lights", scene.punctual_lights.len());
+    println!("cameras:      {}", scene.cameras.len());
+    println!(
+        "bounds:       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
+        b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+    );
+    let bvh = Bvh::build(&scene.positions);
+    let s = &bvh.stats;
+    println!(
+        "bvh:          {} nodes, {} leaves ({}..{} triangles, mean {:.2}), depth {}, SAH cost {:.3}, {:.1} bytes/triangle, built in {:.3} s",
+        s.nodes, s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth, s.sah_cost,
+        s.bytes_per_triangle, s.build_seconds
+    );
+    let features = pathlab::scene::SceneFeatures::of(&scene);
+    let names = features.names();
+    println!(
+        "features:     {}",
+        if names.is_empty() { "none".to_string() } else { names.join(", ") }
+    );
+    let kernel = pathlab::render::kernel::KernelFeatures::of_scene(&scene);
+    println!(
+        "kernel:       {} ({} bytes of WGSL)",
+        kernel.name(),
+        pathlab::render::kernel::path_kernel_source(&kernel).len()
+    );
+    for u in features.unsupported() {
+        println!("note:         {u}");
+    }
+    for w in &scene.warnings {
+        println!("warning:      {w}");
+    }
+    Ok(())
+}
+
+fn adapters() -> Result<()> {
+    let list = pathlab::gpu::context::list_adapters();
+    if list.is_empty() {
+        // Creating a context gives the install hint.
+        GpuContext::new(None)?;
+    }
+    for a in list {
+        println!("{a}");
+    }
+    Ok(())
+}
+
+fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
+    let paths = if args.output.is_empty() {
+        let stem = args
+            .scene
+            .scene
+            .as_ref()
+            .and_then(|p| p.file_stem())
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "cornell-box".to_string());
+        vec![PathBuf::from(format!("{stem}.png"))]
+    } else {
+        args.output.clone()
+    };
+    for p in &paths {
+        output::OutputFormat::from_path(p)?;
+    }
+    Ok(paths)
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    if let Some(t) = args.time {
+        if !(t > 0.0 && t.is_finite()) {
+            bail!("--time must be a positive number of seconds, not {t}");
+        }
+    }
+    if args.spp == Some(0) {
+        bail!("--spp must be at least 1");
+    }
+    if args.sampler.needs_total() && args.spp.is_none() && args.time.is_some() {
+        bail!(
+            "--sampler {} places a planned number of samples: give --spp (with or without --time)",
+            args.sampler.name()
+        );
+    }
+    let paths = output_paths(&args)?;
+    let scene = load_scene(args.scene.scene.as_deref())?;
+    for u in pathlab::scene::SceneFeatures::of(&scene).unsupported() {
+        log::warn!("{}: {u}", scene.name);
+    }
+    let camera = scene.camera(args.scene.camera)?;
+    let height = args.height.unwrap_or_else(|| {
+        let aspect = camera.aspect_ratio.unwrap_or(1.0);
+        ((args.width as f32 / aspect).round() as u32).max(1)
+    });
+    let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
+    let bvh = Bvh::build(&scene.positions);
+    let settings = RenderSettings {
+        width: args.width,
+        height,
+        max_depth: args.max_depth,
+        seed: args.seed,
+        rr_depth: (!args.no_rr).then_some(args.rr_depth),
+        pass_spp: args.pass_spp,
+        count_rays: false,
+        general_kernel: false,
+        sampler: args.sampler,
+    };
+    let mut renderer = Renderer::new(&ctx, &scene, &bvh, &camera, &settings)?;
+    let stop = Stop {
+        spp: args.spp.or(if args.time.is_none() { Some(64) } else { None }),
+        time: args.time.map(Duration::from_secs_f64),
+    };
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let bar = if show {
+        let bar = match stop.spp {
+            Some(n) => indicatif::ProgressBar::new(n),
+            None => indicatif::ProgressBar::new_spinner(),
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} spp  {elapsed_precise}  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(bar)
+    } else {
+        None
+    };
+    let pixels = settings.width as f64 * settings.height as f64;
+    let clock = Stopwatch::start();
+    let report = renderer.render(stop, |done| {
+        if let Some(bar) = &bar {
+            bar.set_position(done);
+            let rate = done as f64 * pixels / clock.wall().max(1e-9);
+            bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
+        }
+    })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let sums = renderer.sums()?;
+    let stats = sums.stats();
+    let meta = ImageMeta {
+        spp: report.spp,
+        seconds: report.seconds,
+        seed: args.seed as u64,
+        adapter: ctx.info.name.clone(),
+        scene: scene.name.clone(),
+        extra: vec![
+            ("max_depth".into(), args.max_depth.to_string()),
+            ("integrator".into(), "path".into()),
+            ("sampler".into(), args.sampler.name().into()),
+        ],
+    };
+    output::write_outputs(&paths, &stats, &meta, args.exposure)
+        .with_context(|| "writing the output failed")?;
+    if report.dropped_samples > 0 {
+        log::warn!(
+            "{} samples were not finite and were dropped",
+            report.dropped_samples
+        );
+    }
+    if !args.quiet {
+        eprintln!(
+            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%",
+            scene.name,
+            report.spp,
+            settings.width,
+            settings.height,
+            report.seconds,
+            report.spp as f64 * pixels / report.seconds.max(1e-9) / 1e6,
+            ctx.info.name,
+            100.0 * stats.relative_std_error()
+        );
+        for p in &paths {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    let scene = load_scene(args.scene.scene.as_deref())?;
+    let camera = scene.camera(args.scene.camera)?;
+    let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
+    let bvh = Bvh::build(&scene.positions);
+    println!(
+        "bench: {} at {}×{}, max depth {}, {} spp per variant, Russian roulette {}, on {}",
+        scene.name,
+        args.width,
+        args.height,
+        args.max_depth,
+        args.spp,
+        if args.rr { "on" } else { "off" },
+        ctx.info
+    );
+    println!(
+        "{:<28} {:>9} {:>11} {:>9} {:>13} {:>13} {:>10}",
+        "kernel", "WGSL B", "compile s", "wall s", "M samples/s", "M rays/s", "rays/spl"
+    );
+    let variants: &[bool] = &[false, true];
+    for &general in variants {
+        let settings = RenderSettings {
+            width: args.width,
+            height: args.height,
+            max_depth: args.max_depth,
+            seed: 1,
+            rr_depth: args.rr.then_some(4),
+            pass_spp: None,
+            count_rays: true,
+            general_kernel: general,
+            sampler: Default::default(),
+        };
+        let mut r = Renderer::new(&ctx, &scene, &bvh, &camera, &settings)?;
+        let clock = Stopwatch::start();
+        let report = r.render(
+            Stop {
+                spp: Some(args.spp),
+                time: None,
+            },
+            |_| {},
+        )?;
+        let wall = clock.wall();
+        let samples = report.spp as f64 * args.width as f64 * args.height as f64;
+        let label = format!(
+            "{}{}",
+            r.features.name(),
+            if general { " (general)" } else { "" }
+        );
+        println!(
+            "{:<28} {:>9} {:>11.3} {:>9.3} {:>13.3} {:>13.3} {:>10.2}",
+            label,
+            r.kernel_bytes,
+            report.compile_seconds,
+            wall,
+            samples / wall / 1e6,
+            report.rays as f64 / wall / 1e6,
+            report.rays as f64 / samples
+        );
+        if let Some(cpu) = clock.cpu() {
+            println!(
+                "{:<28} process CPU {:.3} s: {:.3} M samples per CPU-second",
+                "",
+                cpu,
+                samples / cpu.max(1e-9) / 1e6
+            );
+        }
+    }
+    Ok(())
+}

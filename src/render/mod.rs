@@ -1,0 +1,456 @@
+//! Progressive rendering: upload the scene and its BVH, run passes of the path-tracing kernel
+//! that accumulate on the GPU, and read the sums back only to write output or report.
+//!
+//! ## Precision over millions of samples
+//! The sums are kept in two levels. The GPU holds f32 sums of the samples (and of their squares)
+//! taken since the last fold; every [`FOLD_SPP`] samples per pixel the host reads them, adds them
+//! to its f64 totals and clears them. Within a pass each invocation sums its own samples in
+//! registers, so an f32 entry receives at most `FOLD_SPP / pass_spp` additions before a fold: its
+//! relative rounding error stays near 1e-6 however long the render runs, and the f64 totals
+//! carry the rest. The sample count is an integer (`u64`) on the host.
+
+pub mod kernel;
+pub mod scene_data;
+
+use crate::bvh::Bvh;
+use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
+use crate::gpu::GpuContext;
+use crate::sampler::SamplerKind;
+use crate::scene::{Camera, Scene};
+use crate::stats::PixelSums;
+use anyhow::{bail, Result};
+use kernel::{KernelFeatures, Params};
+use wgpu::util::DeviceExt;
+use scene_data::SceneData;
+use std::time::{Duration, Instant};
+
+/// Samples per pixel between two folds of the GPU's f32 sums into the host's f64 totals.
+pub const FOLD_SPP: u64 = 4096;
+
+/// Most samples per pixel in one pass: llvmpipe ends any shader loop after 65 535 iterations,
+/// and short passes keep `--time` responsive.
+pub const MAX_PASS_SPP: u32 = 256;
+
+/// Samples per pixel of one dispatch: a workgroup is 8 pixels × 8 samples, one path each.
+pub const DISPATCH_SPP: u32 = 8;
+
+/// Largest image: a dispatch has at most 65 535 workgroups per dimension, a workgroup covers 8
+/// pixels of a row.
+pub const MAX_WIDTH: u32 = 65_535 * 8;
+pub const MAX_HEIGHT: u32 = 65_535;
+
+/// How a render is set up (the stopping rule is given to [`Renderer::render`]).
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Path segments, Mitsuba's convention: 1 = emitters seen directly, 2 = direct lighting.
+    pub max_depth: u32,
+    pub seed: u32,
+    /// Russian roulette from this depth on; `None` turns it off.
+    pub rr_depth: Option<u32>,
+    /// Samples per pixel in one pass; `None` picks a fixed value from the image size, so that the
+    /// same settings always split the same way (and give the same image bit for bit).
+    pub pass_spp: Option<u32>,
+    /// Count rays on the GPU (for `bench`).
+    pub count_rays: bool,
+    /// Force the general kernel with every feature compiled in.
+    pub general_kernel: bool,
+    pub sampler: SamplerKind,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            max_depth: 8,
+            seed: 0,
+            rr_depth: Some(4),
+            pass_spp: None,
+            count_rays: false,
+            general_kernel: false,
+            sampler: SamplerKind::default(),
+        }
+    }
+}
+
+/// When a progressive render stops: at `spp` samples per pixel or after `time`, whichever
+/// comes first (at least one must be given).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stop {
+    pub spp: Option<u64>,
+    pub time: Option<Duration>,
+}
+
+/// What a finished render reports.
+#[derive(Clone, Debug)]
+pub struct RenderReport {
+    pub spp: u64,
+    pub seconds: f64,
+    /// Seconds of the first dispatch, which includes the driver's shader compile.
+    pub compile_seconds: f64,
+    pub rays: u64,
+    pub dropped_samples: u64,
+}
+
+pub struct Renderer<'a> {
+    ctx: &'a GpuContext,
+    pipeline: wgpu::ComputePipeline,
+    bind_groups: [wgpu::BindGroup; 2],
+    params_buf: wgpu::Buffer,
+    /// Parameters of every dispatch of a pass, copied into `params_buf` before each.
+    params_staging: wgpu::Buffer,
+    /// GPU f32 sums since the last fold: samples, squares.
+    accum: [wgpu::Buffer; 2],
+    /// Host f64 totals of everything folded so far.
+    totals: PixelSums,
+    /// Samples per pixel in `accum` not yet folded into `totals`.
+    unfolded: u64,
+    counters: wgpu::Buffer,
+    base_params: Params,
+    pass_spp: u32,
+    samples_done: u64,
+    pub features: KernelFeatures,
+    pub kernel_bytes: usize,
+    pub compile_seconds: f64,
+    rays: u64,
+    dropped: u64,
+}
+
+/// Checks an image size before any buffer is made.
+pub fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<()> {
+    if width == 0 || height == 0 {
+        bail!("image size {width}×{height}: both sides must be at least 1 pixel");
+    }
+    if width > MAX_WIDTH || height > MAX_HEIGHT {
+        bail!(
+            "image size {width}×{height}: at most {MAX_WIDTH} pixels wide and {MAX_HEIGHT} high"
+        );
+    }
+    let bytes = width as u64 * height as u64 * 16;
+    let limit = ctx.limits.max_storage_buffer_binding_size;
+    if bytes > limit {
+        bail!(
+            "image size {width}×{height} needs {} MiB per accumulation buffer; {} allows {} MiB \
+             per storage binding (at most {} pixels)",
+            bytes >> 20,
+            ctx.info.name,
+            limit >> 20,
+            limit / 16
+        );
+    }
+    Ok(())
+}
+
+fn camera_params(cam: &Camera, width: u32, height: u32) -> Params {
+    Params {
+        cam_pos: cam.position.to_array(),
+        tan_half_fov: (0.5 * cam.yfov).tan(),
+        cam_forward: cam.forward.to_array(),
+        aspect: width as f32 / height as f32,
+        cam_right: cam.right().to_array(),
+        cam_up: cam.up.to_array(),
+        width,
+        height,
+        ..Default::default()
+    }
+}
+
+impl<'a> Renderer<'a> {
+    /// Uploads `scene` and `bvh`, builds the kernel variant the scene needs and runs one empty
+    /// dispatch, so that the driver's compile is paid (and timed) here.
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        bvh: &Bvh,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<Self> {
+        check_size(ctx, settings.width, settings.height)?;
+        if settings.max_depth == 0 {
+            bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
+        }
+        let features = KernelFeatures {
+            sampler: settings.sampler,
+            ..if settings.general_kernel {
+                KernelFeatures::ALL
+            } else {
+                KernelFeatures::of_scene(scene)
+            }
+        };
+        if features.brute_force.is_some_and(|n| n as usize != scene.triangle_count()) {
+            bail!("internal: brute-force kernel built for another triangle count");
+        }
+        let source = kernel::path_kernel_source(&features);
+        let constants = [("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 })];
+        let pipeline = crate::gpu::util::compute_pipeline(
+            ctx,
+            &format!("render kernel {}", features.name()),
+            &source,
+            "render",
+            &constants,
+        )?;
+
+        // Scene buffers: only those the kernel variant binds.
+        let data = SceneData::new(scene);
+        let usage = wgpu::BufferUsages::empty();
+        let shade = storage_buffer(
+            ctx,
+            "triangle shading data",
+            bytemuck::cast_slice(&data.shade_tris),
+            usage,
+        )?;
+        let mats = storage_buffer(ctx, "materials", bytemuck::cast_slice(&data.materials), usage)?;
+        // Traversal: the BVH's two storage buffers, or every triangle in one uniform buffer.
+        let traversal: Vec<wgpu::Buffer> = match features.brute_force {
+            Some(_) => vec![ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("triangles (brute force)"),
+                    contents: bytemuck::cast_slice(&scene_data::brute_force_triangles(scene)),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                })],
+            None => vec![
+                storage_buffer(ctx, "BVH nodes", bvh.node_bytes(), usage)?,
+                storage_buffer(ctx, "BVH triangles", bvh.triangle_bytes(), usage)?,
+            ],
+        };
+        let mut scene_entries: Vec<wgpu::BindGroupEntry> = traversal
+            .iter()
+            .enumerate()
+            .map(|(i, b)| entry(i as u32, b))
+            .collect();
+        scene_entries.push(entry(2, &shade));
+        scene_entries.push(entry(3, &mats));
+        let lights;
+        if features.area_lights {
+            lights = storage_buffer(ctx, "area lights", bytemuck::cast_slice(&data.lights), usage)?;
+            scene_entries.push(entry(4, &lights));
+        }
+
+        // Accumulators, counters and parameters.
+        let pixels = settings.width as u64 * settings.height as u64;
+        let acc_usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let accum = [
+            storage_buffer_zeroed(ctx, "accumulated sums", pixels * 16, acc_usage)?,
+            storage_buffer_zeroed(ctx, "accumulated squares", pixels * 16, acc_usage)?,
+        ];
+        let counters = storage_buffer_zeroed(ctx, "counters", 16, acc_usage)?;
+        let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let params_staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params of a pass"),
+            size: (std::mem::size_of::<Params>() as u32 * MAX_PASS_SPP.div_ceil(DISPATCH_SPP))
+                as u64,
+            usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_entries = [
+            entry(0, &params_buf),
+            entry(1, &accum[0]),
+            entry(2, &accum[1]),
+            entry(3, &counters),
+        ];
+        let bind_groups = [
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("scene"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &scene_entries,
+            }),
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame"),
+                layout: &pipeline.get_bind_group_layout(1),
+                entries: &frame_entries,
+            }),
+        ];
+        ctx.check()?;
+
+        let bounds = scene.bounds();
+        let mut base_params = camera_params(camera, settings.width, settings.height);
+        base_params.max_depth = settings.max_depth;
+        base_params.rr_depth = settings.rr_depth.unwrap_or(0);
+        base_params.seed = settings.seed;
+        base_params.light_count = data.lights.len() as u32;
+        base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
+
+        // About a million samples per pass by default, in whole dispatches.
+        let pass_spp = settings
+            .pass_spp
+            .unwrap_or_else(|| {
+                let k = (1u64 << 20).div_ceil(pixels).clamp(1, MAX_PASS_SPP as u64) as u32;
+                k.div_ceil(DISPATCH_SPP) * DISPATCH_SPP
+            })
+            .clamp(1, MAX_PASS_SPP);
+        let mut r = Renderer {
+            ctx,
+            pipeline,
+            bind_groups,
+            params_buf,
+            params_staging,
+            accum,
+            totals: PixelSums::zeros(settings.width, settings.height),
+            unfolded: 0,
+            counters,
+            base_params,
+            pass_spp,
+            samples_done: 0,
+            features,
+            kernel_bytes: source.len(),
+            compile_seconds: 0.0,
+            rays: 0,
+            dropped: 0,
+        };
+        let t = Instant::now();
+        r.dispatch(0)?;
+        ctx.wait()?;
+        r.compile_seconds = t.elapsed().as_secs_f64();
+        Ok(r)
+    }
+
+    pub fn samples_done(&self) -> u64 {
+        self.samples_done
+    }
+
+    pub fn pass_spp(&self) -> u32 {
+        self.pass_spp
+    }
+
+    /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
+    /// dispatch per [`DISPATCH_SPP`] samples, each after a copy of its own parameters.
+    fn dispatch(&mut self, spp: u32) -> Result<()> {
+        let Ok(base) = u32::try_from(self.samples_done) else {
+            bail!("more than 2^32 samples per pixel are not supported");
+        };
+        let n = spp.div_ceil(DISPATCH_SPP).max(1);
+        let all: Vec<Params> = (0..n)
+            .map(|i| Params {
+                spp: (spp - (i * DISPATCH_SPP).min(spp)).min(DISPATCH_SPP),
+                sample_base: base + i * DISPATCH_SPP,
+                ..self.base_params
+            })
+            .collect();
+        self.ctx
+            .queue
+            .write_buffer(&self.params_staging, 0, bytemuck::cast_slice(&all));
+        let size = std::mem::size_of::<Params>() as u64;
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pass") });
+        for i in 0..n as u64 {
+            enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("render dispatch"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_groups[0], &[]);
+            pass.set_bind_group(1, &self.bind_groups[1], &[]);
+            pass.dispatch_workgroups(
+                self.base_params.width.div_ceil(DISPATCH_SPP),
+                self.base_params.height,
+                1,
+            );
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        self.samples_done += spp as u64;
+        Ok(())
+    }
+
+    /// Renders until `stop`, calling `progress(samples_done)` after each pass.
+    pub fn render(&mut self, stop: Stop, mut progress: impl FnMut(u64)) -> Result<RenderReport> {
+        if stop.spp.is_none() && stop.time.is_none() {
+            bail!("a render needs a stopping rule: a sample count, a time limit or both");
+        }
+        self.base_params.total_spp = stop.spp.map_or(0, |n| n.min(u32::MAX as u64) as u32);
+        let start = Instant::now();
+        loop {
+            let remaining = stop.spp.map(|n| n.saturating_sub(self.samples_done));
+            if remaining == Some(0) {
+                break;
+            }
+            if let Some(t) = stop.time {
+                if start.elapsed() >= t && self.samples_done > 0 {
+                    break;
+                }
+            }
+            let room = FOLD_SPP - self.unfolded;
+            let k = remaining
+                .map_or(self.pass_spp as u64, |r| r.min(self.pass_spp as u64))
+                .min(room);
+            self.dispatch(k as u32)?;
+            self.unfolded += k;
+            if self.unfolded == FOLD_SPP {
+                self.fold()?;
+            }
+            self.ctx.wait()?;
+            progress(self.samples_done);
+        }
+        self.read_counters()?;
+        Ok(RenderReport {
+            spp: self.samples_done,
+            seconds: start.elapsed().as_secs_f64(),
+            compile_seconds: self.compile_seconds,
+            rays: self.rays,
+            dropped_samples: self.dropped,
+        })
+    }
+
+    /// Adds the GPU counters to the running totals and clears them.
+    fn read_counters(&mut self) -> Result<()> {
+        let c: Vec<u32> = read_pod(self.ctx, &self.counters, 4)?;
+        self.rays += c[0] as u64;
+        self.dropped += c[1] as u64;
+        self.ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
+        Ok(())
+    }
+
+    /// Adds the GPU's f32 sums to the host's f64 totals and clears them on the GPU.
+    fn fold(&mut self) -> Result<()> {
+        if self.unfolded == 0 {
+            return Ok(());
+        }
+        let n = self.totals.sum.len();
+        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], n)?;
+        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], n)?;
+        for (t, x) in self.totals.sum.iter_mut().zip(&s) {
+            for c in 0..4 {
+                t[c] += x[c] as f64;
+            }
+        }
+        for (t, x) in self.totals.sum_sq.iter_mut().zip(&q) {
+            for c in 0..4 {
+                t[c] += x[c] as f64;
+            }
+        }
+        self.totals.n += self.unfolded;
+        self.unfolded = 0;
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("fold") });
+        for b in &self.accum {
+            enc.clear_buffer(b, 0, None);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        self.ctx.wait()
+    }
+
+    /// All samples so far as f64 sums (folding what the GPU holds).
+    pub fn sums(&mut self) -> Result<PixelSums> {
+        self.fold()?;
+        Ok(self.totals.clone())
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}

@@ -1,0 +1,175 @@
+//! The scene as the render kernels read it: per-triangle shading data, materials and the light
+//! table. Twins of the structs in `shaders/render/scene.wgsl` and `shaders/render/lights.wgsl`;
+//! tests/layout.rs checks that both sides agree on every offset.
+
+use crate::scene::Scene;
+use bytemuck::{Pod, Zeroable};
+
+/// Shading data of one triangle, indexed by the triangle's index in the scene.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ShadeTri {
+    pub n0: [f32; 3],
+    pub material: u32,
+    pub n1: [f32; 3],
+    /// Probability that light sampling picks this triangle; 0 for non-emitters.
+    pub light_pmf: f32,
+    pub n2: [f32; 3],
+    pub area: f32,
+    /// Unit geometric normal, pointing to the front face.
+    pub ng: [f32; 3],
+    pub _pad: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub base_color: [f32; 4],
+    /// rgb: emitted radiance; w: 1 for two-sided emitters.
+    pub emission: [f32; 4],
+}
+
+/// One emissive triangle with its alias-table entry.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuLight {
+    pub p0: [f32; 3],
+    pub tri: u32,
+    pub e1: [f32; 3],
+    pub threshold: f32,
+    pub e2: [f32; 3],
+    pub alias_index: u32,
+}
+
+/// Triangles for the brute-force traversal (`shaders/bvh/brute_force.wgsl`): per triangle
+/// (p0, index as bits), (p1 − p0, 0), (p2 − p0, 0).
+pub fn brute_force_triangles(scene: &Scene) -> Vec<[f32; 4]> {
+    let mut out = Vec::with_capacity(3 * scene.triangle_count());
+    for (i, p) in scene.positions.iter().enumerate() {
+        let e1 = p[1] - p[0];
+        let e2 = p[2] - p[0];
+        out.push([p[0].x, p[0].y, p[0].z, f32::from_bits(i as u32)]);
+        out.push([e1.x, e1.y, e1.z, 0.0]);
+        out.push([e2.x, e2.y, e2.z, 0.0]);
+    }
+    out
+}
+
+/// Walker's alias table for `weights` (Vose's construction): entry `i` is kept with probability
+/// `threshold[i]`, else `alias[i]` is taken. Returns (threshold, alias, pmf).
+pub fn alias_table(weights: &[f64]) -> (Vec<f32>, Vec<u32>, Vec<f64>) {
+    let n = weights.len();
+    let total: f64 = weights.iter().sum();
+    let pmf: Vec<f64> = if total > 0.0 {
+        weights.iter().map(|w| w / total).collect()
+    } else {
+        vec![1.0 / n as f64; n]
+    };
+    let mut scaled: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
+    let mut threshold = vec![1.0f32; n];
+    let mut alias: Vec<u32> = (0..n as u32).collect();
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
+    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        threshold[s] = scaled[s] as f32;
+        alias[s] = l as u32;
+        scaled[l] -= 1.0 - scaled[s];
+        if scaled[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    // What is left is 1 up to rounding.
+    for i in small.into_iter().chain(large) {
+        threshold[i] = 1.0;
+        alias[i] = i as u32;
+    }
+    (threshold, alias, pmf)
+}
+
+/// Everything the kernels shade with, ready to upload.
+pub struct SceneData {
+    pub shade_tris: Vec<ShadeTri>,
+    pub materials: Vec<GpuMaterial>,
+    pub lights: Vec<GpuLight>,
+}
+
+impl SceneData {
+    pub fn new(scene: &Scene) -> Self {
+        let mut shade_tris: Vec<ShadeTri> = (0..scene.triangle_count())
+            .map(|i| {
+                let p = &scene.positions[i];
+                let n = &scene.normals[i];
+                let g = crate::geometry::triangle_normal(p);
+                ShadeTri {
+                    n0: n[0].to_array(),
+                    material: scene.material_ids[i],
+                    n1: n[1].to_array(),
+                    light_pmf: 0.0,
+                    n2: n[2].to_array(),
+                    area: 0.5 * g.length(),
+                    ng: g.normalize_or_zero().to_array(),
+                    _pad: 0,
+                }
+            })
+            .collect();
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| GpuMaterial {
+                base_color: m.base_color.to_array(),
+                emission: [
+                    m.emission.x,
+                    m.emission.y,
+                    m.emission.z,
+                    if m.double_sided { 1.0 } else { 0.0 },
+                ],
+            })
+            .collect();
+        let weights: Vec<f64> = scene.area_lights.iter().map(|l| l.power as f64).collect();
+        let (threshold, alias, pmf) = alias_table(&weights);
+        let lights = scene
+            .area_lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let p = &scene.positions[l.triangle as usize];
+                shade_tris[l.triangle as usize].light_pmf = pmf[i] as f32;
+                GpuLight {
+                    p0: p[0].to_array(),
+                    tri: l.triangle,
+                    e1: (p[1] - p[0]).to_array(),
+                    threshold: threshold[i],
+                    e2: (p[2] - p[0]).to_array(),
+                    alias_index: alias[i],
+                }
+            })
+            .collect();
+        SceneData {
+            shade_tris,
+            materials,
+            lights,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::alias_table;
+
+    /// The alias table reproduces its weights exactly: the probability of landing on `i` is
+    /// (threshold_i + Σ_{j: alias_j = i} (1 − threshold_j)) / n.
+    #[test]
+    fn alias_table_reproduces_weights() {
+        let w = [1.0, 0.0, 5.0, 2.5, 0.25, 7.0, 1e-6];
+        let (t, a, pmf) = alias_table(&w);
+        let n = w.len() as f64;
+        let mut p = vec![0.0f64; w.len()];
+        for i in 0..w.len() {
+            p[i] += t[i] as f64 / n;
+            p[a[i] as usize] += (1.0 - t[i] as f64) / n;
+        }
+        for i in 0..w.len() {
+            assert!((p[i] - pmf[i]).abs() < 1e-6, "entry {i}: {} vs {}", p[i], pmf[i]);
+        }
+    }
+}

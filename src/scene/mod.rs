@@ -1,0 +1,311 @@
+//! The scene model: plain data that the BVH builder and the GPU upload read.
+//!
+//! Everything here is in world space and free of glTF types: the loader (`gltf.rs`) flattens the
+//! node hierarchy into triangle arrays, and the built-in scenes (`builtin.rs`) write the same
+//! arrays directly. Triangles are stored as flat parallel arrays indexed by triangle number.
+//!
+//! ## Emission convention
+//! A triangle's front face is the side its geometric normal `(p1 − p0) × (p2 − p0)` points to,
+//! i.e. the side from which its vertices appear counter-clockwise. The loader keeps this true
+//! under mirroring transforms (it swaps two vertices when the world matrix has a negative
+//! determinant). An emissive triangle emits from its front face only, unless its material is
+//! double-sided, in which case it emits from both faces. Every surface occludes and reflects from
+//! both sides regardless.
+
+pub mod builtin;
+pub mod error;
+pub mod features;
+pub mod gltf;
+
+pub use error::LoadError;
+pub use features::SceneFeatures;
+
+use crate::geometry::{triangle_area, triangle_normal, Aabb};
+use glam::{Vec2, Vec3, Vec4};
+
+// ---------------------------------------------------------------------------------------------
+// Materials
+// ---------------------------------------------------------------------------------------------
+
+/// A reference from a material to one of the scene's textures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextureRef {
+    /// Index into [`Scene::textures`].
+    pub texture: u32,
+    /// Which TEXCOORD_n set the texture reads (only set 0 is stored in the scene today).
+    pub texcoord: u32,
+}
+
+/// Where a texture's image comes from. Decoding is left to whoever needs the pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub name: Option<String>,
+    /// A URI (relative to the scene file) or `None` when the image lives in a buffer view or a
+    /// `data:` URI.
+    pub uri: Option<String>,
+}
+
+/// glTF's pbrMetallicRoughness material plus emission, in linear RGB.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: Option<String>,
+    pub base_color: Vec4,
+    pub metallic: f32,
+    pub roughness: f32,
+    pub base_color_texture: Option<TextureRef>,
+    /// Emitted radiance: emissiveFactor × KHR_materials_emissive_strength.
+    pub emission: Vec3,
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    /// The glTF default material: white, fully metallic, fully rough. Renderers that only know
+    /// diffuse surfaces treat it as a white Lambertian.
+    fn default() -> Self {
+        Material {
+            name: None,
+            base_color: Vec4::ONE,
+            metallic: 1.0,
+            roughness: 1.0,
+            base_color_texture: None,
+            emission: Vec3::ZERO,
+            double_sided: false,
+        }
+    }
+}
+
+impl Material {
+    /// A diffuse (non-metallic) material of the given albedo.
+    pub fn diffuse(albedo: Vec3) -> Self {
+        Material {
+            base_color: albedo.extend(1.0),
+            metallic: 0.0,
+            roughness: 1.0,
+            ..Default::default()
+        }
+    }
+
+    /// A diffuse emitter.
+    pub fn emitter(albedo: Vec3, emission: Vec3, double_sided: bool) -> Self {
+        Material {
+            emission,
+            double_sided,
+            ..Self::diffuse(albedo)
+        }
+    }
+
+    pub fn is_emissive(&self) -> bool {
+        self.emission.max_element() > 0.0
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cameras
+// ---------------------------------------------------------------------------------------------
+
+/// A pinhole camera. glTF cameras look down their local −Z with +Y up; the loader turns the
+/// node's world transform into this orthonormal frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub name: Option<String>,
+    pub position: Vec3,
+    /// Unit view direction.
+    pub forward: Vec3,
+    /// Unit up vector, orthogonal to `forward`.
+    pub up: Vec3,
+    /// Vertical field of view in radians.
+    pub yfov: f32,
+    /// Width / height, when the file gives one; otherwise the image's aspect is used.
+    pub aspect_ratio: Option<f32>,
+    pub znear: f32,
+}
+
+impl Camera {
+    /// Unit right vector (forward × up).
+    pub fn right(&self) -> Vec3 {
+        self.forward.cross(self.up).normalize()
+    }
+
+    /// A camera looking from `position` at `target`, with `up` as a hint.
+    pub fn look_at(position: Vec3, target: Vec3, up_hint: Vec3, yfov: f32) -> Self {
+        let forward = (target - position).normalize();
+        let mut right = forward.cross(up_hint);
+        if right.length_squared() < 1e-12 {
+            right = forward.any_orthonormal_vector();
+        }
+        let up = right.normalize().cross(forward);
+        Camera {
+            name: None,
+            position,
+            forward,
+            up,
+            yfov,
+            aspect_ratio: None,
+            znear: 1e-3,
+        }
+    }
+
+    /// The default camera when a scene has none: looks along −Z at the centre of `bounds` from
+    /// far enough that the whole box fits in a 45° vertical field of view.
+    pub fn framing(bounds: &Aabb) -> Self {
+        let yfov = 45f32.to_radians();
+        let center = bounds.center();
+        let radius = (0.5 * bounds.extent().length()).max(1e-6);
+        let distance = radius / (0.5 * yfov).sin();
+        let mut cam = Camera::look_at(center + Vec3::Z * distance, center, Vec3::Y, yfov);
+        cam.znear = (distance - radius).max(distance * 1e-4);
+        cam
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Lights
+// ---------------------------------------------------------------------------------------------
+
+/// KHR_lights_punctual kinds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PunctualKind {
+    Point,
+    Directional,
+    Spot {
+        inner_cone_angle: f32,
+        outer_cone_angle: f32,
+    },
+}
+
+/// A KHR_lights_punctual light, placed in world space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PunctualLight {
+    pub name: Option<String>,
+    pub kind: PunctualKind,
+    /// Linear RGB colour times intensity (candela for point/spot, lux for directional).
+    pub intensity: Vec3,
+    pub position: Vec3,
+    /// Unit direction the light points to (spot and directional); the node's −Z.
+    pub direction: Vec3,
+    pub range: Option<f32>,
+}
+
+/// One emissive triangle, ready for light sampling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AreaLight {
+    /// Index of the triangle in the scene's arrays.
+    pub triangle: u32,
+    pub area: f32,
+    /// Emitted radiance (RGB).
+    pub emission: Vec3,
+    pub two_sided: bool,
+    /// Emitted power, π · area · radiance per side, using the luminance of `emission`.
+    pub power: f32,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The scene
+// ---------------------------------------------------------------------------------------------
+
+/// A loaded scene. Triangle `i` is `positions[i]`, `normals[i]`, `texcoords[i]`,
+/// `material_ids[i]`.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Where the scene came from (file path or built-in name), for messages and metadata.
+    pub name: String,
+    pub positions: Vec<[Vec3; 3]>,
+    /// Unit shading normals at the vertices (flat ones where the file gave none).
+    pub normals: Vec<[Vec3; 3]>,
+    /// TEXCOORD_0 at the vertices, zero where absent.
+    pub texcoords: Vec<[Vec2; 3]>,
+    pub material_ids: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub cameras: Vec<Camera>,
+    pub punctual_lights: Vec<PunctualLight>,
+    pub area_lights: Vec<AreaLight>,
+    /// Non-fatal problems met while loading (skipped primitives, empty meshes, …).
+    pub warnings: Vec<String>,
+}
+
+/// Luminance of linear Rec.709 RGB.
+pub fn luminance(c: Vec3) -> f32 {
+    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for tri in &self.positions {
+            for &p in tri {
+                b.grow(p);
+            }
+        }
+        b
+    }
+
+    /// Appends a triangle with flat normals and zero texcoords.
+    pub fn push_triangle(&mut self, p: [Vec3; 3], material: u32) {
+        let n = triangle_normal(&p).normalize_or_zero();
+        self.positions.push(p);
+        self.normals.push([n; 3]);
+        self.texcoords.push([Vec2::ZERO; 3]);
+        self.material_ids.push(material);
+    }
+
+    /// Appends a planar quad `a, b, c, d` (counter-clockwise seen from its front) as two
+    /// triangles.
+    pub fn push_quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3, material: u32) {
+        self.push_triangle([a, b, c], material);
+        self.push_triangle([a, c, d], material);
+    }
+
+    /// Rebuilds [`Scene::area_lights`] from the emissive materials. Degenerate (zero-area)
+    /// emissive triangles are left out: they can never be hit nor sampled.
+    pub fn collect_area_lights(&mut self) {
+        self.area_lights.clear();
+        for (i, (p, &m)) in self.positions.iter().zip(&self.material_ids).enumerate() {
+            let mat = &self.materials[m as usize];
+            if !mat.is_emissive() {
+                continue;
+            }
+            let area = triangle_area(p);
+            if !(area > 0.0 && area.is_finite()) {
+                continue;
+            }
+            let sides = if mat.double_sided { 2.0 } else { 1.0 };
+            self.area_lights.push(AreaLight {
+                triangle: i as u32,
+                area,
+                emission: mat.emission,
+                two_sided: mat.double_sided,
+                power: sides * std::f32::consts::PI * area * luminance(mat.emission),
+            });
+        }
+    }
+
+    pub fn total_light_power(&self) -> f32 {
+        self.area_lights.iter().map(|l| l.power).sum()
+    }
+
+    /// The camera to render with: `index` when given (an error if out of range), else the
+    /// file's first camera, else one that frames the scene's bounds.
+    pub fn camera(&self, index: Option<usize>) -> Result<Camera, LoadError> {
+        match index {
+            Some(i) => self
+                .cameras
+                .get(i)
+                .cloned()
+                .ok_or_else(|| LoadError::NoSuchCamera {
+                    scene: self.name.clone(),
+                    index: i,
+                    count: self.cameras.len(),
+                }),
+            None => Ok(self
+                .cameras
+                .first()
+                .cloned()
+                .unwrap_or_else(|| Camera::framing(&self.bounds()))),
+        }
+    }
+}

@@ -1,0 +1,277 @@
+//! Per-pixel Monte Carlo statistics from accumulated sums.
+//!
+//! The GPU accumulator keeps, for every pixel, the running sums Σx and Σx² of the radiance
+//! samples in four channels: red, green, blue and luminance (index 3). The host converts them to
+//! f64 and this module turns them into the per-pixel sample mean, the unbiased variance of one
+//! sample and the standard error of the mean, plus one image-wide relative error figure that
+//! progressive rendering uses as a stopping criterion.
+//!
+//! # Why a separate luminance channel
+//!
+//! The variance of a weighted sum of channels is Σ_c w_c² var_c + 2 Σ_{c<d} w_c w_d cov_cd.
+//! Per-channel sums of squares alone cannot recover the covariance terms, and in a renderer the
+//! channels are strongly correlated (a white surface scales all three by the same path
+//! throughput), so the per-channel approximation can under-estimate the luminance variance by a
+//! factor of up to three. Accumulating luminance and luminance² directly, as channel 3, gives the
+//! exact sample variance of luminance with no approximation; the image-wide error uses it.
+//!
+//! # Numerical care
+//!
+//! The textbook form n·Σx² − (Σx)² subtracts two numbers of size n²·x̄² to get one of size
+//! n²·σ², losing log10(x̄²/σ²) digits. Here the mean is formed first and the variance is
+//! (Σx² − Σx·x̄)/(n − 1) in f64, clamped at zero so that round-off on (nearly) constant pixels
+//! can never produce a negative variance or a NaN standard error. Once the sums exist, the
+//! precision limit is the rounding already inside Σx² (relative error about ε·sqrt(n)·x̄²/σ²),
+//! which no formula applied afterwards can undo: with f64 sums, a pixel with mean 1e4 and
+//! variance 1 over 1e5 samples keeps its variance to about 1e-5 relative (tests/stats.rs). The
+//! sums must therefore be accumulated in f64, or merged into f64 pass by pass with
+//! [`PixelSums::merge`]; f32 sums of such data (ε = 6e-8, x̄²/σ² = 1e8) have lost the variance
+//! entirely before the host sees them.
+
+/// Rec. 709 / sRGB luminance weights for linear RGB.
+pub const LUMINANCE_WEIGHTS: [f32; 3] = [0.2126, 0.7152, 0.0722];
+
+/// Rec. 709 relative luminance of a linear RGB triple.
+pub fn luminance(rgb: [f32; 3]) -> f32 {
+    LUMINANCE_WEIGHTS[0] * rgb[0] + LUMINANCE_WEIGHTS[1] * rgb[1] + LUMINANCE_WEIGHTS[2] * rgb[2]
+}
+
+/// Per-pixel running sums of `n` samples in channels (R, G, B, luminance).
+///
+/// `sum[i][c]` is Σ x_c and `sum_sq[i][c]` is Σ x_c² over the `n` samples of pixel
+/// `i = y * width + x` (row 0 at the top). Channel 3 must be the Rec. 709 luminance
+/// ([`luminance`]) of each sample, accumulated sample by sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelSums {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel, the same for every pixel.
+    pub n: u64,
+    pub sum: Vec<[f64; 4]>,
+    pub sum_sq: Vec<[f64; 4]>,
+}
+
+/// Per-pixel sample statistics derived from [`PixelSums`].
+///
+/// With `n < 2` there is no variance estimate: `variance` (and `luminance_variance`) are 0 and
+/// `std_error` is +∞ in every channel, meaning "unknown", and [`PixelStats::has_error_estimate`]
+/// is false. A tolerance check of the form |x − ref| ≤ k·σ passes trivially with σ = +∞, so
+/// callers that test convergence must check `has_error_estimate()` first. The EXR writer omits the
+/// variance and standard-error layers in that case rather than write a made-up value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelStats {
+    pub width: u32,
+    pub height: u32,
+    pub n: u64,
+    /// Sample mean x̄ = Σx / n (0 when n = 0).
+    pub mean: Vec<[f32; 3]>,
+    /// Unbiased sample variance of ONE sample, 1/(n−1) Σ(x − x̄)².
+    pub variance: Vec<[f32; 3]>,
+    /// Standard error of the mean, sqrt(variance / n).
+    pub std_error: Vec<[f32; 3]>,
+    /// Sample mean of the per-sample luminance (channel 3 of the sums).
+    pub luminance_mean: Vec<f32>,
+    /// Unbiased sample variance of the per-sample luminance, covariances included.
+    pub luminance_variance: Vec<f32>,
+}
+
+// Sums: construction and pass merging
+
+impl PixelSums {
+    /// All-zero sums for a `width × height` image (n = 0).
+    pub fn zeros(width: u32, height: u32) -> Self {
+        let count = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            n: 0,
+            sum: vec![[0.0; 4]; count],
+            sum_sq: vec![[0.0; 4]; count],
+        }
+    }
+
+    /// Sums with their lengths checked against `width × height`.
+    pub fn new(
+        width: u32,
+        height: u32,
+        n: u64,
+        sum: Vec<[f64; 4]>,
+        sum_sq: Vec<[f64; 4]>,
+    ) -> anyhow::Result<Self> {
+        let sums = Self {
+            width,
+            height,
+            n,
+            sum,
+            sum_sq,
+        };
+        sums.check_shape()?;
+        Ok(sums)
+    }
+
+    fn check_shape(&self) -> anyhow::Result<()> {
+        let count = self.width as usize * self.height as usize;
+        anyhow::ensure!(
+            self.sum.len() == count && self.sum_sq.len() == count,
+            "pixel sums for a {}x{} image need {count} entries, got {} sums and {} sums of squares",
+            self.width,
+            self.height,
+            self.sum.len(),
+            self.sum_sq.len()
+        );
+        Ok(())
+    }
+
+    /// Adds the sums of another, independent pass over the same image (n adds up).
+    ///
+    /// Merging short GPU passes (whose f32 sums cover few samples) into f64 host sums is what
+    /// keeps the variance of bright pixels precise over long renders.
+    pub fn merge(&mut self, other: &PixelSums) -> anyhow::Result<()> {
+        self.check_shape()?;
+        other.check_shape()?;
+        anyhow::ensure!(
+            self.width == other.width && self.height == other.height,
+            "cannot merge pixel sums of a {}x{} image into a {}x{} image",
+            other.width,
+            other.height,
+            self.width,
+            self.height
+        );
+        for (acc, add) in self.sum.iter_mut().zip(&other.sum) {
+            for c in 0..4 {
+                acc[c] += add[c];
+            }
+        }
+        for (acc, add) in self.sum_sq.iter_mut().zip(&other.sum_sq) {
+            for c in 0..4 {
+                acc[c] += add[c];
+            }
+        }
+        self.n += other.n;
+        Ok(())
+    }
+
+    /// Per-pixel mean, variance and standard error (see [`PixelStats`] for n < 2).
+    ///
+    /// # Panics
+    /// If `sum` or `sum_sq` does not have `width × height` entries (a programming error; build
+    /// with [`PixelSums::new`] to get an error instead).
+    pub fn stats(&self) -> PixelStats {
+        if let Err(error) = self.check_shape() {
+            panic!("{error}");
+        }
+        let count = self.sum.len();
+        let mut stats = PixelStats {
+            width: self.width,
+            height: self.height,
+            n: self.n,
+            mean: Vec::with_capacity(count),
+            variance: Vec::with_capacity(count),
+            std_error: Vec::with_capacity(count),
+            luminance_mean: Vec::with_capacity(count),
+            luminance_variance: Vec::with_capacity(count),
+        };
+        let n = self.n as f64;
+        for (sum, sum_sq) in self.sum.iter().zip(&self.sum_sq) {
+            let mut mean = [0.0f64; 4];
+            let mut variance = [0.0f64; 4];
+            for c in 0..4 {
+                (mean[c], variance[c]) = moments(self.n, sum[c], sum_sq[c]);
+            }
+            let std_error = |v: f64| {
+                if self.n < 2 {
+                    f64::INFINITY
+                } else {
+                    (v / n).sqrt()
+                }
+            };
+            stats
+                .mean
+                .push([mean[0] as f32, mean[1] as f32, mean[2] as f32]);
+            stats
+                .variance
+                .push([variance[0] as f32, variance[1] as f32, variance[2] as f32]);
+            stats.std_error.push([
+                std_error(variance[0]) as f32,
+                std_error(variance[1]) as f32,
+                std_error(variance[2]) as f32,
+            ]);
+            stats.luminance_mean.push(mean[3] as f32);
+            stats.luminance_variance.push(variance[3] as f32);
+        }
+        stats
+    }
+}
+
+/// Mean and unbiased variance of one channel from its sums, in f64.
+///
+/// The variance is (Σx² − Σx·x̄)/(n − 1), clamped at 0; it is 0 for n < 2 (no estimate).
+fn moments(n: u64, sum: f64, sum_sq: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let mean = sum / n as f64;
+    if n < 2 {
+        return (mean, 0.0);
+    }
+    let variance = (sum_sq - sum * mean) / (n - 1) as f64;
+    // Clamp round-off below zero. A NaN from non-finite sums stays NaN (NaN < 0 is false) so
+    // that the writers see and count it instead of it turning silently into a clean 0.
+    (mean, if variance < 0.0 { 0.0 } else { variance })
+}
+
+// Image-wide figures
+
+impl PixelStats {
+    /// Whether the variance and standard-error fields are estimates (n ≥ 2).
+    pub fn has_error_estimate(&self) -> bool {
+        self.n >= 2
+    }
+
+    /// Mean over pixels of the per-pixel mean luminance, accumulated in f64.
+    pub fn mean_luminance(&self) -> f64 {
+        if self.luminance_mean.is_empty() {
+            return 0.0;
+        }
+        self.luminance_mean.iter().map(|&l| l as f64).sum::<f64>()
+            / self.luminance_mean.len() as f64
+    }
+
+    /// Image-wide relative standard error of the luminance.
+    ///
+    /// Defined as the RMS over pixels of the standard error of each pixel's mean luminance,
+    /// divided by the image's mean luminance:
+    ///
+    /// ```text
+    ///     sqrt( (1/P) Σ_p s²_p / n ) / ( (1/P) Σ_p L̄_p )
+    /// ```
+    ///
+    /// where s²_p is the unbiased sample variance of the per-sample luminance of pixel p (channel 3
+    /// of the sums, so cross-channel covariance is included exactly), L̄_p its mean and P the
+    /// pixel count. It is the expected relative RMS error of the image against the converged one,
+    /// and it falls as 1/sqrt(n). Returns +∞ when n < 2 (no estimate) or when the mean luminance
+    /// is not positive while the error is not zero, and 0 when every pixel has zero variance.
+    pub fn relative_std_error(&self) -> f64 {
+        if !self.has_error_estimate() || self.luminance_variance.is_empty() {
+            return f64::INFINITY;
+        }
+        let pixels = self.luminance_variance.len() as f64;
+        let mean_var_of_mean = self
+            .luminance_variance
+            .iter()
+            .map(|&v| v as f64)
+            .sum::<f64>()
+            / pixels
+            / self.n as f64;
+        let rms_error = mean_var_of_mean.sqrt();
+        if rms_error == 0.0 {
+            return 0.0;
+        }
+        let mean = self.mean_luminance();
+        if mean > 0.0 {
+            rms_error / mean
+        } else {
+            f64::INFINITY
+        }
+    }
+}

@@ -1,0 +1,280 @@
+//! End-to-end tests of the path tracer on the Vulkan adapter (lavapipe in CI).
+//!
+//! Every Monte Carlo assertion states its expected value and a tolerance in standard errors of
+//! the image mean; seeds are fixed, so each run is reproducible.
+
+use pathlab::bvh::Bvh;
+use pathlab::gpu::GpuContext;
+use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::scene::{builtin, Scene};
+use pathlab::stats::{PixelStats, PixelSums};
+use std::sync::OnceLock;
+
+/// One device for the whole file: lavapipe compiles each kernel once per process.
+fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        GpuContext::new(None).expect(
+            "these tests need a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
+        )
+    })
+}
+
+fn render(scene: &Scene, settings: &RenderSettings, spp: u64) -> PixelSums {
+    let bvh = Bvh::build(&scene.positions);
+    let camera = scene.camera(None).unwrap();
+    let mut r = Renderer::new(ctx(), scene, &bvh, &camera, settings).unwrap();
+    let report = r
+        .render(
+            Stop {
+                spp: Some(spp),
+                time: None,
+            },
+            |_| {},
+        )
+        .unwrap();
+    assert_eq!(report.spp, spp);
+    assert_eq!(report.dropped_samples, 0, "no sample may be NaN or Inf");
+    r.sums().unwrap()
+}
+
+/// Mean over pixels of channel `c` (3 = luminance), and its standard error: pixels are
+/// independent, so the variance of the image mean is Σ_i var_i / (n P²).
+fn image_mean(stats: &PixelStats, c: usize) -> (f64, f64) {
+    let p = stats.mean.len() as f64;
+    let (mean, var_sum): (f64, f64) = if c == 3 {
+        (
+            stats.luminance_mean.iter().map(|&m| m as f64).sum(),
+            stats.luminance_variance.iter().map(|&v| v as f64).sum(),
+        )
+    } else {
+        (
+            stats.mean.iter().map(|m| m[c] as f64).sum(),
+            stats.variance.iter().map(|v| v[c] as f64).sum(),
+        )
+    };
+    (mean / p, (var_sum / stats.n as f64).sqrt() / p)
+}
+
+fn settings(width: u32, height: u32, max_depth: u32, rr: bool, seed: u32) -> RenderSettings {
+    RenderSettings {
+        width,
+        height,
+        max_depth,
+        seed,
+        rr_depth: rr.then_some(2),
+        ..Default::default()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Closed-sphere furnace: expected value L_e (1 − ρ^d) / (1 − ρ) in every pixel
+// ---------------------------------------------------------------------------------------------
+
+fn furnace(albedo: f32, rr: bool) {
+    let le = 1.0f32;
+    let depth = 6u32;
+    let scene = builtin::furnace_sphere(albedo, le, 2);
+    let sums = render(&scene, &settings(32, 32, depth, rr, 7), 128);
+    let stats = sums.stats();
+    let expected = le as f64 * (1.0 - (albedo as f64).powi(depth as i32)) / (1.0 - albedo as f64);
+    for c in 0..3 {
+        let (mean, se) = image_mean(&stats, c);
+        assert!(se > 0.0 || (mean - expected).abs() < 1e-4);
+        let z = (mean - expected) / se.max(1e-12);
+        assert!(
+            z.abs() < 4.0,
+            "albedo {albedo}, RR {rr}, channel {c}: mean {mean:.6}, expected {expected:.6}, \
+             standard error {se:.2e}, {z:.2} standard errors off"
+        );
+    }
+}
+
+#[test]
+fn furnace_albedo_half_no_rr() {
+    furnace(0.5, false);
+}
+
+#[test]
+fn furnace_albedo_half_rr() {
+    furnace(0.5, true);
+}
+
+#[test]
+fn furnace_albedo_0_9_no_rr() {
+    furnace(0.9, false);
+}
+
+#[test]
+fn furnace_albedo_0_9_rr() {
+    furnace(0.9, true);
+}
+
+/// Max depth 1 shows emitters only: in the furnace every sample is exactly L_e, zero variance.
+#[test]
+fn furnace_depth_one_is_exactly_emission() {
+    let scene = builtin::furnace_sphere(0.9, 2.5, 1);
+    let stats = render(&scene, &settings(16, 16, 1, false, 3), 4).stats();
+    for (m, v) in stats.mean.iter().zip(&stats.variance) {
+        for c in 0..3 {
+            assert!((m[c] - 2.5).abs() < 1e-6, "mean {}", m[c]);
+            assert!(v[c].abs() < 1e-9, "variance {}", v[c]);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Determinism and seeds
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn same_seed_same_image_bit_for_bit_different_seed_same_mean() {
+    let scene = builtin::cornell_box();
+    let s = settings(48, 48, 5, true, 11);
+    let a = render(&scene, &s, 16);
+    let b = render(&scene, &s, 16);
+    assert_eq!(a.sum, b.sum, "same seed must give the same sums bit for bit");
+    assert_eq!(a.sum_sq, b.sum_sq);
+    let c = render(&scene, &settings(48, 48, 5, true, 12), 16);
+    assert_ne!(a.sum, c.sum, "a different seed must give a different image");
+    let (sa, sc) = (a.stats(), c.stats());
+    let (ma, ea) = image_mean(&sa, 3);
+    let (mc, ec) = image_mean(&sc, 3);
+    let z = (ma - mc) / (ea * ea + ec * ec).sqrt();
+    assert!(
+        z.abs() < 4.0,
+        "seeds 11 and 12: image means {ma:.5} and {mc:.5} differ by {z:.2} standard errors"
+    );
+}
+
+/// Splitting the same samples into passes of another size changes only the order of additions:
+/// the means agree to f32 rounding.
+#[test]
+fn pass_size_does_not_change_the_estimate() {
+    let scene = builtin::cornell_box();
+    let mut s1 = settings(32, 32, 4, false, 5);
+    s1.pass_spp = Some(1);
+    let mut s8 = s1.clone();
+    s8.pass_spp = Some(8);
+    let a = render(&scene, &s1, 16).stats();
+    let b = render(&scene, &s8, 16).stats();
+    for (x, y) in a.mean.iter().zip(&b.mean) {
+        for c in 0..3 {
+            assert!((x[c] - y[c]).abs() <= 1e-5 * x[c].abs().max(1.0), "{} vs {}", x[c], y[c]);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Specialisation: a scene without area lights runs a kernel without light sampling, and gives
+// what the general kernel gives.
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn kernel_without_lights_matches_general_kernel() {
+    // The furnace with emission but no light sampling is not possible (emitters are lights), so
+    // use a scene whose emitters are all degenerate: nothing to sample, nothing to hit.
+    let mut scene = builtin::cornell_box();
+    for m in &mut scene.materials {
+        m.emission = glam::Vec3::ZERO;
+    }
+    scene.collect_area_lights();
+    assert!(scene.area_lights.is_empty());
+    let special = pathlab::render::kernel::KernelFeatures::of_scene(&scene);
+    assert!(!special.area_lights);
+    let src = pathlab::render::kernel::path_kernel_source(&special);
+    assert!(!src.contains("var<storage, read> lights"), "no light buffer in the light-less kernel");
+    assert!(!src.contains("threshold"), "no light-selection code in the light-less kernel");
+    let s = settings(16, 16, 4, false, 2);
+    let mut g = s.clone();
+    g.general_kernel = true;
+    let a = render(&scene, &s, 4);
+    let b = render(&scene, &g, 4);
+    assert_eq!(a.sum, b.sum, "both kernels see a black scene");
+    assert!(a.sum.iter().all(|p| p.iter().all(|&x| x == 0.0)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Precision of the accumulator over many samples
+// ---------------------------------------------------------------------------------------------
+
+/// Max depth 1 in the furnace makes every sample exactly L_e. After 2^18 samples per pixel
+/// (64 folds of the GPU's f32 sums into the host's f64 totals) the mean must still be L_e to
+/// 1e-5 relative, where a plain f32 running sum of the same samples is off by 2.5e-3.
+#[test]
+fn accumulator_keeps_precision_over_millions_of_samples() {
+    let le = 0.1f32;
+    let scene = builtin::furnace_sphere(0.5, le, 0);
+    let mut s = settings(8, 1, 1, false, 1);
+    s.pass_spp = Some(256);
+    let spp = 1u64 << 18;
+    let stats = render(&scene, &s, spp).stats();
+
+    // The test can fail: a plain f32 running sum of these samples drifts.
+    let mut naive = 0.0f32;
+    for _ in 0..spp {
+        naive += le;
+    }
+    let naive_rel = (naive as f64 / spp as f64 - le as f64).abs() / le as f64;
+    assert!(naive_rel > 1e-3, "plain f32 summation is off by {naive_rel:.2e}");
+
+    for m in &stats.mean {
+        for c in 0..3 {
+            let rel = (m[c] as f64 - le as f64).abs() / le as f64;
+            assert!(rel < 1e-5, "after {spp} samples the mean is {} (relative error {rel:.2e})", m[c]);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// NaN and Inf never reach the image
+// ---------------------------------------------------------------------------------------------
+
+/// A stiff scene: a tiny, very bright light, grazing geometry, a degenerate triangle and a scene
+/// far from the origin. Every pixel must come out finite.
+#[test]
+fn stiff_scene_stays_finite() {
+    use glam::Vec3;
+    use pathlab::scene::Material;
+    // Far from the origin, but not so far that a 1e-3 light is lost to f32 rounding (ulp 6e-5).
+    let off = Vec3::new(1.0e3, -2.0e3, 5.0e2);
+    let mut scene = Scene {
+        name: "stiff".into(),
+        ..Default::default()
+    };
+    scene.materials.push(Material::diffuse(Vec3::splat(0.8)));
+    scene.materials.push(Material::emitter(Vec3::ZERO, Vec3::splat(1.0e9), true));
+    // A floor, a wall at a grazing angle to the camera, a degenerate sliver.
+    scene.push_quad(
+        off + Vec3::new(-1.0, 0.0, -1.0),
+        off + Vec3::new(-1.0, 0.0, 1.0),
+        off + Vec3::new(1.0, 0.0, 1.0),
+        off + Vec3::new(1.0, 0.0, -1.0),
+        0,
+    );
+    scene.push_quad(
+        off + Vec3::new(-1.0, 0.0, -1.0),
+        off + Vec3::new(1.0, 0.0, -1.0),
+        off + Vec3::new(1.0, 1e-4, -1.0),
+        off + Vec3::new(-1.0, 1e-4, -1.0),
+        0,
+    );
+    scene.push_triangle([off, off + Vec3::X, off + 2.0 * Vec3::X], 0);
+    // A light of area 5e-7 at half a unit, radiance 1e9.
+    let l = off + Vec3::new(0.0, 0.5, 0.0);
+    scene.push_triangle([l, l + Vec3::new(1e-3, 0.0, 0.0), l + Vec3::new(0.0, 0.0, 1e-3)], 1);
+    scene.collect_area_lights();
+    assert_eq!(scene.area_lights.len(), 1);
+    scene.cameras.push(pathlab::scene::Camera::look_at(
+        off + Vec3::new(0.0, 0.3, 2.0),
+        off,
+        Vec3::Y,
+        1.0,
+    ));
+    let stats = render(&scene, &settings(24, 24, 6, true, 9), 8).stats();
+    assert!(stats.mean.iter().flatten().all(|x| x.is_finite()));
+    assert!(stats.variance.iter().flatten().all(|x| x.is_finite()));
+    // The floor fills about a quarter of the view (the rest is black background).
+    let lit = stats.mean.iter().filter(|m| m[1] > 0.0).count();
+    assert!(lit > stats.mean.len() / 8, "the tiny light must light the floor ({lit} pixels lit)");
+}
