@@ -149,7 +149,14 @@ fn traversal_rate(bvh: &Bvh, rays: &[Ray]) -> (f64, usize) {
     (rays.len() as f64 / cpu * 1e-6, hits)
 }
 
-fn row_for(name: String, bvh: &Bvh, positions: &[[Vec3; 3]], cpu: f64, wall: f64, rays: &[Ray]) -> Row {
+fn row_for(
+    name: String,
+    bvh: &Bvh,
+    positions: &[[Vec3; 3]],
+    cpu: f64,
+    wall: f64,
+    rays: &[Ray],
+) -> Row {
     let report = bvh.validate(positions);
     let (sah, depth, leaves) = match &report {
         Ok(r) => (r.sah_cost, r.depth, r.leaves),
@@ -189,7 +196,14 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
     }
     let (bvh, cpu, wall) = best.unwrap();
     let stats = bvh.stats.clone();
-    rows.push(row_for("pathlab binned SAH".into(), &bvh, positions, cpu, wall, &rays));
+    rows.push(row_for(
+        "pathlab binned SAH".into(),
+        &bvh,
+        positions,
+        cpu,
+        wall,
+        &rays,
+    ));
     assert!(
         (stats.sah_cost - rows[0].sah).abs() <= 1e-3 * rows[0].sah,
         "builder's SAH {} disagrees with the walk's {}",
@@ -209,16 +223,34 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
         .collect();
     let presets = if with_obvhs { &PRESETS[..] } else { &[] };
     for &(preset, params) in presets {
-        let (b2, cpu, wall) = timed(|| build_bvh2_from_tris(&tris, params, &mut Duration::default()));
+        let (b2, cpu, wall) =
+            timed(|| build_bvh2_from_tris(&tris, params, &mut Duration::default()));
         match flatten_obvhs(&b2, positions) {
-            Some(flat) => rows.push(row_for(format!("obvhs {preset}"), &flat, positions, cpu, wall, &rays)),
+            Some(flat) => rows.push(row_for(
+                format!("obvhs {preset}"),
+                &flat,
+                positions,
+                cpu,
+                wall,
+                &rays,
+            )),
             None => println!("obvhs {preset}: a leaf holds more than 15 triangles; not comparable"),
         }
     }
 
     println!(
         "{:<22} {:>9} {:>9} {:>9} {:>8} {:>6} {:>9} {:>9} {:>6} {:>8} {:>10}",
-        "builder", "cpu s", "wall s", "Mtris/s", "SAH", "depth", "nodes", "leaves", "leaf", "B/tri", "Mrays/s"
+        "builder",
+        "cpu s",
+        "wall s",
+        "Mtris/s",
+        "SAH",
+        "depth",
+        "nodes",
+        "leaves",
+        "leaf",
+        "B/tri",
+        "Mrays/s"
     );
     for r in &rows {
         println!(
@@ -233,7 +265,8 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
             r.leaves,
             r.avg_leaf,
             r.bytes_per_tri,
-            r.mrays.map_or(format!("deep>{MAX_DEPTH}"), |m| format!("{m:.3}")),
+            r.mrays
+                .map_or(format!("deep>{MAX_DEPTH}"), |m| format!("{m:.3}")),
         );
     }
     println!(
@@ -243,15 +276,18 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
 }
 
 fn main() {
-    // `-- ours` skips obvhs; `-- profile` only builds the synthetic mesh five times (both for
-    // profiling the builder under `perf`).
+    // `-- ours` skips obvhs; `-- profile [N]` only builds the synthetic mesh N (5) times (both
+    // for profiling the builder).
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "profile") {
+    if let Some(k) = args.iter().position(|a| a == "profile") {
+        let runs = args.get(k + 1).and_then(|r| r.parse().ok()).unwrap_or(5);
         let positions = synth::displaced_sphere_1m();
-        for _ in 0..5 {
+        for _ in 0..runs {
             let (bvh, cpu, wall) = timed(|| Bvh::build(&positions));
-            println!("build: cpu {cpu:.3} s, wall {wall:.3} s, SAH {:.2}", bvh.stats.sah_cost);
-            println!("{:?}", pathlab::bvh::build::prof());
+            println!(
+                "build: cpu {cpu:.3} s, wall {wall:.3} s, SAH {:.2}",
+                bvh.stats.sah_cost
+            );
         }
         return;
     }
@@ -259,11 +295,19 @@ fn main() {
     println!("bvh_build: one thread; CPU time from /proc/thread-self/schedstat");
     if Path::new(SPHERES_GLB).exists() {
         match pathlab::scene::gltf::load(Path::new(SPHERES_GLB)) {
-            Ok(scene) => bench_mesh("MetalRoughSpheresNoTextures.glb", &scene.positions, with_obvhs),
+            Ok(scene) => bench_mesh(
+                "MetalRoughSpheresNoTextures.glb",
+                &scene.positions,
+                with_obvhs,
+            ),
             Err(e) => println!("skipping {SPHERES_GLB}: {e}"),
         }
     } else {
         println!("skipping {SPHERES_GLB}: not found");
     }
-    bench_mesh("synthetic displaced sphere", &synth::displaced_sphere_1m(), with_obvhs);
+    bench_mesh(
+        "synthetic displaced sphere",
+        &synth::displaced_sphere_1m(),
+        with_obvhs,
+    );
 }

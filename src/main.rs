@@ -14,7 +14,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 #[derive(Parser)]
-#[command(name = "pathlab", version, about = "A Monte Carlo renderer and estimator laboratory (WGSL kernels on Vulkan)")]
+#[command(
+    name = "pathlab",
+    version,
+    about = "A Monte Carlo renderer and estimator laboratory (WGSL kernels on Vulkan)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -107,12 +111,27 @@ struct BenchArgs {
     /// Use Russian roulette (the benchmark's yardstick runs without it).
     #[arg(long)]
     rr: bool,
+    /// Measure the compile with an empty shader cache (a fresh temporary Mesa cache folder).
+    #[arg(long)]
+    cold_cache: bool,
 }
 
 fn main() {
-    pathlab::gpu::cache::configure_mesa_shader_cache();
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    // Before any thread exists: these set environment variables the Vulkan driver reads.
+    let cold = match &cli.command {
+        Some(Command::Bench(b)) if b.cold_cache => {
+            let dir =
+                std::env::temp_dir().join(format!("pathlab-cold-cache-{}", std::process::id()));
+            std::env::set_var("MESA_SHADER_CACHE_DIR", &dir);
+            Some(dir)
+        }
+        _ => {
+            pathlab::gpu::cache::configure_mesa_shader_cache();
+            None
+        }
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let result = match cli.command {
         None => render(default_render_args()),
         Some(Command::Render(a)) => render(a),
@@ -120,6 +139,9 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
     };
+    if let Some(dir) = cold {
+        let _ = std::fs::remove_dir_all(dir);
+    }
     if let Err(e) = result {
         eprintln!("error: {e:#}");
         std::process::exit(1);
@@ -170,7 +192,11 @@ fn info(path: Option<&Path>) -> Result<()> {
     let names = features.names();
     println!(
         "features:     {}",
-        if names.is_empty() { "none".to_string() } else { names.join(", ") }
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
     );
     let kernel = pathlab::render::kernel::KernelFeatures::of_scene(&scene);
     println!(
@@ -258,7 +284,9 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     let mut renderer = Renderer::new(&ctx, &scene, &bvh, &camera, &settings)?;
     let stop = Stop {
-        spp: args.spp.or(if args.time.is_none() { Some(64) } else { None }),
+        spp: args
+            .spp
+            .or(if args.time.is_none() { Some(64) } else { None }),
         time: args.time.map(Duration::from_secs_f64),
     };
     let show = !args.quiet && std::io::stderr().is_terminal();
@@ -349,6 +377,9 @@ fn bench(args: BenchArgs) -> Result<()> {
         "{:<28} {:>9} {:>11} {:>9} {:>13} {:>13} {:>10}",
         "kernel", "WGSL B", "compile s", "wall s", "M samples/s", "M rays/s", "rays/spl"
     );
+    if args.cold_cache {
+        println!("(shader cache empty at start: compile times are cold)");
+    }
     let variants: &[bool] = &[false, true];
     for &general in variants {
         let settings = RenderSettings {

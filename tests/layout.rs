@@ -23,10 +23,16 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
 
 fn check(module: &naga::Module, name: &str, size: usize, rust: &[(&str, usize)]) {
     let (members, span) = wgsl_layout(module, name);
-    assert_eq!(span as usize, size, "{name}: WGSL size {span}, Rust size {size}");
+    assert_eq!(
+        span as usize, size,
+        "{name}: WGSL size {span}, Rust size {size}"
+    );
     let wgsl: Vec<(String, usize)> = members.into_iter().map(|(n, o)| (n, o as usize)).collect();
     let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
-    assert_eq!(wgsl, rust, "{name}: members (name, offset) differ between WGSL and Rust");
+    assert_eq!(
+        wgsl, rust,
+        "{name}: members (name, offset) differ between WGSL and Rust"
+    );
 }
 
 macro_rules! fields {

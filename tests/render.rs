@@ -133,7 +133,10 @@ fn same_seed_same_image_bit_for_bit_different_seed_same_mean() {
     let s = settings(48, 48, 5, true, 11);
     let a = render(&scene, &s, 16);
     let b = render(&scene, &s, 16);
-    assert_eq!(a.sum, b.sum, "same seed must give the same sums bit for bit");
+    assert_eq!(
+        a.sum, b.sum,
+        "same seed must give the same sums bit for bit"
+    );
     assert_eq!(a.sum_sq, b.sum_sq);
     let c = render(&scene, &settings(48, 48, 5, true, 12), 16);
     assert_ne!(a.sum, c.sum, "a different seed must give a different image");
@@ -160,7 +163,12 @@ fn pass_size_does_not_change_the_estimate() {
     let b = render(&scene, &s8, 16).stats();
     for (x, y) in a.mean.iter().zip(&b.mean) {
         for c in 0..3 {
-            assert!((x[c] - y[c]).abs() <= 1e-5 * x[c].abs().max(1.0), "{} vs {}", x[c], y[c]);
+            assert!(
+                (x[c] - y[c]).abs() <= 1e-5 * x[c].abs().max(1.0),
+                "{} vs {}",
+                x[c],
+                y[c]
+            );
         }
     }
 }
@@ -183,8 +191,14 @@ fn kernel_without_lights_matches_general_kernel() {
     let special = pathlab::render::kernel::KernelFeatures::of_scene(&scene);
     assert!(!special.area_lights);
     let src = pathlab::render::kernel::path_kernel_source(&special);
-    assert!(!src.contains("var<storage, read> lights"), "no light buffer in the light-less kernel");
-    assert!(!src.contains("threshold"), "no light-selection code in the light-less kernel");
+    assert!(
+        !src.contains("var<storage, read> lights"),
+        "no light buffer in the light-less kernel"
+    );
+    assert!(
+        !src.contains("threshold"),
+        "no light-selection code in the light-less kernel"
+    );
     let s = settings(16, 16, 4, false, 2);
     let mut g = s.clone();
     g.general_kernel = true;
@@ -216,12 +230,19 @@ fn accumulator_keeps_precision_over_millions_of_samples() {
         naive += le;
     }
     let naive_rel = (naive as f64 / spp as f64 - le as f64).abs() / le as f64;
-    assert!(naive_rel > 1e-3, "plain f32 summation is off by {naive_rel:.2e}");
+    assert!(
+        naive_rel > 1e-3,
+        "plain f32 summation is off by {naive_rel:.2e}"
+    );
 
     for m in &stats.mean {
         for c in 0..3 {
             let rel = (m[c] as f64 - le as f64).abs() / le as f64;
-            assert!(rel < 1e-5, "after {spp} samples the mean is {} (relative error {rel:.2e})", m[c]);
+            assert!(
+                rel < 1e-5,
+                "after {spp} samples the mean is {} (relative error {rel:.2e})",
+                m[c]
+            );
         }
     }
 }
@@ -243,7 +264,9 @@ fn stiff_scene_stays_finite() {
         ..Default::default()
     };
     scene.materials.push(Material::diffuse(Vec3::splat(0.8)));
-    scene.materials.push(Material::emitter(Vec3::ZERO, Vec3::splat(1.0e9), true));
+    scene
+        .materials
+        .push(Material::emitter(Vec3::ZERO, Vec3::splat(1.0e9), true));
     // A floor, a wall at a grazing angle to the camera, a degenerate sliver.
     scene.push_quad(
         off + Vec3::new(-1.0, 0.0, -1.0),
@@ -262,7 +285,14 @@ fn stiff_scene_stays_finite() {
     scene.push_triangle([off, off + Vec3::X, off + 2.0 * Vec3::X], 0);
     // A light of area 5e-7 at half a unit, radiance 1e9.
     let l = off + Vec3::new(0.0, 0.5, 0.0);
-    scene.push_triangle([l, l + Vec3::new(1e-3, 0.0, 0.0), l + Vec3::new(0.0, 0.0, 1e-3)], 1);
+    scene.push_triangle(
+        [
+            l,
+            l + Vec3::new(1e-3, 0.0, 0.0),
+            l + Vec3::new(0.0, 0.0, 1e-3),
+        ],
+        1,
+    );
     scene.collect_area_lights();
     assert_eq!(scene.area_lights.len(), 1);
     scene.cameras.push(pathlab::scene::Camera::look_at(
@@ -276,5 +306,8 @@ fn stiff_scene_stays_finite() {
     assert!(stats.variance.iter().flatten().all(|x| x.is_finite()));
     // The floor fills about a quarter of the view (the rest is black background).
     let lit = stats.mean.iter().filter(|m| m[1] > 0.0).count();
-    assert!(lit > stats.mean.len() / 8, "the tiny light must light the floor ({lit} pixels lit)");
+    assert!(
+        lit > stats.mean.len() / 8,
+        "the tiny light must light the floor ({lit} pixels lit)"
+    );
 }

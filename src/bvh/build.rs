@@ -268,7 +268,16 @@ pub(super) fn build(positions: &[[Vec3; 3]]) -> (Vec<GpuNode>, Vec<GpuTriangle>,
     }
 
     let mut b = Builder {
-        prims: [prims, vec![PrimRef { lo: Vec3A::ZERO, hi: Vec3A::ZERO }; n]],
+        prims: [
+            prims,
+            vec![
+                PrimRef {
+                    lo: Vec3A::ZERO,
+                    hi: Vec3A::ZERO
+                };
+                n
+            ],
+        ],
         index: [(0..n as u32).collect(), vec![0; n]],
         order: vec![0; n],
         nodes: Vec::with_capacity(n / 2 + 1),
@@ -316,7 +325,8 @@ pub(super) fn build(positions: &[[Vec3; 3]]) -> (Vec<GpuNode>, Vec<GpuTriangle>,
         COST_NODE * stats.nodes as f32 + COST_TRIANGLE * n as f32
     };
     stats.avg_leaf_size = n as f32 / stats.leaves as f32;
-    stats.bytes = std::mem::size_of_val(b.nodes.as_slice()) + std::mem::size_of_val(triangles.as_slice());
+    stats.bytes =
+        std::mem::size_of_val(b.nodes.as_slice()) + std::mem::size_of_val(triangles.as_slice());
     stats.bytes_per_triangle = stats.bytes as f64 / n as f64;
     stats.build_seconds = clock.elapsed().as_secs_f64();
     (b.nodes, triangles, stats)
@@ -328,8 +338,6 @@ impl Builder {
         tasks.push(root);
         while let Some(t) = tasks.pop() {
             let n = t.end - t.start;
-            let clk = Instant::now();
-            let class = if n > 16384 { 0 } else if n > 1024 { 1 } else if n > SMALL { 2 } else { 3 };
             let leaf_cost = COST_TRIANGLE * n as f32 * t.bounds.half_area();
             // The depth cap: an SAH split may peel off a single primitive, so it is allowed only
             // while the worst case still leaves room for median splits below it.
@@ -342,15 +350,15 @@ impl Builder {
                 self.split_small(&t, leaf_cost)
             } else {
                 match self.find_split(&t) {
-                    Some(s) if n > MAX_LEAF_SIZE || s.cost < leaf_cost => Some(self.partition(&t, s)),
+                    Some(s) if n > MAX_LEAF_SIZE || s.cost < leaf_cost => {
+                        Some(self.partition(&t, s))
+                    }
                     Some(_) => None,
                     None if n > MAX_LEAF_SIZE => Some(self.median_split(&t)),
                     None => None,
                 }
             };
 
-            PROF[class].fetch_add(clk.elapsed().as_nanos() as usize, std::sync::atomic::Ordering::Relaxed);
-            PROF[4 + class].fetch_add(n, std::sync::atomic::Ordering::Relaxed);
             match split {
                 None => self.emit_leaf(&t),
                 Some((left, right)) => {
@@ -434,13 +442,14 @@ impl Builder {
         // and one set would make every update wait for the previous one's store.
         let mut boxes = [[Bounds::EMPTY; BINS]; 3];
         let mut counts = [[0u32; BINS]; 3];
-        let bin_one = |boxes: &mut [[Bounds; BINS]; 3], counts: &mut [[u32; BINS]; 3], p: &PrimRef| {
-            let b = grid.bin3(p.centroid2());
-            for axis in 0..3 {
-                boxes[axis][b[axis]].grow_box(p.lo, p.hi);
-                counts[axis][b[axis]] += 1;
-            }
-        };
+        let bin_one =
+            |boxes: &mut [[Bounds; BINS]; 3], counts: &mut [[u32; BINS]; 3], p: &PrimRef| {
+                let b = grid.bin3(p.centroid2());
+                for axis in 0..3 {
+                    boxes[axis][b[axis]].grow_box(p.lo, p.hi);
+                    counts[axis][b[axis]] += 1;
+                }
+            };
         if m >= 64 {
             let mut boxes2 = [[Bounds::EMPTY; BINS]; 3];
             let mut counts2 = [[0u32; BINS]; 3];
@@ -546,7 +555,11 @@ impl Builder {
             (1, false) => self.partition_on::<1, true>(t, &s),
             (_, false) => self.partition_on::<2, true>(t, &s),
         };
-        let (left, right) = if s.exact { (s.left, s.right) } else { (m.left, m.right) };
+        let (left, right) = if s.exact {
+            (s.left, s.right)
+        } else {
+            (m.left, m.right)
+        };
         let mid = t.start + m.left_count;
         (
             Task {
@@ -591,7 +604,11 @@ impl Builder {
         let n = t.end - t.start;
         let [p0, p1] = &mut self.prims;
         let [i0, i1] = &mut self.index;
-        let (src, dst, isrc, idst) = if t.buf == 0 { (p0, p1, i0, i1) } else { (p1, p0, i1, i0) };
+        let (src, dst, isrc, idst) = if t.buf == 0 {
+            (p0, p1, i0, i1)
+        } else {
+            (p1, p0, i1, i0)
+        };
         let src = &src[t.start..t.end];
         let isrc = &isrc[t.start..t.end];
         let dst = &mut dst[t.start..t.end];
@@ -645,7 +662,13 @@ impl Builder {
         let mut order = [[0u8; SMALL]; 3];
         let mut best = (f32::INFINITY, 0usize, 0usize);
         let e = t.centroids.hi - t.centroids.lo;
-        let widest = if e.x >= e.y && e.x >= e.z { 0 } else if e.y >= e.z { 1 } else { 2 };
+        let widest = if e.x >= e.y && e.x >= e.z {
+            0
+        } else if e.y >= e.z {
+            1
+        } else {
+            2
+        };
         for axis in widest..widest + 1 {
             let ord = &mut order[axis];
             let mut keys = [0f32; SMALL];
@@ -685,7 +708,11 @@ impl Builder {
         }
         // An infinite cost (overflowing areas) still needs a cut when the range is too big
         // for a leaf: take the median of the first axis' order.
-        let (axis, left_count) = if cost.is_finite() { (axis, left_count) } else { (0, n / 2) };
+        let (axis, left_count) = if cost.is_finite() {
+            (axis, left_count)
+        } else {
+            (0, n / 2)
+        };
 
         let mut sorted = [PrimRef {
             lo: Vec3A::ZERO,
@@ -699,7 +726,10 @@ impl Builder {
         self.prims[b][t.start..t.end].copy_from_slice(&sorted[..n]);
         self.index[b][t.start..t.end].copy_from_slice(&sorted_index[..n]);
         let mid = t.start + left_count;
-        Some((self.measured(t.start, mid, t.buf), self.measured(mid, t.end, t.buf)))
+        Some((
+            self.measured(t.start, mid, t.buf),
+            self.measured(mid, t.end, t.buf),
+        ))
     }
 
     /// A task for `start..end` of buffer `buf` with its bounds measured.
@@ -735,7 +765,13 @@ impl Builder {
         };
         let b = t.buf as usize;
         let mut items: Vec<(f32, PrimRef, u32)> = (t.start..t.end)
-            .map(|i| (self.prims[b][i].centroid2()[axis], self.prims[b][i], self.index[b][i]))
+            .map(|i| {
+                (
+                    self.prims[b][i].centroid2()[axis],
+                    self.prims[b][i],
+                    self.index[b][i],
+                )
+            })
             .collect();
         let half = items.len() / 2;
         items.select_nth_unstable_by(half, |x, y| x.0.total_cmp(&y.0));
@@ -745,9 +781,9 @@ impl Builder {
         }
         self.stats.median_splits += 1;
         let mid = t.start + half;
-        (self.measured(t.start, mid, t.buf), self.measured(mid, t.end, t.buf))
+        (
+            self.measured(t.start, mid, t.buf),
+            self.measured(mid, t.end, t.buf),
+        )
     }
 }
-
-pub static PROF: [std::sync::atomic::AtomicUsize; 8] = [const { std::sync::atomic::AtomicUsize::new(0) }; 8];
-pub fn prof() -> Vec<usize> { PROF.iter().map(|a| a.swap(0, std::sync::atomic::Ordering::Relaxed)).collect() }

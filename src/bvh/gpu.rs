@@ -67,7 +67,12 @@ impl<'a> RayCaster<'a> {
             CastEntry::Public => "cast_main_public",
         };
         let pipeline = util::compute_pipeline(ctx, "bvh raycast", RAYCAST_WGSL, name, &[])?;
-        let nodes = util::storage_buffer(ctx, "bvh nodes", bvh.node_bytes(), wgpu::BufferUsages::empty())?;
+        let nodes = util::storage_buffer(
+            ctx,
+            "bvh nodes",
+            bvh.node_bytes(),
+            wgpu::BufferUsages::empty(),
+        )?;
         let triangles = util::storage_buffer(
             ctx,
             "bvh triangles",
@@ -112,9 +117,19 @@ impl<'a> RayCaster<'a> {
                 t_max: r.t_max,
             })
             .collect();
-        let ray_buf = util::storage_buffer(ctx, "bvh cast rays", bytemuck::cast_slice(&input), wgpu::BufferUsages::empty())?;
+        let ray_buf = util::storage_buffer(
+            ctx,
+            "bvh cast rays",
+            bytemuck::cast_slice(&input),
+            wgpu::BufferUsages::empty(),
+        )?;
         let out_size = (rays.len() * std::mem::size_of::<CastOut>()) as u64;
-        let out_buf = util::storage_buffer_zeroed(ctx, "bvh cast results", out_size, wgpu::BufferUsages::COPY_SRC)?;
+        let out_buf = util::storage_buffer_zeroed(
+            ctx,
+            "bvh cast results",
+            out_size,
+            wgpu::BufferUsages::COPY_SRC,
+        )?;
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("bvh raycast"),
             layout: &self.pipeline.get_bind_group_layout(0),
@@ -141,7 +156,9 @@ impl<'a> RayCaster<'a> {
 
         let mut enc = ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bvh raycast") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("bvh raycast"),
+            });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("bvh raycast"),

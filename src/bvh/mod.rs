@@ -16,10 +16,10 @@
 //! - Hit tests are watertight and hit both faces; ties in `t` resolve to the lower original
 //!   triangle index, so the BVH and the brute-force reference return the same hit.
 
-pub mod build;
+mod build;
 pub mod gpu;
-pub mod synth;
 mod intersect;
+pub mod synth;
 
 use crate::geometry::Ray;
 use bytemuck::{Pod, Zeroable};
@@ -345,7 +345,10 @@ impl Bvh {
                             return Err(format!("triangles[{k}] is in two leaves"));
                         }
                         let t = &self.triangles[k];
-                        if ![t.p0, t.p1, t.p2].into_iter().all(|p| inside(Vec3::from(p))) {
+                        if ![t.p0, t.p1, t.p2]
+                            .into_iter()
+                            .all(|p| inside(Vec3::from(p)))
+                        {
                             return Err(format!("triangles[{k}] sticks out of its leaf box"));
                         }
                     }

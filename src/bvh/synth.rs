@@ -143,8 +143,12 @@ pub fn adversarial_soup(offset: Vec3, rng: &mut Rng) -> Vec<[Vec3; 3]> {
                         p[(axis + 2) % 3] = b as f32 * 0.25;
                         p
                     };
-                    let (p00, p10, p11, p01) =
-                        (corner(i, j), corner(i + 1, j), corner(i + 1, j + 1), corner(i, j + 1));
+                    let (p00, p10, p11, p01) = (
+                        corner(i, j),
+                        corner(i + 1, j),
+                        corner(i + 1, j + 1),
+                        corner(i, j + 1),
+                    );
                     tris.push([p00, p10, p11]);
                     tris.push([p00, p11, p01]);
                 }
@@ -207,7 +211,8 @@ pub fn tessellated_cube(n: u32) -> IndexedMesh {
     let mut lookup = std::collections::HashMap::new();
     let mut vertex = |l: [u32; 3], vertices: &mut Vec<Vec3>| -> u32 {
         *lookup.entry(l).or_insert_with(|| {
-            vertices.push(Vec3::new(l[0] as f32, l[1] as f32, l[2] as f32) * (2.0 / n as f32) - 1.0);
+            vertices
+                .push(Vec3::new(l[0] as f32, l[1] as f32, l[2] as f32) * (2.0 / n as f32) - 1.0);
             vertices.len() as u32 - 1
         })
     };
@@ -248,7 +253,11 @@ pub fn uv_sphere(rings: u32, segments: u32, radius: impl Fn(Vec3) -> f32) -> Ind
         let theta = std::f32::consts::PI * i as f32 / rings as f32;
         for j in 0..segments {
             let phi = std::f32::consts::TAU * j as f32 / segments as f32;
-            let d = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            let d = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            );
             vertices.push(d * radius(d));
         }
     }

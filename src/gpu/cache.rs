@@ -10,7 +10,11 @@ use std::path::PathBuf;
 
 /// pathlab's cache folder, or `None` when no home or cache directory is known.
 pub fn cache_dir() -> Option<PathBuf> {
-    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     env("PATHLAB_CACHE_DIR")
         .or_else(|| env("XDG_CACHE_HOME").map(|p| p.join("pathlab")))
         .or_else(|| env("HOME").map(|p| p.join(".cache").join("pathlab")))
@@ -71,7 +75,10 @@ impl PipelineCacheFile {
             .and_then(|_| std::fs::write(&tmp, &data))
             .and_then(|_| std::fs::rename(&tmp, &self.path));
         if let Err(e) = result {
-            log::debug!("could not save the pipeline cache {}: {e}", self.path.display());
+            log::debug!(
+                "could not save the pipeline cache {}: {e}",
+                self.path.display()
+            );
         }
     }
 }

@@ -38,7 +38,9 @@ fn summarize(info: &wgpu::AdapterInfo) -> AdapterSummary {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
     }
 }
 
@@ -106,10 +108,7 @@ impl GpuContext {
                     None => {
                         let names: Vec<String> =
                             adapters.iter().map(|a| a.get_info().name).collect();
-                        bail!(
-                            "no adapter matches {w:?}; available: {}",
-                            names.join(", ")
-                        );
+                        bail!("no adapter matches {w:?}; available: {}", names.join(", "));
                     }
                 }
             }

@@ -26,7 +26,11 @@ pub fn storage_buffer(
         );
     }
     let zero = [0u8; 256];
-    let data = if contents.is_empty() { &zero[..] } else { contents };
+    let data = if contents.is_empty() {
+        &zero[..]
+    } else {
+        contents
+    };
     Ok(ctx
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -71,7 +75,9 @@ pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Ve
     });
     let mut enc = ctx
         .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("readback"),
+        });
     enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
     ctx.queue.submit([enc.finish()]);
     let (tx, rx) = std::sync::mpsc::channel();
@@ -91,7 +97,11 @@ pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Ve
 }
 
 /// Reads back a buffer of plain values.
-pub fn read_pod<T: bytemuck::Pod>(ctx: &GpuContext, src: &wgpu::Buffer, count: usize) -> Result<Vec<T>> {
+pub fn read_pod<T: bytemuck::Pod>(
+    ctx: &GpuContext,
+    src: &wgpu::Buffer,
+    count: usize,
+) -> Result<Vec<T>> {
     let bytes = read_buffer(ctx, src, (count * std::mem::size_of::<T>()) as u64)?;
     Ok(bytemuck::pod_collect_to_vec(&bytes))
 }

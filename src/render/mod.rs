@@ -20,9 +20,9 @@ use crate::scene::{Camera, Scene};
 use crate::stats::PixelSums;
 use anyhow::{bail, Result};
 use kernel::{KernelFeatures, Params};
-use wgpu::util::DeviceExt;
 use scene_data::SceneData;
 use std::time::{Duration, Instant};
+use wgpu::util::DeviceExt;
 
 /// Samples per pixel between two folds of the GPU's f32 sums into the host's f64 totals.
 pub const FOLD_SPP: u64 = 4096;
@@ -124,9 +124,7 @@ pub fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<()> {
         bail!("image size {width}×{height}: both sides must be at least 1 pixel");
     }
     if width > MAX_WIDTH || height > MAX_HEIGHT {
-        bail!(
-            "image size {width}×{height}: at most {MAX_WIDTH} pixels wide and {MAX_HEIGHT} high"
-        );
+        bail!("image size {width}×{height}: at most {MAX_WIDTH} pixels wide and {MAX_HEIGHT} high");
     }
     let bytes = width as u64 * height as u64 * 16;
     let limit = ctx.limits.max_storage_buffer_binding_size;
@@ -179,7 +177,10 @@ impl<'a> Renderer<'a> {
                 KernelFeatures::of_scene(scene)
             }
         };
-        if features.brute_force.is_some_and(|n| n as usize != scene.triangle_count()) {
+        if features
+            .brute_force
+            .is_some_and(|n| n as usize != scene.triangle_count())
+        {
             bail!("internal: brute-force kernel built for another triangle count");
         }
         let source = kernel::path_kernel_source(&features);
@@ -201,7 +202,12 @@ impl<'a> Renderer<'a> {
             bytemuck::cast_slice(&data.shade_tris),
             usage,
         )?;
-        let mats = storage_buffer(ctx, "materials", bytemuck::cast_slice(&data.materials), usage)?;
+        let mats = storage_buffer(
+            ctx,
+            "materials",
+            bytemuck::cast_slice(&data.materials),
+            usage,
+        )?;
         // Traversal: the BVH's two storage buffers, or every triangle in one uniform buffer.
         let traversal: Vec<wgpu::Buffer> = match features.brute_force {
             Some(_) => vec![ctx
@@ -225,7 +231,12 @@ impl<'a> Renderer<'a> {
         scene_entries.push(entry(3, &mats));
         let lights;
         if features.area_lights {
-            lights = storage_buffer(ctx, "area lights", bytemuck::cast_slice(&data.lights), usage)?;
+            lights = storage_buffer(
+                ctx,
+                "area lights",
+                bytemuck::cast_slice(&data.lights),
+                usage,
+            )?;
             scene_entries.push(entry(4, &lights));
         }
 
@@ -341,7 +352,9 @@ impl<'a> Renderer<'a> {
         let mut enc = self
             .ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pass") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("pass"),
+            });
         for i in 0..n as u64 {
             enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -433,7 +446,9 @@ impl<'a> Renderer<'a> {
         let mut enc = self
             .ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("fold") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("fold"),
+            });
         for b in &self.accum {
             enc.clear_buffer(b, 0, None);
         }

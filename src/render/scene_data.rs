@@ -169,7 +169,12 @@ mod tests {
             p[a[i] as usize] += (1.0 - t[i] as f64) / n;
         }
         for i in 0..w.len() {
-            assert!((p[i] - pmf[i]).abs() < 1e-6, "entry {i}: {} vs {}", p[i], pmf[i]);
+            assert!(
+                (p[i] - pmf[i]).abs() < 1e-6,
+                "entry {i}: {} vs {}",
+                p[i],
+                pmf[i]
+            );
         }
     }
 }

@@ -51,8 +51,14 @@ impl SceneFeatures {
     pub fn unsupported(&self) -> Vec<&'static str> {
         let all = [
             (self.punctual_lights, "punctual lights are ignored"),
-            (self.textures, "textures are ignored (base colour factors are used)"),
-            (self.non_diffuse, "metallic materials are shaded as Lambertian"),
+            (
+                self.textures,
+                "textures are ignored (base colour factors are used)",
+            ),
+            (
+                self.non_diffuse,
+                "metallic materials are shaded as Lambertian",
+            ),
         ];
         all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
     }

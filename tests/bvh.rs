@@ -1,0 +1,490 @@
+//! The BVH on the CPU: structure, depth cap, memory, and agreement of the traversal with brute
+//! force over about 150k rays (random and adversarial soups, axis-parallel rays, rays starting
+//! on or inside geometry, the Cornell box), plus watertightness on closed meshes.
+//!
+//! Agreement is exact: the BVH and the brute force use the same watertight test and resolve
+//! ties in `t` to the lowest triangle index, so any difference at all is a lost or invented hit.
+//! Every comparison also checks the brief's weaker rule (same triangle, or `t` within 1e-6
+//! relative) and `any_hit == closest_hit.is_some()`.
+
+use glam::{Mat3, Vec3};
+use pathlab::bvh::synth::{self, Rng};
+use pathlab::bvh::{
+    brute_force_any, brute_force_closest, decode_leaf, Bvh, GpuNode, GpuTriangle, Hit, MAX_DEPTH,
+    MAX_LEAF_SIZE,
+};
+use pathlab::geometry::Ray;
+use std::path::Path;
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------------
+
+/// Checks every ray against brute force; returns how many hit.
+fn check_agreement(label: &str, positions: &[[Vec3; 3]], bvh: &Bvh, rays: &[Ray]) -> usize {
+    let mut hits = 0;
+    for (k, ray) in rays.iter().enumerate() {
+        let b = bvh.closest_hit(ray);
+        let f = brute_force_closest(positions, ray);
+        match (b, f) {
+            (None, None) => {}
+            (Some(b), Some(f)) => {
+                let tie = (b.t - f.t).abs() <= 1e-6 * f.t.abs();
+                assert!(
+                    b.triangle == f.triangle || tie,
+                    "{label}: ray {k} {ray:?}: BVH hit {b:?}, brute force {f:?}"
+                );
+                assert_eq!(b, f, "{label}: ray {k} {ray:?}: hits differ");
+                check_hit_point(label, positions, ray, &b);
+                hits += 1;
+            }
+            _ => panic!("{label}: ray {k} {ray:?}: BVH {b:?}, brute force {f:?}"),
+        }
+        let any = bvh.any_hit(ray);
+        assert_eq!(
+            any,
+            b.is_some(),
+            "{label}: ray {k} {ray:?}: any_hit disagrees with closest_hit"
+        );
+        assert_eq!(
+            brute_force_any(positions, ray),
+            any,
+            "{label}: ray {k}: brute-force any_hit differs"
+        );
+    }
+    hits
+}
+
+/// The barycentrics reproduce the hit point: `(1−u−v) p0 + u p1 + v p2 ≈ o + t d`, with `t` in
+/// range and `u, v, 1−u−v` in [0, 1] (up to rounding).
+fn check_hit_point(label: &str, positions: &[[Vec3; 3]], ray: &Ray, h: &Hit) {
+    assert!(
+        h.t >= ray.t_min && h.t <= ray.t_max,
+        "{label}: t {} outside the ray's range",
+        h.t
+    );
+    let p = &positions[h.triangle as usize];
+    let w = 1.0 - h.u - h.v;
+    for b in [h.u, h.v, w] {
+        assert!(
+            (-1e-4..=1.0 + 1e-4).contains(&b),
+            "{label}: barycentric {b} out of range in {h:?}"
+        );
+    }
+    let on_tri = w * p[0] + h.u * p[1] + h.v * p[2];
+    let on_ray = ray.at(h.t);
+    let scale = p.iter().fold(on_ray.abs().max_element(), |m, q| {
+        m.max(q.abs().max_element())
+    });
+    let edge = (p[1] - p[0])
+        .length()
+        .max((p[2] - p[0]).length())
+        .max((p[2] - p[1]).length());
+    assert!(
+        (on_tri - on_ray).length() <= 1e-4 * (scale + edge),
+        "{label}: hit point {on_ray} is not the barycentric point {on_tri} ({h:?})"
+    );
+}
+
+fn built(positions: &[[Vec3; 3]]) -> Bvh {
+    let bvh = Bvh::build(positions);
+    let report = bvh.validate(positions).expect("the BVH layout is valid");
+    assert!(
+        report.depth <= MAX_DEPTH,
+        "depth {} exceeds the cap {MAX_DEPTH}",
+        report.depth
+    );
+    assert_eq!(report.depth, bvh.stats.depth);
+    assert_eq!(report.leaves, bvh.stats.leaves);
+    bvh
+}
+
+/// Random `[t_min, t_max]` for some rays: (0, ∞), (0, d), (d, ∞), (d1, d2).
+fn with_random_ranges(rays: &mut [Ray], scale: f32, rng: &mut Rng) {
+    for r in rays.iter_mut() {
+        let len = r.dir.length();
+        match rng.below(4) {
+            0 => {}
+            1 => r.t_max = rng.range(0.0, 2.0 * scale) / len,
+            2 => r.t_min = rng.range(0.0, scale) / len,
+            _ => {
+                let a = rng.range(0.0, 2.0 * scale) / len;
+                let b = rng.range(0.0, 2.0 * scale) / len;
+                (r.t_min, r.t_max) = (a.min(b), a.max(b));
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Agreement with brute force
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn random_soups_match_brute_force() {
+    let mut rng = Rng::new(1);
+    let mut total = 0;
+    for &(n, size, rays) in &[
+        (1usize, 0.5f32, 2000usize),
+        (2, 0.5, 2000),
+        (7, 0.3, 3000),
+        (100, 0.1, 8000),
+        (3000, 0.03, 30000),
+    ] {
+        let soup = synth::random_soup(n, size, &mut rng);
+        let bvh = built(&soup);
+        let bounds = synth::bounds(&soup);
+        let mut rs = synth::random_rays(&bounds, rays / 2, &mut rng);
+        rs.extend(synth::aimed_rays(&soup, &bounds, rays - rays / 2, &mut rng));
+        with_random_ranges(&mut rs, 1.0, &mut rng);
+        let hits = check_agreement(&format!("soup of {n}"), &soup, &bvh, &rs);
+        assert!(
+            hits * 5 >= rs.len(),
+            "soup of {n}: only {hits} of {} rays hit",
+            rs.len()
+        );
+        total += rs.len();
+    }
+    assert_eq!(total, 45_000);
+}
+
+#[test]
+fn adversarial_soups_match_brute_force() {
+    let mut rng = Rng::new(2);
+    for offset in [
+        Vec3::ZERO,
+        Vec3::new(1e5, -1e5, 1e5),
+        Vec3::new(-3.3e4, 7.0, 0.0),
+    ] {
+        let soup = synth::adversarial_soup(offset, &mut rng);
+        let bvh = built(&soup);
+        let bounds = synth::bounds(&soup);
+        let mut rays = synth::aimed_rays(&soup, &bounds, 7000, &mut rng);
+        rays.extend(synth::random_rays(&bounds, 3000, &mut rng));
+        with_random_ranges(&mut rays, 1e4, &mut rng);
+        let hits = check_agreement(&format!("adversarial soup at {offset}"), &soup, &bvh, &rays);
+        assert!(
+            hits >= 3000,
+            "adversarial soup at {offset}: only {hits} hits"
+        );
+    }
+}
+
+#[test]
+fn axis_parallel_rays_match_brute_force() {
+    let mut rng = Rng::new(3);
+    let soup = synth::adversarial_soup(Vec3::ZERO, &mut rng);
+    let bvh = built(&soup);
+    let mut rays = Vec::new();
+    // Origins on the grid of axis-aligned quads (planes 0, 0.25, …, 1, i.e. exactly on node box
+    // faces and shared edges), and random ones; directions ±eᵢ with signed zeros, plus ones with
+    // a component far below the slab test's zero threshold.
+    let grid = |rng: &mut Rng| rng.below(13) as f32 * 0.125 - 0.25;
+    for k in 0..15_000 {
+        let origin = if k % 2 == 0 {
+            Vec3::new(grid(&mut rng), grid(&mut rng), grid(&mut rng))
+        } else {
+            rng.vec3(Vec3::splat(-0.5), Vec3::splat(1.5))
+        };
+        let axis = rng.below(3);
+        let sign = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+        let mut dir = Vec3::ZERO;
+        dir[axis] = sign * rng.range(0.5, 2.0);
+        for other in [(axis + 1) % 3, (axis + 2) % 3] {
+            dir[other] = match rng.below(4) {
+                0 => -0.0,
+                1 => 0.0,
+                2 => 1e-35 * sign,
+                _ => rng.range(-1e-3, 1e-3),
+            };
+        }
+        rays.push(Ray::new(origin, dir));
+    }
+    let hits = check_agreement("axis-parallel rays", &soup, &bvh, &rays);
+    assert!(hits >= 3000, "axis-parallel rays: only {hits} hits");
+}
+
+#[test]
+fn rays_starting_on_and_inside_geometry_match_brute_force() {
+    let mut rng = Rng::new(4);
+    let mut cube = synth::tessellated_cube(6);
+    cube.transform(
+        Mat3::from_rotation_y(0.3) * Mat3::from_rotation_x(-0.7),
+        Vec3::new(0.5, 0.25, -2.0),
+    );
+    let mut soup = cube.triangles();
+    soup.extend(synth::random_soup(1500, 0.05, &mut rng));
+    let bvh = built(&soup);
+    let mut rays = Vec::new();
+    for k in 0..15_000 {
+        let tri = &soup[rng.below(soup.len())];
+        let origin = match k % 3 {
+            0 => rng.point_on(tri),
+            1 => tri[rng.below(3)],
+            _ => rng.vec3(Vec3::splat(-0.5), Vec3::splat(1.0)),
+        };
+        let mut ray = Ray::new(origin, rng.unit_vector());
+        if k % 5 == 0 {
+            ray.t_min = 1e-4;
+        }
+        rays.push(ray);
+    }
+    let hits = check_agreement("rays from surfaces", &soup, &bvh, &rays);
+    assert!(hits >= 7000, "rays from surfaces: only {hits} hits");
+}
+
+#[test]
+fn cornell_box_matches_brute_force() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf");
+    if !path.exists() {
+        eprintln!("{} is missing; skipping the Cornell box", path.display());
+        return;
+    }
+    let scene = pathlab::scene::gltf::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let bvh = built(&scene.positions);
+    let camera = scene.camera(None).unwrap();
+    let mut rng = Rng::new(5);
+    let mut rays = Vec::new();
+    // Camera rays through a jittered 60 × 60 grid, and rays between random points of the box.
+    let tan = (0.5 * camera.yfov).tan();
+    for j in 0..60 {
+        for i in 0..60 {
+            let x = ((i as f32 + rng.f32()) / 60.0 * 2.0 - 1.0) * tan;
+            let y = ((j as f32 + rng.f32()) / 60.0 * 2.0 - 1.0) * tan;
+            let d = camera.forward + x * camera.right() + y * camera.up;
+            rays.push(Ray::new(camera.position, d));
+        }
+    }
+    let bounds = scene.bounds();
+    for _ in 0..6400 {
+        let o = rng.vec3(bounds.min, bounds.max);
+        rays.push(Ray::new(o, rng.unit_vector()));
+    }
+    let hits = check_agreement("Cornell box", &scene.positions, &bvh, &rays);
+    assert!(
+        hits >= 8000,
+        "Cornell box: only {hits} of {} rays hit",
+        rays.len()
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Watertightness
+// ---------------------------------------------------------------------------------------------
+
+/// Rays from inside a closed convex mesh aimed exactly at its edges and vertices must all hit,
+/// at `t ≈ 1` (the aim point is `origin + dir`).
+fn check_watertight(
+    label: &str,
+    mesh: &synth::IndexedMesh,
+    interior: &dyn Fn(&mut Rng) -> Vec3,
+    rng: &mut Rng,
+) -> usize {
+    let tris = mesh.triangles();
+    let bvh = built(&tris);
+    let edges = mesh.edges();
+    let mut count = 0;
+    for (k, &(a, b)) in edges.iter().enumerate() {
+        let (pa, pb) = (mesh.vertices[a as usize], mesh.vertices[b as usize]);
+        for s in [0.0, 0.5, rng.f32(), rng.f32()] {
+            let target = if s == 0.0 { pa } else { pa + s * (pb - pa) };
+            let origin = interior(rng);
+            let ray = Ray::new(origin, target - origin);
+            let hit = bvh.closest_hit(&ray);
+            let h =
+                hit.unwrap_or_else(|| panic!("{label}: ray {ray:?} at edge {k} (s = {s}) escaped"));
+            assert!(
+                (h.t - 1.0).abs() < 1e-3,
+                "{label}: edge {k}: hit at t = {} instead of 1",
+                h.t
+            );
+            assert!(bvh.any_hit(&ray));
+            assert!(
+                brute_force_closest(&tris, &ray).is_some(),
+                "{label}: brute force let ray {ray:?} through"
+            );
+            count += 1;
+        }
+    }
+    count
+}
+
+#[test]
+fn closed_meshes_are_watertight() {
+    let mut rng = Rng::new(6);
+    let m = Mat3::from_rotation_z(0.41)
+        * Mat3::from_rotation_x(1.1)
+        * Mat3::from_diagonal(Vec3::new(1.7, 0.9, 1.3));
+    let offset = Vec3::new(3.1, -0.7, 12.5);
+    let mut cube = synth::tessellated_cube(9);
+    cube.transform(m, offset);
+    let inside_cube = |rng: &mut Rng| m * rng.vec3(Vec3::splat(-0.8), Vec3::splat(0.8)) + offset;
+    let n = check_watertight("cube", &cube, &inside_cube, &mut rng);
+
+    let mut sphere = synth::uv_sphere(40, 80, |_| 2.0);
+    sphere.transform(
+        Mat3::from_diagonal(Vec3::new(1.0, 0.7, 1.3)),
+        Vec3::new(-1e3, 2e3, 5e2),
+    );
+    let inside_sphere =
+        |rng: &mut Rng| Vec3::new(-1e3, 2e3, 5e2) + rng.vec3(Vec3::splat(-0.5), Vec3::splat(0.5));
+    let n2 = check_watertight("sphere", &sphere, &inside_sphere, &mut rng);
+    assert!(n + n2 > 40_000, "only {} watertightness rays", n + n2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Structure, depth cap and memory
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn layout_sizes_match_the_shader() {
+    assert_eq!(std::mem::size_of::<GpuNode>(), 56);
+    assert_eq!(std::mem::size_of::<GpuTriangle>(), 40);
+    assert_eq!(std::mem::offset_of!(GpuNode, left), 48);
+    assert_eq!(std::mem::offset_of!(GpuNode, right), 52);
+    assert_eq!(std::mem::offset_of!(GpuTriangle, index), 36);
+    let wgsl = pathlab::bvh::gpu::TRAVERSE_WGSL;
+    assert!(
+        wgsl.contains(&format!("const bvh_STACK_SIZE: u32 = {MAX_DEPTH}u;")),
+        "traverse.wgsl's stack size must equal MAX_DEPTH"
+    );
+}
+
+#[test]
+fn stats_are_sane_on_a_100k_soup() {
+    let mut rng = Rng::new(7);
+    let soup = synth::random_soup(100_000, 0.004, &mut rng);
+    let bvh = built(&soup);
+    let s = &bvh.stats;
+    let report = bvh.validate(&soup).unwrap();
+    eprintln!("100k soup: {s:?}");
+    assert_eq!(s.triangles, 100_000);
+    assert_eq!(s.nodes, bvh.nodes.len());
+    assert_eq!(
+        s.nodes + 1,
+        s.leaves,
+        "a binary tree has one leaf more than inner nodes"
+    );
+    assert!(s.max_leaf_size as usize <= MAX_LEAF_SIZE && s.min_leaf_size >= 1);
+    assert_eq!(
+        (report.min_leaf_size, report.max_leaf_size),
+        (s.min_leaf_size, s.max_leaf_size)
+    );
+    assert!((s.avg_leaf_size - 100_000.0 / s.leaves as f32).abs() < 1e-3);
+    assert!(
+        (report.sah_cost - s.sah_cost).abs() <= 1e-3 * s.sah_cost,
+        "builder SAH {} vs measured {}",
+        s.sah_cost,
+        report.sah_cost
+    );
+    // Every ray through the root pays at least one node visit; a tree this size that costs
+    // more than a few hundred triangle tests per ray is broken.
+    assert!(
+        s.sah_cost >= pathlab::bvh::COST_NODE && s.sah_cost < 300.0,
+        "SAH cost {}",
+        s.sah_cost
+    );
+    assert_eq!(s.bytes, bvh.node_bytes().len() + bvh.triangle_bytes().len());
+    assert_eq!(s.bytes, 56 * s.nodes + 40 * s.triangles);
+    assert!(
+        s.bytes_per_triangle <= 64.0,
+        "{} bytes per triangle",
+        s.bytes_per_triangle
+    );
+    assert!(s.depth >= 12 && s.depth <= MAX_DEPTH, "depth {}", s.depth);
+    assert_eq!(s.median_splits, 0, "a random soup needs no fallback splits");
+}
+
+#[test]
+fn depth_cap_holds_on_exponentially_spaced_triangles() {
+    // Each triangle sits 1.15× farther out than the last and is proportionally larger: binned
+    // SAH peels them off a few at a time, which without the cap would give a path of hundreds
+    // of nodes.
+    let mut soup = Vec::new();
+    for i in 0..400 {
+        let x = 1.15f32.powi(i - 200);
+        soup.push([
+            Vec3::new(x, 0.0, 0.0),
+            Vec3::new(1.1 * x, 0.1 * x, 0.0),
+            Vec3::new(x, 0.0, 0.1 * x),
+        ]);
+    }
+    let bvh = built(&soup);
+    assert!(bvh.stats.depth <= MAX_DEPTH);
+    assert!(
+        bvh.stats.median_splits > 0,
+        "the cap never engaged: depth {}",
+        bvh.stats.depth
+    );
+    let mut rng = Rng::new(8);
+    let mut rays = Vec::new();
+    for (i, t) in soup.iter().enumerate() {
+        let target = (t[0] + t[1] + t[2]) / 3.0;
+        let origin =
+            target + Vec3::new(0.0, 0.01, -1.0) * target.x.max(1e-30) * (1.0 + (i % 3) as f32);
+        rays.push(Ray::new(origin, target - origin));
+        rays.push(Ray::new(
+            Vec3::new(0.0, 0.02, -0.5),
+            rng.point_on(t) - Vec3::new(0.0, 0.02, -0.5),
+        ));
+    }
+    let hits = check_agreement("exponential chain", &soup, &bvh, &rays);
+    assert!(
+        hits >= 600,
+        "exponential chain: only {hits} of {} hits",
+        rays.len()
+    );
+}
+
+#[test]
+fn coincident_triangles_use_median_splits_and_the_lowest_index_wins() {
+    let tri = [
+        Vec3::new(0.0, 0.0, 1.0),
+        Vec3::new(1.0, 0.0, 1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+    ];
+    let soup = vec![tri; 1000];
+    let bvh = built(&soup);
+    assert!(bvh.stats.median_splits > 0);
+    assert!(bvh.stats.max_leaf_size as usize <= MAX_LEAF_SIZE);
+    let ray = Ray::new(Vec3::new(0.2, 0.2, 0.0), Vec3::Z);
+    let h = bvh.closest_hit(&ray).unwrap();
+    assert_eq!(h.triangle, 0);
+    assert_eq!(h.t, 1.0);
+    assert!((h.u - 0.2).abs() < 1e-6 && (h.v - 0.2).abs() < 1e-6);
+}
+
+#[test]
+fn a_single_triangle_is_one_wrapped_leaf() {
+    let tri = [
+        Vec3::new(-1.0, -1.0, 3.0),
+        Vec3::new(1.0, -1.0, 3.0),
+        Vec3::new(0.0, 1.0, 3.0),
+    ];
+    let bvh = built(&[tri]);
+    assert_eq!(bvh.nodes.len(), 1);
+    assert_eq!(bvh.stats.depth, 1);
+    assert_eq!(decode_leaf(bvh.nodes[0].left), Some((0, 1)));
+    assert_eq!(decode_leaf(bvh.nodes[0].right), Some((0, 0)));
+    let front = Ray::new(Vec3::ZERO, Vec3::Z);
+    let back = Ray::new(Vec3::new(0.0, 0.0, 6.0), -Vec3::Z);
+    for ray in [front, back] {
+        let h = bvh.closest_hit(&ray).expect("both faces are hit");
+        assert_eq!((h.triangle, h.t), (0, 3.0));
+    }
+    assert!(bvh.closest_hit(&Ray::new(Vec3::ZERO, -Vec3::Z)).is_none());
+    let mut short = front;
+    short.t_max = 2.999;
+    assert!(!bvh.any_hit(&short));
+    short.t_max = 3.0;
+    assert!(bvh.any_hit(&short), "t_max is inclusive");
+    let mut late = front;
+    late.t_min = 3.0;
+    assert!(bvh.any_hit(&late), "t_min is inclusive");
+    late.t_min = 3.001;
+    assert!(!bvh.any_hit(&late));
+    assert!(
+        bvh.closest_hit(&Ray::new(Vec3::ZERO, Vec3::ZERO)).is_none(),
+        "a zero direction hits nothing"
+    );
+}

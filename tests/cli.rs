@@ -1,0 +1,102 @@
+//! The `pathlab` binary end to end: render to PNG and EXR and read both back, and the clear
+//! failures a user meets (unknown flags and formats, no Vulkan driver).
+
+use std::process::Command;
+
+fn pathlab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pathlab"))
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("pathlab-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn render_writes_png_and_exr_that_read_back() {
+    let png = tmp("box.png");
+    let exr = tmp("box.exr");
+    let out = pathlab()
+        .args([
+            "render", "--spp", "4", "--width", "24", "--height", "20", "--seed", "3", "-o",
+        ])
+        .arg(&png)
+        .arg("-o")
+        .arg(&exr)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (24, 20));
+    assert!(
+        img.pixels().any(|p| p.0.iter().any(|&c| c > 0)),
+        "the PNG is not all black"
+    );
+    let e = pathlab::output::read_exr(&exr).unwrap();
+    assert_eq!((e.width, e.height), (24, 20));
+    assert!(e.mean.iter().flatten().all(|x| x.is_finite()));
+    let meta = e.meta().unwrap();
+    assert_eq!(meta.spp, 4);
+    assert_eq!(meta.seed, 3);
+    assert!(meta.scene.contains("cornell-box"));
+    assert!(e.variance.is_some() && e.std_error.is_some());
+    // The PNG shows the EXR's mean (sRGB-encoded, clamped).
+    let i = 10 * 24 + 12;
+    let want = e.mean[i].map(pathlab::output::encode_srgb8);
+    assert_eq!(img.get_pixel(12, 10).0, want);
+}
+
+#[test]
+fn unknown_output_format_writes_nothing_and_fails() {
+    let bad = tmp("box.jpg");
+    let out = pathlab()
+        .args(["render", "--spp", "1", "--width", "8", "-o"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("box.jpg") && err.contains(".png"), "{err}");
+    assert!(!bad.exists());
+}
+
+#[test]
+fn unknown_flag_and_bad_values_fail_cleanly() {
+    for args in [
+        vec!["render", "--no-such-flag"],
+        vec!["render", "--spp", "0"],
+        vec!["render", "--width", "0", "--spp", "1"],
+        vec!["render", "--max-depth", "0", "--spp", "1"],
+        vec!["render", "--sampler", "bogus"],
+        vec!["render", "--sampler", "stratified", "--time", "1"],
+        vec![
+            "render", "--width", "100000", "--height", "100000", "--spp", "1",
+        ],
+    ] {
+        let out = pathlab().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!err.trim().is_empty(), "{args:?}: no message");
+    }
+}
+
+#[test]
+fn no_vulkan_driver_says_how_to_install_lavapipe() {
+    let out = pathlab()
+        .args(["render", "--spp", "1", "--width", "8", "-o"])
+        .arg(tmp("none.png"))
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!tmp("none.png").exists());
+}
