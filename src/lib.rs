@@ -5,11 +5,14 @@
 //! name.
 
 pub mod bvh;
+pub mod converge;
 pub mod geometry;
 pub mod gpu;
+pub mod integrator;
 pub mod output;
 pub mod render;
 pub mod sampler;
+pub mod sampling;
 pub mod scene;
 pub mod stats;
 pub mod timing;

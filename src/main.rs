@@ -37,6 +37,8 @@ enum Command {
     Adapters,
     /// Measure samples/s, rays/s and the kernel's first-dispatch compile time.
     Bench(BenchArgs),
+    /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
+    Converge(ConvergeArgs),
 }
 
 #[derive(Args, Clone)]
@@ -90,9 +92,58 @@ struct RenderArgs {
     /// Sample placement: independent, stratified, lhs, sobol or fixed.
     #[arg(long, default_value = "independent")]
     sampler: SamplerKind,
+    /// Integrator: path (full path tracing), direct (direct lighting at the first hit) or
+    /// irradiance (writes E(x) at the first hit).
+    #[arg(long, default_value = "path")]
+    integrator: pathlab::integrator::Integrator,
+    /// Direct-lighting strategy for direct/irradiance: uniform, cosine, bsdf, light-area,
+    /// light-solid-angle, mis-balance, mis-power; cv (control variate) for irradiance.
+    #[arg(long, default_value = "mis-power")]
+    strategy: pathlab::integrator::Strategy,
     /// No progress bar or summary.
     #[arg(short, long)]
     quiet: bool,
+    /// Stop when the estimated relative standard error falls below this (`1%` or `0.01`), or at
+    /// the --spp / --time limit if that comes first. Independent sampler only.
+    #[arg(long)]
+    target_error: Option<String>,
+}
+
+#[derive(Args, Clone)]
+struct ConvergeArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// A reference EXR of the same size; default: render one (see --reference-spp).
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Samples per pixel of the reference rendered when no --reference is given.
+    #[arg(long, default_value_t = 1024)]
+    reference_spp: u64,
+    /// Samplers to compare, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "independent,stratified,sobol"
+    )]
+    sampler: Vec<SamplerKind>,
+    /// Estimator (only `path` for now).
+    #[arg(long, default_value = "path")]
+    estimator: String,
+    /// Wall-clock seconds for all configurations together (the reference not included).
+    #[arg(long, default_value_t = 60.0)]
+    budget: f64,
+    #[arg(long, default_value_t = 64)]
+    width: u32,
+    #[arg(long, default_value_t = 64)]
+    height: u32,
+    #[arg(long, default_value_t = 8)]
+    max_depth: u32,
+    /// Independent replicas (seeds 1..=R) per configuration, for the bias/variance split.
+    #[arg(long, default_value_t = 4)]
+    replicas: u32,
+    /// Output folder for converge.csv, converge.json, the plots and reference.exr.
+    #[arg(short, long = "output", default_value = "converge")]
+    output: PathBuf,
 }
 
 #[derive(Args, Clone)]
@@ -138,6 +189,7 @@ fn main() {
         Some(Command::Info { scene }) => info(scene.as_deref()),
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
+        Some(Command::Converge(a)) => converge(a),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);
@@ -259,7 +311,17 @@ fn render(args: RenderArgs) -> Result<()> {
             args.sampler.name()
         );
     }
+    let target = match &args.target_error {
+        Some(t) => {
+            let t = pathlab::converge::parse_target_error(t)?;
+            pathlab::converge::check_target_sampler(args.sampler)?;
+            Some(t)
+        }
+        None => None,
+    };
     let paths = output_paths(&args)?;
+    let estimator = pathlab::integrator::Estimator::new(args.integrator, args.strategy)
+        .map_err(anyhow::Error::msg)?;
     let scene = load_scene(args.scene.scene.as_deref())?;
     for u in pathlab::scene::SceneFeatures::of(&scene).unsupported() {
         log::warn!("{}: {u}", scene.name);
@@ -282,11 +344,13 @@ fn render(args: RenderArgs) -> Result<()> {
         general_kernel: false,
         sampler: args.sampler,
     };
-    let mut renderer = Renderer::new(&ctx, &scene, &bvh, &camera, &settings)?;
+    let mut renderer = Renderer::with_estimator(&ctx, &scene, &bvh, &camera, &settings, estimator)?;
     let stop = Stop {
-        spp: args
-            .spp
-            .or(if args.time.is_none() { Some(64) } else { None }),
+        spp: args.spp.or(if args.time.is_none() && target.is_none() {
+            Some(64)
+        } else {
+            None
+        }),
         time: args.time.map(Duration::from_secs_f64),
     };
     let show = !args.quiet && std::io::stderr().is_terminal();
@@ -307,13 +371,26 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     let pixels = settings.width as f64 * settings.height as f64;
     let clock = Stopwatch::start();
-    let report = renderer.render(stop, |done| {
+    let progress = |done| {
         if let Some(bar) = &bar {
             bar.set_position(done);
             let rate = done as f64 * pixels / clock.wall().max(1e-9);
             bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
         }
-    })?;
+    };
+    let (report, outcome) = match target {
+        Some(t) => {
+            let o = pathlab::converge::render_to_target(
+                &mut renderer,
+                args.sampler,
+                t,
+                stop,
+                progress,
+            )?;
+            (o.report.clone(), Some(o))
+        }
+        None => (renderer.render(stop, progress)?, None),
+    };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -327,7 +404,7 @@ fn render(args: RenderArgs) -> Result<()> {
         scene: scene.name.clone(),
         extra: vec![
             ("max_depth".into(), args.max_depth.to_string()),
-            ("integrator".into(), "path".into()),
+            ("integrator".into(), estimator.name()),
             ("sampler".into(), args.sampler.name().into()),
         ],
     };
@@ -351,10 +428,64 @@ fn render(args: RenderArgs) -> Result<()> {
             ctx.info.name,
             100.0 * stats.relative_std_error()
         );
+        if let Some(o) = &outcome {
+            eprintln!(
+                "target error {:.3}%, reached {:.3}%: stopped by {}",
+                100.0 * o.target,
+                100.0 * o.reached,
+                o.stopped_by.describe()
+            );
+        }
         for p in &paths {
             eprintln!("wrote {}", p.display());
         }
     }
+    Ok(())
+}
+
+fn converge(args: ConvergeArgs) -> Result<()> {
+    if args.estimator != "path" {
+        bail!(
+            "--estimator {}: only `path` is available for now",
+            args.estimator
+        );
+    }
+    let scene = load_scene(args.scene.scene.as_deref())?;
+    let camera = scene.camera(args.scene.camera)?;
+    let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
+    let bvh = Bvh::build(&scene.positions);
+    let opts = pathlab::converge::ConvergeOptions {
+        width: args.width,
+        height: args.height,
+        max_depth: args.max_depth,
+        samplers: args.sampler,
+        budget: args.budget,
+        replicas: args.replicas,
+        reference: match args.reference {
+            Some(p) => pathlab::converge::ReferenceSource::File(p),
+            None => pathlab::converge::ReferenceSource::Render {
+                spp: args.reference_spp,
+            },
+        },
+        out_dir: args.output.clone(),
+    };
+    let result = pathlab::converge::run(&ctx, &scene, &bvh, &camera, &opts, |l| println!("{l}"))?;
+    println!("{}", result.reference_description);
+    for f in &result.fits {
+        let slope = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.3}"));
+        let t = match f.seconds_to_1pct {
+            Some(t) if f.extrapolated => format!("{t:.1} s (extrapolated)"),
+            Some(t) => format!("{t:.2} s"),
+            None => "unknown".into(),
+        };
+        println!(
+            "{:<12} slope vs spp {}, vs seconds {}; 1% relative RMSE at {t}",
+            f.sampler,
+            slope(f.slope_spp),
+            slope(f.slope_seconds)
+        );
+    }
+    println!("wrote {}", args.output.display());
     Ok(())
 }
 

@@ -236,12 +236,11 @@ fn accumulator_keeps_precision_over_millions_of_samples() {
     );
 
     for m in &stats.mean {
-        for c in 0..3 {
-            let rel = (m[c] as f64 - le as f64).abs() / le as f64;
+        for &x in m {
+            let rel = (x as f64 - le as f64).abs() / le as f64;
             assert!(
                 rel < 1e-5,
-                "after {spp} samples the mean is {} (relative error {rel:.2e})",
-                m[c]
+                "after {spp} samples the mean is {x} (relative error {rel:.2e})"
             );
         }
     }

@@ -43,3 +43,27 @@ fn cast_main_public(@builtin(global_invocation_id) gid: vec3<u32>) {
     let a = trace_any(ray.origin, ray.dir, ray.t_max);
     cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, select(0u, 1u, a));
 }
+
+// Closest hit only (any_hit left 0), for measuring traversal rates.
+@compute @workgroup_size(64)
+fn cast_closest(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= arrayLength(&cast_out)) {
+        return;
+    }
+    let ray = cast_rays[i];
+    let h = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, false);
+    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, 0u);
+}
+
+// Any hit only (the closest-hit fields report a miss), for measuring traversal rates.
+@compute @workgroup_size(64)
+fn cast_any(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= arrayLength(&cast_out)) {
+        return;
+    }
+    let ray = cast_rays[i];
+    let a = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, true);
+    cast_out[i] = cast_Out(0.0, bvh_MISS, 0.0, 0.0, select(0u, 1u, a.tri != bvh_MISS));
+}

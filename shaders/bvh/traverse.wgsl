@@ -5,20 +5,26 @@
 // It mirrors src/bvh/intersect.rs and Bvh::traverse operation for operation, so that the GPU
 // and the CPU reference agree (layout: src/bvh/mod.rs).
 
+// GpuNode (56 bytes): left box min, max, right box min, max, then the two child references.
+// Declared as vec2 pairs (alignment 8, no padding) because lavapipe fetches a struct member per
+// load: 7 loads instead of 14 scalar ones made traversal 1.4-2x faster there.
 struct bvh_Node {
-    lmin_x: f32, lmin_y: f32, lmin_z: f32,
-    lmax_x: f32, lmax_y: f32, lmax_z: f32,
-    rmin_x: f32, rmin_y: f32, rmin_z: f32,
-    rmax_x: f32, rmax_y: f32, rmax_z: f32,
-    left: u32,
-    right: u32,
+    lmin_xy: vec2<f32>,
+    lmin_z_lmax_x: vec2<f32>,
+    lmax_yz: vec2<f32>,
+    rmin_xy: vec2<f32>,
+    rmin_z_rmax_x: vec2<f32>,
+    rmax_yz: vec2<f32>,
+    refs: vec2<u32>,
 }
 
+// GpuTriangle (40 bytes): p0, p1, p2, then the triangle's index in the scene's arrays as bits.
 struct bvh_Tri {
-    p0x: f32, p0y: f32, p0z: f32,
-    p1x: f32, p1y: f32, p1z: f32,
-    p2x: f32, p2y: f32, p2z: f32,
-    index: u32,
+    p0_xy: vec2<f32>,
+    p0_z_p1_x: vec2<f32>,
+    p1_yz: vec2<f32>,
+    p2_xy: vec2<f32>,
+    p2_z_index: vec2<f32>,
 }
 
 @group(0) @binding(0) var<storage, read> bvh_nodes: array<bvh_Node>;
@@ -28,10 +34,12 @@ struct bvh_Tri {
 // u, v: barycentric weights of p1 and p2.
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
-const bvh_STACK_SIZE: u32 = 48u;           // = MAX_DEPTH in src/bvh/mod.rs
+const bvh_STACK_SIZE: u32 = 32u;           // = MAX_DEPTH in src/bvh/mod.rs
 const bvh_LEAF_BIT: u32 = 0x80000000u;
-const bvh_FAR_SCALE: f32 = 1.0000004;      // 1 + 2 gamma(3), Ize 2013
+const bvh_FAR_SCALE: f32 = 1.0000019073486328;  // 1 + 2^-19: Ize 2013, widened (intersect.rs)
+const bvh_ZERO_AXIS_MARGIN: f32 = 3.814697265625e-6;  // 2^-18
 const bvh_TINY_DIR: f32 = 1e-30;
+const bvh_DET_EPS: f32 = 2.384185791015625e-7;  // 2^-22
 const bvh_BIG_INV: f32 = 1e38;
 const bvh_T_LIMIT: f32 = 3.40282347e38;
 const bvh_MISS: u32 = 0xffffffffu;
@@ -63,12 +71,13 @@ fn bvh_slab(r: bvh_Ray, lo: vec3<f32>, hi: vec3<f32>, t_far: f32) -> vec2<f32> {
     return vec2<f32>(near, far);
 }
 
-// Woop, Benthin, Wald 2013 watertight test, both faces. Returns (t, u, v, 1) on a hit with t in
+// Woop, Benthin, Wald 2013 watertight test, both faces, with a conditioning guard instead of
+// their double-precision fallback. Returns (t, u, v, 1) on a hit with t in
 // [t_min, t_max] and t > 0, else w = 0.
 fn bvh_triangle(r: bvh_Ray, tri: bvh_Tri, t_max: f32) -> vec4<f32> {
-    let a = vec3<f32>(tri.p0x, tri.p0y, tri.p0z) - r.org;
-    let b = vec3<f32>(tri.p1x, tri.p1y, tri.p1z) - r.org;
-    let c = vec3<f32>(tri.p2x, tri.p2y, tri.p2z) - r.org;
+    let a = vec3<f32>(tri.p0_xy, tri.p0_z_p1_x.x) - r.org;
+    let b = vec3<f32>(tri.p0_z_p1_x.y, tri.p1_yz) - r.org;
+    let c = vec3<f32>(tri.p2_xy, tri.p2_z_index.x) - r.org;
     let akz = bvh_pick(a, r.kz);
     let bkz = bvh_pick(b, r.kz);
     let ckz = bvh_pick(c, r.kz);
@@ -78,12 +87,22 @@ fn bvh_triangle(r: bvh_Ray, tri: bvh_Tri, t_max: f32) -> vec4<f32> {
     let by = bvh_pick(b, r.ky) - r.shear.y * bkz;
     let cx = bvh_pick(c, r.kx) - r.shear.x * ckz;
     let cy = bvh_pick(c, r.ky) - r.shear.y * ckz;
-    let u = cx * by - cy * bx;
-    let v = ax * cy - ay * cx;
-    let w = bx * ay - by * ax;
+    let p0 = cx * by;
+    let p1 = cy * bx;
+    let p2 = ax * cy;
+    let p3 = ay * cx;
+    let p4 = bx * ay;
+    let p5 = by * ax;
+    let u = p0 - p1;
+    let v = p2 - p3;
+    let w = p4 - p5;
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) {
+        return vec4<f32>(0.0);
+    }
+    // Conditioning guard (DET_EPS in intersect.rs); also refuses det == 0.
     let det = u + v + w;
-    let mixed = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
-    if (mixed || det == 0.0) {
+    let noise = bvh_DET_EPS * (abs(p0) + abs(p1) + abs(p2) + abs(p3) + abs(p4) + abs(p5));
+    if (!(abs(det) > noise)) {
         return vec4<f32>(0.0);
     }
     let az = r.shear.z * akz;
@@ -119,7 +138,17 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         ky = tmp;
     }
     let zero = ad < vec3<f32>(bvh_TINY_DIR);
-    let delta = (abs(org) + 1.0) * (1.0 / 1048576.0);
+    var delta = vec3<f32>(0.0);
+    if (any(zero)) {
+        // The zero-axis margin needs the scene's scale: the largest coordinate in the root's
+        // child boxes. Rays without a zero component skip this load.
+        let root = bvh_nodes[0];
+        let m0 = max(max(abs(root.lmin_xy), abs(root.lmin_z_lmax_x)),
+                     max(abs(root.lmax_yz), abs(root.rmin_xy)));
+        let m1 = max(abs(root.rmin_z_rmax_x), abs(root.rmax_yz));
+        let m = max(m0, m1);
+        delta = (abs(org) + max(m.x, m.y)) * bvh_ZERO_AXIS_MARGIN;
+    }
     var r: bvh_Ray;
     r.org = org;
     r.inv = select(1.0 / dir, vec3<f32>(bvh_BIG_INV), zero);
@@ -135,27 +164,29 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     var sp = 0u;
     var node = 0u;
     loop {
-        let n = bvh_nodes[node];
-        let sl = bvh_slab(r, vec3<f32>(n.lmin_x, n.lmin_y, n.lmin_z),
-                          vec3<f32>(n.lmax_x, n.lmax_y, n.lmax_z), best.t);
-        let sr = bvh_slab(r, vec3<f32>(n.rmin_x, n.rmin_y, n.rmin_z),
-                          vec3<f32>(n.rmax_x, n.rmax_y, n.rmax_z), best.t);
+        let nd = bvh_nodes[node];
+        let sl = bvh_slab(r, vec3<f32>(nd.lmin_xy, nd.lmin_z_lmax_x.x),
+                          vec3<f32>(nd.lmin_z_lmax_x.y, nd.lmax_yz), best.t);
+        let sr = bvh_slab(r, vec3<f32>(nd.rmin_xy, nd.rmin_z_rmax_x.x),
+                          vec3<f32>(nd.rmin_z_rmax_x.y, nd.rmax_yz), best.t);
+        let n_left = nd.refs.x;
+        let n_right = nd.refs.y;
         let hit_l = sl.x <= sl.y;
         let hit_r = sr.x <= sr.y;
-        let leaf_l = (n.left & bvh_LEAF_BIT) != 0u;
-        let leaf_r = (n.right & bvh_LEAF_BIT) != 0u;
+        let leaf_l = (n_left & bvh_LEAF_BIT) != 0u;
+        let leaf_r = (n_right & bvh_LEAF_BIT) != 0u;
 
         // Both leaf children in one loop: first the left's triangles, then the right's.
-        let count_l = select(0u, (n.left >> 27u) & 15u, hit_l && leaf_l);
-        let count_r = select(0u, (n.right >> 27u) & 15u, hit_r && leaf_r);
-        let first_l = n.left & 0x07ffffffu;
-        let first_r = n.right & 0x07ffffffu;
+        let count_l = select(0u, (n_left >> 27u) & 15u, hit_l && leaf_l);
+        let count_r = select(0u, (n_right >> 27u) & 15u, hit_r && leaf_r);
+        let first_l = n_left & 0x07ffffffu;
+        let first_r = n_right & 0x07ffffffu;
         for (var k = 0u; k < count_l + count_r; k++) {
             let i = select(first_l + k, first_r + k - count_l, k >= count_l);
             let tri = bvh_tris[i];
             let h = bvh_triangle(r, tri, best.t);
-            if (h.w != 0.0 && (h.x < best.t || tri.index < best.tri)) {
-                best = Hit(h.x, tri.index, h.y, h.z);
+            if (h.w != 0.0 && (h.x < best.t || bitcast<u32>(tri.p2_z_index.y) < best.tri)) {
+                best = Hit(h.x, bitcast<u32>(tri.p2_z_index.y), h.y, h.z);
                 if (any_hit) {
                     return best;
                 }
@@ -167,13 +198,13 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         let go_r = hit_r && !leaf_r && sr.x <= limit;
         if (go_l && go_r) {
             let left_first = sl.x <= sr.x;
-            stack[sp] = select(n.left, n.right, left_first);
+            stack[sp] = select(n_left, n_right, left_first);
             sp++;
-            node = select(n.right, n.left, left_first);
+            node = select(n_right, n_left, left_first);
         } else if (go_l) {
-            node = n.left;
+            node = n_left;
         } else if (go_r) {
-            node = n.right;
+            node = n_right;
         } else {
             if (sp == 0u) {
                 break;

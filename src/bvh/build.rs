@@ -223,6 +223,8 @@ fn median_levels(mut n: usize) -> u32 {
 }
 
 struct Builder {
+    /// Most inner nodes on a path (≤ [`MAX_DEPTH`]).
+    max_depth: u32,
     /// Two buffers of references and their original indices: a binned partition reads a range
     /// from one and writes it to the other, so every reference moves once per level.
     prims: [Vec<PrimRef>; 2],
@@ -241,7 +243,10 @@ struct Builder {
 // ---------------------------------------------------------------------------------------------
 
 /// Builds the node array and the reordered triangles for `positions` (at least one triangle).
-pub(super) fn build(positions: &[[Vec3; 3]]) -> (Vec<GpuNode>, Vec<GpuTriangle>, BvhStats) {
+pub(super) fn build(
+    positions: &[[Vec3; 3]],
+    max_depth: u32,
+) -> (Vec<GpuNode>, Vec<GpuTriangle>, BvhStats) {
     let clock = Instant::now();
     let n = positions.len();
     assert!(n > 0, "a BVH needs at least one triangle");
@@ -267,7 +272,10 @@ pub(super) fn build(positions: &[[Vec3; 3]]) -> (Vec<GpuNode>, Vec<GpuTriangle>,
         prims.push(r);
     }
 
+    // The root must leave room for median splits all the way down.
+    let max_depth = max_depth.clamp(median_levels(n).max(1), MAX_DEPTH);
     let mut b = Builder {
+        max_depth,
         prims: [
             prims,
             vec![
@@ -334,14 +342,14 @@ pub(super) fn build(positions: &[[Vec3; 3]]) -> (Vec<GpuNode>, Vec<GpuTriangle>,
 
 impl Builder {
     fn run(&mut self, root: Task) {
-        let mut tasks = Vec::with_capacity(2 * MAX_DEPTH as usize);
+        let mut tasks = Vec::with_capacity(2 * self.max_depth as usize);
         tasks.push(root);
         while let Some(t) = tasks.pop() {
             let n = t.end - t.start;
             let leaf_cost = COST_TRIANGLE * n as f32 * t.bounds.half_area();
             // The depth cap: an SAH split may peel off a single primitive, so it is allowed only
             // while the worst case still leaves room for median splits below it.
-            let sah_allowed = t.depth + 1 + median_levels(n - 1) <= MAX_DEPTH;
+            let sah_allowed = t.depth + 1 + median_levels(n - 1) <= self.max_depth;
             let split = if n == 1 {
                 None
             } else if !sah_allowed {
@@ -659,67 +667,61 @@ impl Builder {
                 return None;
             }
         }
-        let mut order = [[0u8; SMALL]; 3];
-        let mut best = (f32::INFINITY, 0usize, 0usize);
+        // Only the widest centroid axis is swept: at this size the other two rarely win, and
+        // sorting three axes was a fifth of the build time.
         let e = t.centroids.hi - t.centroids.lo;
-        let widest = if e.x >= e.y && e.x >= e.z {
+        let axis = if e.x >= e.y && e.x >= e.z {
             0
         } else if e.y >= e.z {
             1
         } else {
             2
         };
-        for axis in widest..widest + 1 {
-            let ord = &mut order[axis];
-            let mut keys = [0f32; SMALL];
-            for i in 0..n {
-                let key = prims[i].centroid2()[axis];
-                // Insertion sort; ties keep their order.
-                let mut j = i;
-                while j > 0 && keys[j - 1] > key {
-                    keys[j] = keys[j - 1];
-                    ord[j] = ord[j - 1];
-                    j -= 1;
-                }
-                keys[j] = key;
-                ord[j] = i as u8;
+        let mut order = [0u8; SMALL];
+        let mut keys = [0f32; SMALL];
+        for (i, p) in prims.iter().enumerate() {
+            let key = p.centroid2()[axis];
+            // Insertion sort; ties keep their order.
+            let mut j = i;
+            while j > 0 && keys[j - 1] > key {
+                keys[j] = keys[j - 1];
+                order[j] = order[j - 1];
+                j -= 1;
             }
-            let mut right_cost = [0f32; SMALL];
-            let mut acc = Bounds::EMPTY;
-            for i in (1..n).rev() {
-                let p = &prims[ord[i] as usize];
-                acc.grow_box(p.lo, p.hi);
-                right_cost[i] = acc.half_area() * (n - i) as f32;
-            }
-            let mut acc = Bounds::EMPTY;
-            for i in 0..n - 1 {
-                let p = &prims[ord[i] as usize];
-                acc.grow_box(p.lo, p.hi);
-                let cost = acc.half_area() * (i + 1) as f32 + right_cost[i + 1];
-                if cost < best.0 {
-                    best = (cost, axis, i + 1);
-                }
+            keys[j] = key;
+            order[j] = i as u8;
+        }
+        let mut right_cost = [0f32; SMALL];
+        let mut acc = Bounds::EMPTY;
+        for i in (1..n).rev() {
+            let p = &prims[order[i] as usize];
+            acc.grow_box(p.lo, p.hi);
+            right_cost[i] = acc.half_area() * (n - i) as f32;
+        }
+        let mut best = (f32::INFINITY, n / 2);
+        let mut acc = Bounds::EMPTY;
+        for i in 0..n - 1 {
+            let p = &prims[order[i] as usize];
+            acc.grow_box(p.lo, p.hi);
+            let cost = acc.half_area() * (i + 1) as f32 + right_cost[i + 1];
+            if cost < best.0 {
+                best = (cost, i + 1);
             }
         }
-        let (cost, axis, left_count) = best;
+        // With no finite cost (overflowing areas) the cut stays at the median of the order.
+        let (cost, left_count) = best;
         let split_cost = COST_NODE * t.bounds.half_area() + COST_TRIANGLE * cost;
-        if n <= MAX_LEAF_SIZE && !(split_cost < leaf_cost) {
+        let cheaper = split_cost < leaf_cost;
+        if n <= MAX_LEAF_SIZE && !cheaper {
             return None;
         }
-        // An infinite cost (overflowing areas) still needs a cut when the range is too big
-        // for a leaf: take the median of the first axis' order.
-        let (axis, left_count) = if cost.is_finite() {
-            (axis, left_count)
-        } else {
-            (0, n / 2)
-        };
 
         let mut sorted = [PrimRef {
             lo: Vec3A::ZERO,
             hi: Vec3A::ZERO,
         }; SMALL];
         let mut sorted_index = [0u32; SMALL];
-        for (k, &o) in order[axis][..n].iter().enumerate() {
+        for (k, &o) in order[..n].iter().enumerate() {
             sorted[k] = prims[o as usize];
             sorted_index[k] = self.index[b][t.start + o as usize];
         }

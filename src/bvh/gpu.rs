@@ -47,6 +47,10 @@ pub enum CastEntry {
     Range,
     /// The public `trace_closest` / `trace_any`: `t` in `(0, t_max]`, `t_min` ignored.
     Public,
+    /// Like `Range`, closest hit only (every any-hit answer is `false`).
+    ClosestOnly,
+    /// Like `Range`, any hit only (every closest hit is a miss).
+    AnyOnly,
 }
 
 /// One cast result: the closest hit, and what the any-hit query said.
@@ -65,20 +69,31 @@ impl<'a> RayCaster<'a> {
         let name = match entry {
             CastEntry::Range => "cast_main",
             CastEntry::Public => "cast_main_public",
+            CastEntry::ClosestOnly => "cast_closest",
+            CastEntry::AnyOnly => "cast_any",
         };
-        let pipeline = util::compute_pipeline(ctx, "bvh raycast", RAYCAST_WGSL, name, &[])?;
-        let nodes = util::storage_buffer(
-            ctx,
-            "bvh nodes",
-            bvh.node_bytes(),
-            wgpu::BufferUsages::empty(),
-        )?;
-        let triangles = util::storage_buffer(
-            ctx,
-            "bvh triangles",
-            bvh.triangle_bytes(),
-            wgpu::BufferUsages::empty(),
-        )?;
+        Self::from_wgsl(ctx, bvh, RAYCAST_WGSL, name)
+    }
+
+    /// A caster running entry point `entry` of `wgsl`, a kernel with the ray-cast kernel's
+    /// bindings (`shaders/bvh/raycast.wgsl`): for trying variants of the traversal.
+    pub fn from_wgsl(ctx: &'a GpuContext, bvh: &Bvh, wgsl: &str, entry: &str) -> Result<Self> {
+        Self::from_raw(ctx, bvh.node_bytes(), bvh.triangle_bytes(), wgsl, entry)
+    }
+
+    #[doc(hidden)]
+    pub fn from_raw(
+        ctx: &'a GpuContext,
+        node_bytes: &[u8],
+        tri_bytes: &[u8],
+        wgsl: &str,
+        entry: &str,
+    ) -> Result<Self> {
+        let pipeline = util::compute_pipeline(ctx, "bvh raycast", wgsl, entry, &[])?;
+        let nodes =
+            util::storage_buffer(ctx, "bvh nodes", node_bytes, wgpu::BufferUsages::empty())?;
+        let triangles =
+            util::storage_buffer(ctx, "bvh triangles", tri_bytes, wgpu::BufferUsages::empty())?;
         Ok(RayCaster {
             ctx,
             pipeline,

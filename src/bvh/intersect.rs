@@ -11,10 +11,35 @@ use glam::Vec3;
 // Conservative box test constants
 // ---------------------------------------------------------------------------------------------
 
-/// `1 + 2γ(3)` with `γ(n) = nε / (1 − nε)`, `ε = 2⁻²⁴`, rounded up to the next f32: the factor
-/// Ize ("Robust BVH Ray Traversal", JCGT 2013) scales the far slab distance by so that rounding in
-/// `(b − o) · (1/d)` can never make a box that the ray touches look missed.
-pub(crate) const FAR_SCALE: f32 = 1.000_000_4;
+/// The factor the far slab distance is scaled by, `1 + 2⁻¹⁹ ≈ 1 + 32ε` (`ε = 2⁻²⁴`).
+///
+/// Ize ("Robust BVH Ray Traversal", JCGT 2013) shows that `1 + 2γ(3) ≈ 1 + 6ε` makes the slab
+/// test itself conservative: rounding in `(b − o) · (1/d)` can never make a box the ray touches
+/// look missed. The watertight triangle test, though, sees each vertex through its rounded
+/// sheared coordinates, i.e. moved by a few ε times its distance from the ray origin, and may
+/// report a hit on a ray that misses the exact triangle by that much. The box test is widened
+/// further, to `32ε` relative, so that it keeps every hit the triangle test can report and the
+/// BVH agrees with brute force exactly.
+pub(crate) const FAR_SCALE: f32 = 1.0 + 1.0 / 524_288.0;
+
+/// On a zero direction axis the slab test becomes "is the origin within δ of the slab", with
+/// `δ = ZERO_AXIS_MARGIN · (|oᵢ| + the scene's largest coordinate)`: a margin far above the
+/// triangle test's rounding on that axis, whatever the sizes involved.
+pub(crate) const ZERO_AXIS_MARGIN: f32 = 1.0 / 262_144.0;
+
+/// The watertight test's conditioning guard: a candidate hit is refused when
+/// `|det| ≤ DET_EPS · Σ|products|` over the six products of the edge functions, i.e. when the
+/// projected triangle is smaller than the rounding of its own edge functions.
+///
+/// Woop, Benthin and Wald recompute the edge functions in double precision when one of them
+/// is zero; WGSL has no portable f64. Without either, a triangle far smaller than its distance
+/// from the ray can collapse, after shearing, onto a few neighbouring floats: its edge functions
+/// become rounding noise (e.g. `U = −0.5, V = W = 0` from products of 4.7·10⁶, for a 3·10⁻⁴
+/// triangle 3·10³ away from the ray in tests/bvh.rs), and the sign test reports a hit. A
+/// genuine hit has the ray inside the projected triangle, so its products are bounded by the
+/// triangle's size and the guard only refuses slivers thinner than about 10⁻⁶ of their length.
+/// Shared edges keep exactly negated edge functions, so closed meshes stay watertight.
+pub(crate) const DET_EPS: f32 = 1.0 / 4_194_304.0;
 
 /// Direction components smaller than this are treated as zero by the slab test, so that `1/d`
 /// stays finite and `(b − o) · (1/d)` can never be `0 · ∞ = NaN`.
@@ -44,9 +69,9 @@ pub(crate) struct PreparedRay {
     /// Slab reciprocals: `1/d` on ordinary axes, [`BIG_INV`] on zero axes.
     pub inv: Vec3,
     /// Origins the lower and upper slab planes are measured from. They equal `org` on ordinary
-    /// axes; on a zero axis they sit a small δ inside the ray's position from both sides, which
-    /// turns the zero axis into the test `lo − δ < o < hi + δ` (a conservative "is the origin
-    /// inside the slab") without any NaN, whatever the sign of the zero.
+    /// axes; on a zero axis they sit δ ([`ZERO_AXIS_MARGIN`]) beyond the ray's position on both
+    /// sides, which turns the zero axis into the test `lo − δ < o < hi + δ` (a conservative "is
+    /// the origin inside the slab") without any NaN, whatever the sign of the zero.
     pub org_lo: Vec3,
     pub org_hi: Vec3,
     pub t_min: f32,
@@ -55,8 +80,9 @@ pub(crate) struct PreparedRay {
 }
 
 impl PreparedRay {
-    /// Prepares `ray`; `None` for a zero direction or an empty `[t_min, t_max]`, which hit nothing.
-    pub fn new(ray: &Ray) -> Option<PreparedRay> {
+    /// Prepares `ray` for a scene whose coordinates are at most `scene_scale` in magnitude;
+    /// `None` for a zero direction or an empty `[t_min, t_max]`, which hit nothing.
+    pub fn new(ray: &Ray, scene_scale: f32) -> Option<PreparedRay> {
         let d = ray.dir;
         let a = d.abs();
         let kz = if a.x >= a.y && a.x >= a.z {
@@ -68,7 +94,8 @@ impl PreparedRay {
         };
         let t_max = ray.t_max.min(T_LIMIT);
         // Written so that NaN components or bounds also refuse the ray.
-        if !(a[kz] > 0.0) || !(ray.t_min <= t_max) {
+        let usable = a[kz] > 0.0 && ray.t_min <= t_max;
+        if !usable {
             return None;
         }
         let mut kx = if kz == 2 { 0 } else { kz + 1 };
@@ -84,7 +111,7 @@ impl PreparedRay {
         let mut org_hi = o;
         for i in 0..3 {
             if d[i].abs() < TINY_DIR {
-                let delta = (o[i].abs() + 1.0) * (1.0 / 1_048_576.0);
+                let delta = (o[i].abs() + scene_scale) * ZERO_AXIS_MARGIN;
                 inv[i] = BIG_INV;
                 org_lo[i] = o[i] + delta;
                 org_hi[i] = o[i] - delta;
@@ -140,14 +167,20 @@ impl PreparedRay {
         let by = b[ky] - self.shear.y * b[kz];
         let cx = c[kx] - self.shear.x * c[kz];
         let cy = c[ky] - self.shear.y * c[kz];
-        let u = cx * by - cy * bx;
-        let v = ax * cy - ay * cx;
-        let w = bx * ay - by * ax;
+        let (p0, p1) = (cx * by, cy * bx);
+        let (p2, p3) = (ax * cy, ay * cx);
+        let (p4, p5) = (bx * ay, by * ax);
+        let u = p0 - p1;
+        let v = p2 - p3;
+        let w = p4 - p5;
         if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
             return None;
         }
+        // The conditioning guard (see [`DET_EPS`]); it also refuses `det == 0`.
         let det = u + v + w;
-        if det == 0.0 {
+        let noise = DET_EPS * (p0.abs() + p1.abs() + p2.abs() + p3.abs() + p4.abs() + p5.abs());
+        let reliable = det.abs() > noise;
+        if !reliable {
             return None;
         }
         let az = self.shear.z * a[kz];

@@ -34,7 +34,7 @@ pub use build::{COST_NODE, COST_TRIANGLE};
 
 /// Most inner nodes on any root-to-leaf path, and the traversal stack size on CPU and GPU
 /// (`bvh_STACK_SIZE` in `shaders/bvh/traverse.wgsl` must equal it).
-pub const MAX_DEPTH: u32 = 48;
+pub const MAX_DEPTH: u32 = 32;
 
 /// Most triangles in one leaf.
 pub const MAX_LEAF_SIZE: usize = 8;
@@ -151,7 +151,14 @@ impl Bvh {
     /// Builds a BVH over `positions` (at least one triangle; zero-area triangles are fine, NaN
     /// coordinates are not).
     pub fn build(positions: &[[Vec3; 3]]) -> Bvh {
-        let (nodes, triangles, stats) = build::build(positions);
+        Self::build_with_depth_cap(positions, MAX_DEPTH)
+    }
+
+    /// [`Bvh::build`] with a lower depth cap (clamped to `[levels a median-split tree needs,
+    /// MAX_DEPTH]`), for testing the fallback and for comparison: a cap of 1 gives a tree of
+    /// median splits only.
+    pub fn build_with_depth_cap(positions: &[[Vec3; 3]], max_depth: u32) -> Bvh {
+        let (nodes, triangles, stats) = build::build(positions, max_depth);
         Bvh {
             nodes,
             triangles,
@@ -169,6 +176,15 @@ impl Bvh {
         self.traverse::<true>(ray).is_some()
     }
 
+    /// The largest coordinate magnitude in the scene (from the root's child boxes).
+    fn scene_scale(&self) -> f32 {
+        let n = &self.nodes[0];
+        [n.left_min, n.left_max, n.right_min, n.right_max]
+            .iter()
+            .flatten()
+            .fold(0.0f32, |m, &c| m.max(c.abs()))
+    }
+
     /// The node array as bytes, for upload.
     pub fn node_bytes(&self) -> &[u8] {
         bytemuck::cast_slice(&self.nodes)
@@ -182,7 +198,7 @@ impl Bvh {
     /// Stack traversal, nearer child first; leaves met as children are tested at once. With
     /// `ANY` it returns the first hit found.
     fn traverse<const ANY: bool>(&self, ray: &Ray) -> Option<Hit> {
-        let r = PreparedRay::new(ray)?;
+        let r = PreparedRay::new(ray, self.scene_scale())?;
         let mut best = Hit {
             t: r.t_max,
             triangle: u32::MAX,
@@ -340,11 +356,11 @@ impl Bvh {
                     if count > MAX_LEAF_SIZE || first + count > self.triangles.len() {
                         return Err(format!("bad leaf reference {r:#x}"));
                     }
-                    for k in first..first + count {
-                        if std::mem::replace(&mut slot_seen[k], true) {
+                    let slots = slot_seen[first..first + count].iter_mut();
+                    for (k, (seen, t)) in (first..).zip(slots.zip(&self.triangles[first..])) {
+                        if std::mem::replace(seen, true) {
                             return Err(format!("triangles[{k}] is in two leaves"));
                         }
-                        let t = &self.triangles[k];
                         if ![t.p0, t.p1, t.p2]
                             .into_iter()
                             .all(|p| inside(Vec3::from(p)))
@@ -373,7 +389,7 @@ impl Bvh {
                     ] {
                         let (clo, chi) = (Vec3::from(clo), Vec3::from(chi));
                         let empty_leaf = decode_leaf(c).is_some_and(|(_, count)| count == 0);
-                        if !empty_leaf && !(inside(clo) && inside(chi)) {
+                        if !empty_leaf && (!inside(clo) || !inside(chi)) {
                             return Err(format!("a child box of node {i} sticks out of the node"));
                         }
                         todo.push((c, clo, chi, depth + 1));
@@ -404,7 +420,8 @@ impl Bvh {
 /// The nearest hit over all of `positions` with the same watertight test and tie rule as
 /// [`Bvh::closest_hit`].
 pub fn brute_force_closest(positions: &[[Vec3; 3]], ray: &Ray) -> Option<Hit> {
-    let r = PreparedRay::new(ray)?;
+    // The scene scale only matters to the box test, which brute force does not do.
+    let r = PreparedRay::new(ray, 0.0)?;
     let mut best: Option<Hit> = None;
     let mut t_max = r.t_max;
     for (i, p) in positions.iter().enumerate() {
@@ -426,7 +443,7 @@ pub fn brute_force_closest(positions: &[[Vec3; 3]], ray: &Ray) -> Option<Hit> {
 
 /// Whether anything in `positions` is hit, with the same test as [`Bvh::any_hit`].
 pub fn brute_force_any(positions: &[[Vec3; 3]], ray: &Ray) -> bool {
-    let Some(r) = PreparedRay::new(ray) else {
+    let Some(r) = PreparedRay::new(ray, 0.0) else {
         return false;
     };
     positions

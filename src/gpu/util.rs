@@ -143,3 +143,35 @@ pub fn compute_pipeline(
     }
     Ok(pipeline)
 }
+
+/// Binds `buffers` (binding number, buffer) to group `group` of `pipeline`, runs one dispatch
+/// of `workgroups` and waits for it: the harness of the small test and measurement kernels.
+pub fn run_once(
+    ctx: &GpuContext,
+    pipeline: &wgpu::ComputePipeline,
+    group: u32,
+    buffers: &[(u32, &wgpu::Buffer)],
+    workgroups: [u32; 3],
+) -> Result<()> {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .map(|&(binding, b)| wgpu::BindGroupEntry {
+            binding,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(group),
+        entries: &entries,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(group, &bind_group, &[]);
+        pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);
+    }
+    ctx.queue.submit([enc.finish()]);
+    ctx.wait()
+}

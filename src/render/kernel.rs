@@ -2,6 +2,7 @@
 //! features, so that code a scene does not need is never compiled (on lavapipe the JIT cost
 //! grows much faster than the shader). Each fragment lives beside its concept under `shaders/`.
 
+use crate::integrator::{Estimator, Integrator};
 use crate::sampler::SamplerKind;
 use bytemuck::{Pod, Zeroable};
 
@@ -37,10 +38,16 @@ pub const PATH: &str = include_str!("../../shaders/render/path.wgsl");
 pub const ENTRY: &str = include_str!("../../shaders/render/entry.wgsl");
 pub const BVH_TRAVERSE: &str = include_str!("../../shaders/bvh/traverse.wgsl");
 pub const BRUTE_FORCE: &str = include_str!("../../shaders/bvh/brute_force.wgsl");
+pub const WARP: &str = crate::sampling::WARP_WGSL;
+pub const INCIDENT: &str = include_str!("../../shaders/integrators/incident.wgsl");
+pub const DIRECT: &str = include_str!("../../shaders/integrators/direct.wgsl");
+pub const IRRADIANCE: &str = include_str!("../../shaders/integrators/irradiance.wgsl");
 
 /// Scenes with at most this many triangles are traced by brute force from a uniform buffer
-/// (`shaders/bvh/brute_force.wgsl`); 48 bytes each must fit a 64 KiB uniform binding.
-pub const BRUTE_FORCE_MAX_TRIANGLES: usize = 256;
+/// (`shaders/bvh/brute_force.wgsl`; 48 bytes each, within a 64 KiB uniform binding). Measured on
+/// lavapipe (furnace sphere, 128², depth 4, M samples per CPU-second, brute force vs BVH):
+/// 80 triangles 0.151 vs 0.030, 320: 0.037 vs 0.026, 1280: 0.010 vs 0.023.
+pub const BRUTE_FORCE_MAX_TRIANGLES: usize = 512;
 
 /// What a kernel variant contains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -88,6 +95,17 @@ impl KernelFeatures {
     }
 }
 
+/// The ray-casting fragment for `features`: brute force over a uniform buffer, or BVH traversal.
+fn traversal_source(features: &KernelFeatures) -> String {
+    match features.brute_force {
+        Some(n) => format!(
+            "const BRUTE_TRIS: u32 = {n}u;\nconst BRUTE_VEC4S: u32 = {}u;\n{BRUTE_FORCE}",
+            3 * n.max(1)
+        ),
+        None => BVH_TRAVERSE.to_string(),
+    }
+}
+
 /// The WGSL source of the path-tracing kernel for `features` (entry point `render`).
 pub fn path_kernel_source(features: &KernelFeatures) -> String {
     let lights = if features.area_lights {
@@ -95,13 +113,7 @@ pub fn path_kernel_source(features: &KernelFeatures) -> String {
     } else {
         LIGHTS_NONE
     };
-    let traversal = match features.brute_force {
-        Some(n) => format!(
-            "const BRUTE_TRIS: u32 = {n}u;\nconst BRUTE_VEC4S: u32 = {}u;\n{BRUTE_FORCE}",
-            3 * n.max(1)
-        ),
-        None => BVH_TRAVERSE.to_string(),
-    };
+    let traversal = traversal_source(features);
     [
         COMMON,
         features.sampler.wgsl(),
@@ -114,4 +126,46 @@ pub fn path_kernel_source(features: &KernelFeatures) -> String {
         ENTRY,
     ]
     .join("\n")
+}
+
+/// The WGSL source of the kernel for `features` estimating with `estimator` (entry point
+/// `render`). The path tracer is exactly [`path_kernel_source`]; the direct-lighting and
+/// irradiance integrators (shaders/integrators/) share the entry point and accumulator, and take
+/// their strategy as the constant `STRATEGY`. They sample the light table, so they need
+/// `features.area_lights`; the estimator must pass [`crate::integrator::validate`].
+pub fn kernel_source(features: &KernelFeatures, estimator: &Estimator) -> Result<String, String> {
+    crate::integrator::validate(estimator.integrator, estimator.strategy)?;
+    let integrator = match estimator.integrator {
+        Integrator::Path => return Ok(path_kernel_source(features)),
+        Integrator::Direct => DIRECT,
+        Integrator::Irradiance => IRRADIANCE,
+    };
+    if !features.area_lights {
+        return Err(format!(
+            "integrator '{}' estimates light arriving straight from emissive triangles, and the \
+             scene has none",
+            estimator.integrator
+        ));
+    }
+    let traversal = traversal_source(features);
+    let strategy = format!(
+        "const STRATEGY: u32 = {}u; // {}",
+        estimator.strategy.wgsl_id(),
+        estimator.strategy
+    );
+    Ok([
+        COMMON,
+        features.sampler.wgsl(),
+        &traversal,
+        SCENE,
+        LIGHTS,
+        CAMERA,
+        ACCUMULATE,
+        WARP,
+        &strategy,
+        INCIDENT,
+        integrator,
+        ENTRY,
+    ]
+    .join("\n"))
 }

@@ -15,6 +15,7 @@ pub mod scene_data;
 use crate::bvh::Bvh;
 use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
 use crate::gpu::GpuContext;
+use crate::integrator::{Estimator, Integrator, Strategy, CV_MAX_LIGHTS};
 use crate::sampler::SamplerKind;
 use crate::scene::{Camera, Scene};
 use crate::stats::PixelSums;
@@ -112,6 +113,8 @@ pub struct Renderer<'a> {
     pass_spp: u32,
     samples_done: u64,
     pub features: KernelFeatures,
+    /// The integrator and strategy the kernel was built for.
+    pub estimator: Estimator,
     pub kernel_bytes: usize,
     pub compile_seconds: f64,
     rays: u64,
@@ -165,6 +168,32 @@ impl<'a> Renderer<'a> {
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<Self> {
+        Self::with_estimator(ctx, scene, bvh, camera, settings, Estimator::default())
+    }
+
+    /// [`Renderer::new`] with another integrator and strategy (the estimator laboratory); the
+    /// default [`Estimator`] is the path tracer `new` builds.
+    pub fn with_estimator(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        bvh: &Bvh,
+        camera: &Camera,
+        settings: &RenderSettings,
+        estimator: Estimator,
+    ) -> Result<Self> {
+        crate::integrator::validate(estimator.integrator, estimator.strategy)
+            .map_err(anyhow::Error::msg)?;
+        if estimator.integrator != Integrator::Path
+            && estimator.strategy == Strategy::Cv
+            && scene.area_lights.len() > CV_MAX_LIGHTS
+        {
+            bail!(
+                "strategy 'cv' sums Lambert's formula over every light triangle per sample; {} \
+                 has {} light triangles, at most {CV_MAX_LIGHTS} are supported (use light-area)",
+                scene.name,
+                scene.area_lights.len()
+            );
+        }
         check_size(ctx, settings.width, settings.height)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
@@ -183,11 +212,15 @@ impl<'a> Renderer<'a> {
         {
             bail!("internal: brute-force kernel built for another triangle count");
         }
-        let source = kernel::path_kernel_source(&features);
+        let source = kernel::kernel_source(&features, &estimator)
+            .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
         let constants = [("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 })];
         let pipeline = crate::gpu::util::compute_pipeline(
             ctx,
-            &format!("render kernel {}", features.name()),
+            &match estimator.integrator {
+                Integrator::Path => format!("render kernel {}", features.name()),
+                _ => format!("render kernel {} {}", features.name(), estimator.name()),
+            },
             &source,
             "render",
             &constants,
@@ -311,6 +344,7 @@ impl<'a> Renderer<'a> {
             pass_spp,
             samples_done: 0,
             features,
+            estimator,
             kernel_bytes: source.len(),
             compile_seconds: 0.0,
             rays: 0,

@@ -1,0 +1,28 @@
+// ---------------------------------------------------------------------------------------------
+// Direct lighting only: emission seen directly plus one bounce of light arriving straight from
+// the emitters at the first hit (Lambertian: f = albedo / π), by the strategy of incident.wgsl.
+// Its expectation is the path tracer's at max depth 2.
+// ---------------------------------------------------------------------------------------------
+
+fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> vec3<f32> {
+    let dir = camera_ray_dir(px, sampler_next_2d(s));
+    *rays += 1u;
+    let hit = trace_closest(params.cam_pos, dir, F32_MAX);
+    if hit.tri == MISS {
+        return vec3<f32>(0.0);
+    }
+    let st = shade_tris[hit.tri];
+    let mat = materials[st.material];
+    let front = dot(st.ng, -dir) > 0.0;
+    let ng = select(-st.ng, st.ng, front);
+    var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
+    if dot(ns, ng) < 0.0 {
+        ns = -ns;
+    }
+    var radiance = vec3<f32>(0.0);
+    if front || mat.emission.w > 0.0 {
+        radiance += mat.emission.xyz;
+    }
+    let x = offset_ray(params.cam_pos + hit.t * dir, ng);
+    return radiance + incident(x, ns, ng, mat.base_color.xyz * INV_PI, s, rays);
+}

@@ -1,0 +1,22 @@
+// ---------------------------------------------------------------------------------------------
+// Irradiance at the first hit, E(x) = ∫ L_e V cos θ dω (light arriving straight from the
+// emitters; not the reflected radiance), by the strategy of incident.wgsl with f = 1.
+// ---------------------------------------------------------------------------------------------
+
+fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> vec3<f32> {
+    let dir = camera_ray_dir(px, sampler_next_2d(s));
+    *rays += 1u;
+    let hit = trace_closest(params.cam_pos, dir, F32_MAX);
+    if hit.tri == MISS {
+        return vec3<f32>(0.0);
+    }
+    let st = shade_tris[hit.tri];
+    let front = dot(st.ng, -dir) > 0.0;
+    let ng = select(-st.ng, st.ng, front);
+    var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
+    if dot(ns, ng) < 0.0 {
+        ns = -ns;
+    }
+    let x = offset_ray(params.cam_pos + hit.t * dir, ng);
+    return incident(x, ns, ng, vec3<f32>(1.0), s, rays);
+}

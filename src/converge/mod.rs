@@ -1,0 +1,786 @@
+//! Error against run time: every render measures its own error, and `pathlab converge` measures
+//! the true error against a reference to check the prediction.
+//!
+//! # Rendering to a target error (`pathlab render --target-error 1%`)
+//! [`render_to_target`] renders in chunks of doubling samples per pixel (4, 8, 16, …), reads the
+//! f64 sums after each chunk and stops as soon as the image's estimated relative standard error
+//! ([`PixelStats::relative_std_error`]) is at or below the target, or when the spp or time limit
+//! is hit first. The estimate is the per-sample variance divided by n, which is the variance of the
+//! mean only for independent samples: samplers whose samples are not independent
+//! ([`SamplerKind::independent_samples`] false: stratified, lhs, sobol, fixed) are refused, since
+//! their per-sample variance overstates (or, for `fixed`, misrepresents) the error of the mean.
+//!
+//! # The convergence study (`pathlab converge`)
+//! Each configuration (a sampler with the `path` estimator) renders `R` replicas, replica `r`
+//! with seed `r + 1`, in waves of 1, 2, 4, … samples per pixel until its share of the budget
+//! (budget / configurations, wall clock, analysis included) would be exceeded by the next wave.
+//! Samplers that place a planned number of samples (stratified, lhs) start a fresh render for
+//! every wave; the others continue one progressive render per replica, so a wave's seconds are
+//! the time to reach its spp from zero either way. The reference is a file (`--reference`) or a
+//! long independent-sampler render with seed 0x5EED (`--reference-spp`), written to
+//! `OUTDIR/reference.exr`.
+//!
+//! All errors are of the per-pixel luminance (Rec. 709, [`crate::stats::luminance`]) over the
+//! P pixels, x_rp being replica r's mean in pixel p and ref_p the reference's.
+//!
+//! ## Columns of `converge.csv` (one row per configuration and wave; `converge.json` has the
+//! same rows under `waves`, plus the run's settings and the fitted slopes under `fits`)
+//! | column | meaning |
+//! |---|---|
+//! | `sampler` | the sampler of the configuration |
+//! | `estimator` | the estimator (`path`) |
+//! | `replicas` | R |
+//! | `spp` | samples per pixel of each replica at this wave |
+//! | `wall_seconds` | wall-clock render seconds to reach `spp`, mean over replicas (kernel compile excluded) |
+//! | `cpu_seconds` | process CPU seconds (all threads, lavapipe's included) of the same, mean over replicas; not GPU time |
+//! | `mse_raw` | mean_r mean_p (x_rp − ref_p)² |
+//! | `ref_var` | the reference's own variance of the mean, mean over pixels (0 if the file has no `stderr` layers) |
+//! | `mse` | `mse_raw − ref_var`: the MSE against the converged image |
+//! | `rmse` | sqrt(max(mse, 0)) |
+//! | `rel_rmse` | `rmse` / mean_p ref_p |
+//! | `rel_mse` | mean_r mean_p (x_rp − ref_p)² / (ref_p² + ε), ε = [`REL_MSE_EPSILON`] (not corrected for `ref_var`) |
+//! | `variance` | replica spread: mean_p of the unbiased variance over replicas of x_rp (NaN for R = 1) |
+//! | `bias2` | mean_p (mean_r x_rp − ref_p)² − variance/R − ref_var: unbiased estimate of the squared bias (may be slightly negative by noise; NaN for R = 1) |
+//! | `predicted_rmse` | the error predicted from the render's own samples (see `prediction_method`) |
+//! | `predicted_rel_rmse` | `predicted_rmse` / mean_p ref_p |
+//! | `prediction_method` | `sample-variance`: sqrt(mean_r mean_p s²_rp / n) from each replica's per-sample variance (independent samplers); `replica-spread`: sqrt(`variance`) (dependent samplers, R ≥ 2); `none` |
+//! | `efficiency` | 1 / (`mse` · `wall_seconds`) |
+//! | `resolved` | `mse ≥ ref_var`: the error is at least the reference's own, so it is measured; below that the reference's noise dominates `mse_raw` and the row's true errors are not trustworthy (fits and the 1% time use resolved rows only) |
+//!
+//! mse = variance + bias² holds exactly by construction (mean_r of the squared error splits into
+//! the spread about the replica mean and the replica mean's error).
+//!
+//! ## Slopes
+//! [`fit_slope`] is the least-squares slope of ln `rmse` on ln `spp` (and on ln `wall_seconds`)
+//! over the resolved rows; −1/2 for plain Monte Carlo. The plots show every row with a positive
+//! `rmse`.
+
+pub mod font;
+pub mod plot;
+
+use crate::bvh::Bvh;
+use crate::gpu::GpuContext;
+use crate::output::{self, ImageMeta};
+use crate::render::{RenderReport, RenderSettings, Renderer, Stop};
+use crate::sampler::SamplerKind;
+use crate::scene::{Camera, Scene};
+use crate::stats::{luminance, PixelStats, LUMINANCE_WEIGHTS};
+use crate::timing::Stopwatch;
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// ε in the relative MSE's denominator ref² + ε, so that black pixels do not dominate.
+pub const REL_MSE_EPSILON: f64 = 1e-4;
+
+/// Seed of a reference rendered by `converge` (replicas use seeds 1..=R).
+pub const REFERENCE_SEED: u32 = 0x5EED;
+
+/// The CSV columns, in order.
+pub const COLUMNS: [&str; 19] = [
+    "sampler",
+    "estimator",
+    "replicas",
+    "spp",
+    "wall_seconds",
+    "cpu_seconds",
+    "mse_raw",
+    "ref_var",
+    "mse",
+    "rmse",
+    "rel_rmse",
+    "rel_mse",
+    "variance",
+    "bias2",
+    "predicted_rmse",
+    "predicted_rel_rmse",
+    "prediction_method",
+    "efficiency",
+    "resolved",
+];
+
+// Target error for `render`
+
+/// Parses `1%` (a percentage) or `0.01` (a fraction) into a fraction in (0, 1).
+pub fn parse_target_error(s: &str) -> Result<f64> {
+    let t = s.trim();
+    let value = match t.strip_suffix('%') {
+        Some(p) => p.trim().parse::<f64>().map(|v| v / 100.0),
+        None => t.parse::<f64>(),
+    }
+    .map_err(|_| {
+        anyhow::anyhow!("--target-error `{s}`: expected a percentage (1%) or a fraction (0.01)")
+    })?;
+    if !(value > 0.0 && value < 1.0) {
+        bail!("--target-error `{s}`: must be above 0 and below 100%");
+    }
+    Ok(value)
+}
+
+/// Which rule ended a [`render_to_target`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StoppedBy {
+    Target,
+    SppLimit,
+    TimeLimit,
+}
+
+impl StoppedBy {
+    pub fn describe(self) -> &'static str {
+        match self {
+            StoppedBy::Target => "the target error",
+            StoppedBy::SppLimit => "the --spp limit",
+            StoppedBy::TimeLimit => "the --time limit",
+        }
+    }
+}
+
+/// What a render to a target error did.
+#[derive(Clone, Debug)]
+pub struct TargetOutcome {
+    pub report: RenderReport,
+    pub target: f64,
+    pub reached: f64,
+    pub stopped_by: StoppedBy,
+}
+
+/// Without --spp or --time a target render stops here at the latest.
+pub const TARGET_DEFAULT_MAX_SPP: u64 = 1 << 16;
+
+/// Refuses samplers whose per-sample variance does not predict the error of the mean.
+pub fn check_target_sampler(sampler: SamplerKind) -> Result<()> {
+    if !sampler.independent_samples() {
+        bail!(
+            "--target-error needs independent samples: with --sampler {} the per-sample variance \
+             does not estimate the error of the mean (use --sampler independent, or measure this \
+             sampler's error with `pathlab converge`, which uses independent replicas)",
+            sampler.name()
+        );
+    }
+    Ok(())
+}
+
+/// Renders in doubling chunks until the relative standard error is at most `target` or `limit`
+/// (spp, time; [`TARGET_DEFAULT_MAX_SPP`] when neither is set) ends it.
+pub fn render_to_target(
+    renderer: &mut Renderer,
+    sampler: SamplerKind,
+    target: f64,
+    limit: Stop,
+    mut progress: impl FnMut(u64),
+) -> Result<TargetOutcome> {
+    check_target_sampler(sampler)?;
+    let max_spp = match (limit.spp, limit.time) {
+        (Some(n), _) => n,
+        (None, Some(_)) => u64::MAX,
+        (None, None) => TARGET_DEFAULT_MAX_SPP,
+    };
+    let start = Instant::now();
+    let mut seconds = 0.0;
+    loop {
+        let done = renderer.samples_done();
+        let next = (2 * done).max(4).min(max_spp);
+        let time = limit.time.map(|t| {
+            t.saturating_sub(start.elapsed())
+                .max(Duration::from_millis(1))
+        });
+        let mut report = renderer.render(
+            Stop {
+                spp: Some(next),
+                time,
+            },
+            &mut progress,
+        )?;
+        seconds += report.seconds;
+        let reached = renderer.sums()?.stats().relative_std_error();
+        let stopped_by = if reached <= target {
+            Some(StoppedBy::Target)
+        } else if renderer.samples_done() >= max_spp {
+            Some(StoppedBy::SppLimit)
+        } else if limit.time.is_some_and(|t| start.elapsed() >= t) {
+            Some(StoppedBy::TimeLimit)
+        } else {
+            None
+        };
+        if let Some(stopped_by) = stopped_by {
+            report.seconds = seconds;
+            return Ok(TargetOutcome {
+                report,
+                target,
+                reached,
+                stopped_by,
+            });
+        }
+    }
+}
+
+// The convergence study
+
+/// Where the reference image comes from.
+#[derive(Clone, Debug)]
+pub enum ReferenceSource {
+    File(PathBuf),
+    Render { spp: u64 },
+}
+
+/// Settings of a convergence study.
+#[derive(Clone, Debug)]
+pub struct ConvergeOptions {
+    pub width: u32,
+    pub height: u32,
+    pub max_depth: u32,
+    pub samplers: Vec<SamplerKind>,
+    /// Wall-clock seconds for all configurations together (the reference not included).
+    pub budget: f64,
+    pub replicas: u32,
+    pub reference: ReferenceSource,
+    pub out_dir: PathBuf,
+}
+
+/// One row of `converge.csv` (see the module documentation for the columns).
+#[derive(Clone, Debug, Serialize)]
+pub struct Wave {
+    pub sampler: String,
+    pub estimator: String,
+    pub replicas: u32,
+    pub spp: u64,
+    pub wall_seconds: f64,
+    pub cpu_seconds: f64,
+    pub mse_raw: f64,
+    pub ref_var: f64,
+    pub mse: f64,
+    pub rmse: f64,
+    pub rel_rmse: f64,
+    pub rel_mse: f64,
+    pub variance: f64,
+    pub bias2: f64,
+    pub predicted_rmse: f64,
+    pub predicted_rel_rmse: f64,
+    pub prediction_method: String,
+    pub efficiency: f64,
+    pub resolved: bool,
+}
+
+impl Wave {
+    fn csv_fields(&self) -> Vec<String> {
+        vec![
+            self.sampler.clone(),
+            self.estimator.clone(),
+            self.replicas.to_string(),
+            self.spp.to_string(),
+            self.wall_seconds.to_string(),
+            self.cpu_seconds.to_string(),
+            self.mse_raw.to_string(),
+            self.ref_var.to_string(),
+            self.mse.to_string(),
+            self.rmse.to_string(),
+            self.rel_rmse.to_string(),
+            self.rel_mse.to_string(),
+            self.variance.to_string(),
+            self.bias2.to_string(),
+            self.predicted_rmse.to_string(),
+            self.predicted_rel_rmse.to_string(),
+            self.prediction_method.clone(),
+            self.efficiency.to_string(),
+            self.resolved.to_string(),
+        ]
+    }
+}
+
+/// The fitted slopes of one configuration and the seconds it needs for 1% relative RMSE.
+#[derive(Clone, Debug, Serialize)]
+pub struct Fit {
+    pub sampler: String,
+    /// d ln rmse / d ln spp.
+    pub slope_spp: Option<f64>,
+    /// d ln rmse / d ln wall_seconds.
+    pub slope_seconds: Option<f64>,
+    /// Wall seconds to reach 1% relative RMSE.
+    pub seconds_to_1pct: Option<f64>,
+    /// Whether `seconds_to_1pct` is extrapolated from the fitted slope (not reached).
+    pub extrapolated: bool,
+}
+
+/// A finished study.
+#[derive(Clone, Debug)]
+pub struct ConvergeResult {
+    pub waves: Vec<Wave>,
+    pub fits: Vec<Fit>,
+    pub reference_description: String,
+}
+
+/// Least-squares slope of ln y on ln x over the points with both positive and finite; `None`
+/// with fewer than two distinct x.
+pub fn fit_slope(points: &[(f64, f64)]) -> Option<f64> {
+    Some(fit_line(points)?.1)
+}
+
+/// Intercept and slope of ln y = a + b ln x.
+fn fit_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if logs.len() < 2 {
+        return None;
+    }
+    let n = logs.len() as f64;
+    let mx = logs.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = logs.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = logs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    Some((my - b * mx, b))
+}
+
+/// Seconds to reach relative RMSE `target`: those of the first wave at or below it, else
+/// extrapolated (`true` in the second field): the spp needed from the least-squares line of
+/// ln rel_rmse on ln spp over the waves of at least 4 spp (all waves if fewer than two), and the
+/// seconds from the last wave's, scaled in proportion to spp. (A fit on ln seconds would be
+/// skewed by the fixed per-wave costs that dominate the first waves' seconds.)
+pub fn seconds_to_reach(waves: &[&Wave], target: f64) -> (Option<f64>, bool) {
+    if let Some(w) = waves.iter().find(|w| w.rel_rmse <= target) {
+        return (Some(w.wall_seconds), false);
+    }
+    let Some(last) = waves.last() else {
+        return (None, true);
+    };
+    let late: Vec<&&Wave> = waves.iter().filter(|w| w.spp >= 4).collect();
+    let chosen: Vec<&&Wave> = if late.len() >= 2 {
+        late
+    } else {
+        waves.iter().collect()
+    };
+    let pts: Vec<(f64, f64)> = chosen.iter().map(|w| (w.spp as f64, w.rel_rmse)).collect();
+    match fit_line(&pts) {
+        Some((a, b)) if b < 0.0 => {
+            let spp = ((target.ln() - a) / b).exp();
+            (Some(last.wall_seconds * spp / last.spp as f64), true)
+        }
+        _ => (None, true),
+    }
+}
+
+/// The reference's per-pixel luminance and its mean variance of the mean.
+struct Reference {
+    luminance: Vec<f64>,
+    var_of_mean: f64,
+}
+
+fn reference_from_stats(stats: &PixelStats) -> Reference {
+    let n = stats.n.max(1) as f64;
+    let p = stats.luminance_variance.len().max(1) as f64;
+    Reference {
+        luminance: stats.luminance_mean.iter().map(|&l| l as f64).collect(),
+        var_of_mean: stats
+            .luminance_variance
+            .iter()
+            .map(|&v| v as f64 / n)
+            .sum::<f64>()
+            / p,
+    }
+}
+
+/// Reads a reference EXR; its luminance standard error is taken as Σ w_c stderr_c (the channels
+/// of a render are close to fully correlated), 0 without `stderr` layers.
+fn reference_from_file(path: &Path, width: u32, height: u32) -> Result<(Reference, String)> {
+    let img = output::read_exr(path)
+        .with_context(|| format!("cannot read the reference {}", path.display()))?;
+    if img.width != width || img.height != height {
+        bail!(
+            "reference {} is {}×{}, but the study renders {}×{} (give --width {} --height {})",
+            path.display(),
+            img.width,
+            img.height,
+            width,
+            height,
+            img.width,
+            img.height
+        );
+    }
+    let luminance = img.mean.iter().map(|&m| luminance(m) as f64).collect();
+    let var_of_mean = match &img.std_error {
+        Some(se) => {
+            se.iter()
+                .map(|s| {
+                    let l: f64 = (0..3)
+                        .map(|c| LUMINANCE_WEIGHTS[c] as f64 * s[c] as f64)
+                        .sum();
+                    l * l
+                })
+                .sum::<f64>()
+                / se.len().max(1) as f64
+        }
+        None => 0.0,
+    };
+    Ok((
+        Reference {
+            luminance,
+            var_of_mean,
+        },
+        format!("reference: {}", path.display()),
+    ))
+}
+
+fn settings(opts: &ConvergeOptions, sampler: SamplerKind, seed: u32) -> RenderSettings {
+    RenderSettings {
+        width: opts.width,
+        height: opts.height,
+        max_depth: opts.max_depth,
+        seed,
+        sampler,
+        ..Default::default()
+    }
+}
+
+/// Runs the study and writes `converge.csv`, `converge.json` and the plots into `out_dir`;
+/// `say` receives the lines meant for stdout.
+pub fn run(
+    ctx: &GpuContext,
+    scene: &Scene,
+    bvh: &Bvh,
+    camera: &Camera,
+    opts: &ConvergeOptions,
+    mut say: impl FnMut(&str),
+) -> Result<ConvergeResult> {
+    if opts.samplers.is_empty() {
+        bail!("--sampler: give at least one sampler");
+    }
+    if opts.replicas == 0 {
+        bail!("--replicas must be at least 1");
+    }
+    if !(opts.budget > 0.0 && opts.budget.is_finite()) {
+        bail!(
+            "--budget must be a positive number of seconds, not {}",
+            opts.budget
+        );
+    }
+    std::fs::create_dir_all(&opts.out_dir)
+        .with_context(|| format!("cannot create {}", opts.out_dir.display()))?;
+
+    // The reference
+    let (reference, reference_description) = match &opts.reference {
+        ReferenceSource::File(path) => reference_from_file(path, opts.width, opts.height)?,
+        ReferenceSource::Render { spp } => {
+            if *spp < 2 {
+                bail!("--reference-spp must be at least 2");
+            }
+            let path = opts.out_dir.join("reference.exr");
+            say(&format!(
+                "no --reference given: rendering one with {spp} spp (independent sampler, seed \
+                 {REFERENCE_SEED:#x}) to {}",
+                path.display()
+            ));
+            let s = settings(opts, SamplerKind::Independent, REFERENCE_SEED);
+            let mut r = Renderer::new(ctx, scene, bvh, camera, &s)?;
+            let report = r.render(
+                Stop {
+                    spp: Some(*spp),
+                    time: None,
+                },
+                |_| {},
+            )?;
+            let stats = r.sums()?.stats();
+            let meta = ImageMeta {
+                spp: report.spp,
+                seconds: report.seconds,
+                seed: REFERENCE_SEED as u64,
+                adapter: ctx.info.name.clone(),
+                scene: scene.name.clone(),
+                extra: vec![
+                    ("max_depth".into(), opts.max_depth.to_string()),
+                    ("integrator".into(), "path".into()),
+                    ("sampler".into(), "independent".into()),
+                ],
+            };
+            output::write_exr(&path, &stats, &meta)?;
+            say(&format!(
+                "reference: {spp} spp in {:.1} s, relative standard error {:.3}%",
+                report.seconds,
+                100.0 * stats.relative_std_error()
+            ));
+            (
+                reference_from_stats(&stats),
+                format!("rendered: {spp} spp, independent sampler, seed {REFERENCE_SEED:#x}"),
+            )
+        }
+    };
+    let ref_mean = reference.luminance.iter().sum::<f64>() / reference.luminance.len() as f64;
+
+    // The configurations, each in waves of doubling spp
+    let share = opts.budget / opts.samplers.len() as f64;
+    let mut waves = Vec::new();
+    let mut fits = Vec::new();
+    for &sampler in &opts.samplers {
+        // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
+        // out of the measured seconds and the budget.
+        Renderer::new(ctx, scene, bvh, camera, &settings(opts, sampler, 0))?.render(
+            Stop {
+                spp: Some(1),
+                time: None,
+            },
+            |_| {},
+        )?;
+        let clock = Instant::now();
+        let fresh = sampler.needs_total();
+        let seeds: Vec<u32> = (1..=opts.replicas).collect();
+        let mut renderers: Vec<Renderer> = Vec::new();
+        if !fresh {
+            for &seed in &seeds {
+                renderers.push(Renderer::new(
+                    ctx,
+                    scene,
+                    bvh,
+                    camera,
+                    &settings(opts, sampler, seed),
+                )?);
+            }
+        }
+        let mut wall = vec![0.0; seeds.len()];
+        let mut cpu = vec![0.0; seeds.len()];
+        let mut spp = 1u64;
+        let mut last_wave_cost = 0.0;
+        let mut mine = Vec::new();
+        loop {
+            let wave_start = clock.elapsed().as_secs_f64();
+            let mut images: Vec<PixelStats> = Vec::new();
+            for (i, &seed) in seeds.iter().enumerate() {
+                let mut own;
+                let r = if fresh {
+                    own = Renderer::new(ctx, scene, bvh, camera, &settings(opts, sampler, seed))?;
+                    wall[i] = 0.0;
+                    cpu[i] = 0.0;
+                    &mut own
+                } else {
+                    &mut renderers[i]
+                };
+                let watch = Stopwatch::start();
+                let report = r.render(
+                    Stop {
+                        spp: Some(spp),
+                        time: None,
+                    },
+                    |_| {},
+                )?;
+                cpu[i] += watch.cpu().unwrap_or(f64::NAN);
+                wall[i] += report.seconds;
+                images.push(r.sums()?.stats());
+            }
+            let wave = measure(
+                sampler,
+                spp,
+                &images,
+                &reference,
+                ref_mean,
+                mean(&wall),
+                mean(&cpu),
+            );
+            say(&format!(
+                "{:<12} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})",
+                sampler.name(),
+                spp,
+                wave.wall_seconds,
+                100.0 * wave.rel_rmse,
+                100.0 * wave.predicted_rel_rmse,
+                wave.prediction_method
+            ));
+            mine.push(wave);
+            let now = clock.elapsed().as_secs_f64();
+            let cost = now - wave_start;
+            // The next wave costs about twice this one (its increment doubles) for either kind.
+            let next_cost = 2.0 * cost.max(last_wave_cost);
+            last_wave_cost = cost;
+            if spp >= 4 && now + next_cost > share {
+                break;
+            }
+            if spp >= 1 << 30 {
+                break;
+            }
+            spp *= 2;
+        }
+        let resolved: Vec<&Wave> = mine.iter().filter(|w| w.resolved).collect();
+        let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01);
+        fits.push(Fit {
+            sampler: sampler.name().to_string(),
+            slope_spp: fit_slope(
+                &resolved
+                    .iter()
+                    .map(|w| (w.spp as f64, w.rmse))
+                    .collect::<Vec<_>>(),
+            ),
+            slope_seconds: fit_slope(
+                &resolved
+                    .iter()
+                    .map(|w| (w.wall_seconds, w.rmse))
+                    .collect::<Vec<_>>(),
+            ),
+            seconds_to_1pct,
+            extrapolated,
+        });
+        waves.extend(mine);
+    }
+    let result = ConvergeResult {
+        waves,
+        fits,
+        reference_description,
+    };
+    write_results(&result, opts, scene)?;
+    Ok(result)
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// The row of one wave from the replicas' images.
+fn measure(
+    sampler: SamplerKind,
+    spp: u64,
+    images: &[PixelStats],
+    reference: &Reference,
+    ref_mean: f64,
+    wall_seconds: f64,
+    cpu_seconds: f64,
+) -> Wave {
+    let r = images.len() as f64;
+    let p = reference.luminance.len() as f64;
+    let (mut mse_raw, mut rel_mse, mut variance, mut mean_err2, mut sample_var) =
+        (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (px, &refp) in reference.luminance.iter().enumerate() {
+        let xs: Vec<f64> = images
+            .iter()
+            .map(|im| im.luminance_mean[px] as f64)
+            .collect();
+        let xbar = xs.iter().sum::<f64>() / r;
+        for &x in &xs {
+            mse_raw += (x - refp).powi(2);
+            rel_mse += (x - refp).powi(2) / (refp * refp + REL_MSE_EPSILON);
+        }
+        if images.len() > 1 {
+            variance += xs.iter().map(|x| (x - xbar).powi(2)).sum::<f64>() / (r - 1.0);
+        }
+        mean_err2 += (xbar - refp).powi(2);
+        sample_var += images
+            .iter()
+            .map(|im| im.luminance_variance[px] as f64 / im.n.max(1) as f64)
+            .sum::<f64>()
+            / r;
+    }
+    mse_raw /= r * p;
+    rel_mse /= r * p;
+    mean_err2 /= p;
+    sample_var /= p;
+    let (variance, bias2) = if images.len() > 1 {
+        let v = variance / p;
+        (v, mean_err2 - v / r - reference.var_of_mean)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let mse = mse_raw - reference.var_of_mean;
+    let rmse = mse.max(0.0).sqrt();
+    let (predicted_mse, method) = if sampler.independent_samples() && spp >= 2 {
+        (sample_var, "sample-variance")
+    } else if !sampler.independent_samples() && images.len() > 1 {
+        (variance, "replica-spread")
+    } else {
+        (f64::NAN, "none")
+    };
+    let predicted_rmse = predicted_mse.sqrt();
+    Wave {
+        sampler: sampler.name().to_string(),
+        estimator: "path".to_string(),
+        replicas: images.len() as u32,
+        spp,
+        wall_seconds,
+        cpu_seconds,
+        mse_raw,
+        ref_var: reference.var_of_mean,
+        mse,
+        rmse,
+        rel_rmse: rmse / ref_mean,
+        rel_mse,
+        variance,
+        bias2,
+        predicted_rmse,
+        predicted_rel_rmse: predicted_rmse / ref_mean,
+        prediction_method: method.to_string(),
+        efficiency: 1.0 / (mse * wall_seconds),
+        resolved: mse >= reference.var_of_mean,
+    }
+}
+
+/// Writes the CSV, the JSON and the two plots.
+fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene) -> Result<()> {
+    let dir = &opts.out_dir;
+    let mut csv = COLUMNS.join(",");
+    csv.push('\n');
+    for w in &result.waves {
+        csv.push_str(&w.csv_fields().join(","));
+        csv.push('\n');
+    }
+    let csv_path = dir.join("converge.csv");
+    std::fs::write(&csv_path, csv)
+        .with_context(|| format!("cannot write {}", csv_path.display()))?;
+
+    // serde_json writes non-finite numbers as null.
+    let json = serde_json::json!({
+        "scene": scene.name,
+        "width": opts.width,
+        "height": opts.height,
+        "max_depth": opts.max_depth,
+        "replicas": opts.replicas,
+        "budget_seconds": opts.budget,
+        "reference": result.reference_description,
+        "rel_mse_epsilon": REL_MSE_EPSILON,
+        "columns": COLUMNS,
+        "waves": result.waves,
+        "fits": result.fits,
+    });
+    let json_path = dir.join("converge.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("cannot write {}", json_path.display()))?;
+
+    let curves = |x: fn(&Wave) -> f64, slope: fn(&Fit) -> Option<f64>| -> Vec<plot::Curve> {
+        result
+            .fits
+            .iter()
+            .map(|f| plot::Curve {
+                label: match slope(f) {
+                    Some(s) => format!("{} (slope {s:.2})", f.sampler),
+                    None => f.sampler.clone(),
+                },
+                points: result
+                    .waves
+                    .iter()
+                    .filter(|w| w.sampler == f.sampler)
+                    .map(|w| (x(w), w.rmse))
+                    .collect(),
+            })
+            .collect()
+    };
+    let title = format!("{} {}x{}", scene.name, opts.width, opts.height);
+    plot::write(
+        &plot::Plot {
+            title: title.clone(),
+            x_label: "wall seconds".into(),
+            y_label: "RMSE (luminance)".into(),
+            curves: curves(|w| w.wall_seconds, |f| f.slope_seconds),
+        },
+        &dir.join("error_vs_seconds"),
+    )?;
+    plot::write(
+        &plot::Plot {
+            title,
+            x_label: "samples per pixel".into(),
+            y_label: "RMSE (luminance)".into(),
+            curves: curves(|w| w.spp as f64, |f| f.slope_spp),
+        },
+        &dir.join("error_vs_spp"),
+    )?;
+    Ok(())
+}

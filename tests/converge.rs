@@ -1,0 +1,237 @@
+//! `pathlab converge` and `render --target-error` through the binary: the files it writes, their
+//! documented columns, and the clear refusals.
+
+use pathlab::converge::{fit_slope, parse_target_error, COLUMNS};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn pathlab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pathlab"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pathlab-converge-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
+    let dir = tmp("run");
+    let out = pathlab()
+        .args([
+            "converge",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--budget",
+            "4",
+            "--reference-spp",
+            "64",
+            "--replicas",
+            "2",
+            "--max-depth",
+            "4",
+            "-o",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("no --reference given"),
+        "says it renders its own reference: {stdout}"
+    );
+    assert!(dir.join("reference.exr").is_file());
+    let reference = pathlab::output::read_exr(&dir.join("reference.exr")).unwrap();
+    assert_eq!((reference.width, reference.height), (16, 16));
+
+    // CSV: the documented header, one row per wave, spp doubling from 1 within each sampler.
+    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header, COLUMNS.to_vec());
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert!(rows.iter().all(|r| r.len() == COLUMNS.len()));
+    for sampler in ["independent", "stratified", "sobol"] {
+        let mine: Vec<&Vec<String>> = rows
+            .iter()
+            .filter(|r| r[col("sampler")] == sampler)
+            .collect();
+        assert!(mine.len() >= 3, "{sampler}: at least the waves 1, 2, 4 spp");
+        for (i, r) in mine.iter().enumerate() {
+            let spp: u64 = r[col("spp")].parse().unwrap();
+            assert_eq!(spp, 1 << i, "{sampler}: spp doubles from 1");
+            let wall: f64 = r[col("wall_seconds")].parse().unwrap();
+            assert!(wall > 0.0);
+            let rmse: f64 = r[col("rmse")].parse().unwrap();
+            assert!(rmse.is_finite() && rmse >= 0.0);
+            assert_eq!(r[col("estimator")], "path");
+            assert_eq!(r[col("replicas")], "2");
+            // MSE = variance + bias² by construction.
+            let mse: f64 = r[col("mse")].parse().unwrap();
+            let var: f64 = r[col("variance")].parse().unwrap();
+            let bias2: f64 = r[col("bias2")].parse().unwrap();
+            assert!((mse - var - bias2).abs() <= 1e-9 * mse.abs().max(1.0));
+            let method = &r[col("prediction_method")];
+            let expected = match (sampler, spp) {
+                ("independent", 1) => "none",
+                ("independent", _) => "sample-variance",
+                _ => "replica-spread",
+            };
+            assert_eq!(method, expected, "{sampler} at {spp} spp");
+        }
+    }
+
+    // JSON: the same rows and the fits.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("converge.json")).unwrap()).unwrap();
+    let waves = json["waves"].as_array().unwrap();
+    assert_eq!(waves.len(), rows.len());
+    for w in waves {
+        for c in COLUMNS {
+            assert!(w.get(c).is_some(), "JSON wave lacks `{c}`");
+        }
+    }
+    assert_eq!(json["fits"].as_array().unwrap().len(), 3);
+    assert_eq!(json["columns"].as_array().unwrap().len(), COLUMNS.len());
+
+    // Plots: SVG with curves, PNG that decodes and is not blank.
+    for stem in ["error_vs_seconds", "error_vs_spp"] {
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert_eq!(svg.matches("<polyline").count(), 3);
+        assert!(svg.contains("slope"));
+        let png = image::open(dir.join(format!("{stem}.png")))
+            .unwrap()
+            .to_rgb8();
+        let background = image::Rgb([255u8, 255, 255]);
+        let drawn = png.pixels().filter(|p| **p != background).count();
+        assert!(drawn > 2000, "{stem}.png has {drawn} drawn pixels");
+        // The first curve's colour (blue) is present.
+        assert!(png.pixels().any(|p| p.0 == [0, 114, 178]));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn converge_refuses_other_estimators_and_mismatched_references() {
+    let out = pathlab()
+        .args(["converge", "--estimator", "bdpt"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--estimator bdpt") && err.contains("path"),
+        "{err}"
+    );
+
+    let missing = tmp("missing").join("nope.exr");
+    let out = pathlab()
+        .args(["converge", "--width", "8", "--height", "8", "--reference"])
+        .arg(&missing)
+        .arg("-o")
+        .arg(tmp("missing-out"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nope.exr"), "{err}");
+}
+
+#[test]
+fn target_error_stops_at_the_target_or_the_limit() {
+    let dir = tmp("target");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("t.png");
+    // 16×16 Cornell box: the relative standard error is about 2.6/√n, so 60% needs ~20 spp.
+    let out = pathlab()
+        .args([
+            "render",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--target-error",
+            "60%",
+            "--spp",
+            "4096",
+            "-o",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("target error 60.000%") && err.contains("stopped by the target error"),
+        "{err}"
+    );
+    // The spp limit comes first.
+    let out = pathlab()
+        .args([
+            "render",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--target-error",
+            "0.001",
+            "--spp",
+            "8",
+            "-o",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("stopped by the --spp limit"), "{err}");
+    assert!(err.contains(": 8 spp"), "{err}");
+    // Dependent samplers are refused.
+    let out = pathlab()
+        .args(["render", "--target-error", "1%", "--sampler", "sobol", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--target-error needs independent samples"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn target_error_parses_percentages_and_fractions() {
+    assert!((parse_target_error("1%").unwrap() - 0.01).abs() < 1e-15);
+    assert!((parse_target_error("0.01").unwrap() - 0.01).abs() < 1e-15);
+    assert!((parse_target_error(" 2.5 % ").unwrap() - 0.025).abs() < 1e-15);
+    for bad in ["", "abc", "0", "-1%", "100%", "1.5"] {
+        assert!(parse_target_error(bad).is_err(), "`{bad}` must be refused");
+    }
+}
+
+#[test]
+fn slope_fit_recovers_a_power_law() {
+    let pts: Vec<(f64, f64)> = (0..8)
+        .map(|k| {
+            let n = (1u64 << k) as f64;
+            (n, 3.0 * n.powf(-0.5))
+        })
+        .collect();
+    assert!((fit_slope(&pts).unwrap() + 0.5).abs() < 1e-12);
+    assert!(fit_slope(&pts[..1]).is_none());
+    assert!(fit_slope(&[(1.0, 1.0), (1.0, 2.0)]).is_none());
+}

@@ -1,0 +1,357 @@
+//! The GPU traversal (shaders/bvh/traverse.wgsl through src/bvh/gpu.rs) against the CPU
+//! reference traversal, on a random soup, an adversarial soup and the Cornell box, plus
+//! watertightness on the GPU and the traversal rate.
+//!
+//! These tests need a Vulkan adapter; CI installs lavapipe. Without one they fail, saying so.
+//!
+//! Agreement: for every ray the GPU's closest hit must be the CPU's (same triangle, `t` within
+//! 1e-5 relative) and its any-hit answer must equal the CPU's. The CPU reference is asked for
+//! `t` in `[max(t_min, 2⁻¹⁴⁹), t_max]`, which is the GPU's `t ≥ t_min, t > 0`. A different
+//! triangle at a `t` within 1e-5 relative (two triangles meeting at the hit point, where the GPU's
+//! division rounds differently) counts as a near tie; at most 0.1% of the rays may be near ties,
+//! and none may disagree otherwise.
+
+use glam::{Mat3, Vec3};
+use pathlab::bvh::gpu::{CastEntry, CastResult, RayCaster};
+use pathlab::bvh::synth::{self, Rng};
+use pathlab::bvh::Bvh;
+use pathlab::geometry::Ray;
+use pathlab::gpu::GpuContext;
+use std::path::Path;
+
+const REL_T: f32 = 1e-5;
+/// Most near ties allowed, as a fraction of the rays.
+const MAX_NEAR_TIES: f64 = 1e-3;
+
+fn context() -> GpuContext {
+    GpuContext::new(None).unwrap_or_else(|e| {
+        panic!(
+            "the GPU traversal tests need a Vulkan adapter (CI installs lavapipe with \
+             `apt-get install -y mesa-vulkan-drivers`): {e:#}"
+        )
+    })
+}
+
+/// The ray the CPU reference must trace to mean what the GPU computes.
+fn cpu_ray(r: &Ray) -> Ray {
+    Ray {
+        t_min: r.t_min.max(f32::from_bits(1)),
+        ..*r
+    }
+}
+
+#[derive(Debug, Default)]
+struct Agreement {
+    rays: usize,
+    hits: usize,
+    near_ties: usize,
+}
+
+fn compare(label: &str, bvh: &Bvh, rays: &[Ray], gpu: &[CastResult], check_any: bool) -> Agreement {
+    assert_eq!(gpu.len(), rays.len(), "{label}: result count");
+    let mut a = Agreement {
+        rays: rays.len(),
+        ..Default::default()
+    };
+    for (k, (ray, (g, g_any))) in rays.iter().zip(gpu).enumerate() {
+        let r = cpu_ray(ray);
+        let c = bvh.closest_hit(&r);
+        match (c, g) {
+            (None, None) => {}
+            (Some(c), Some(g)) => {
+                let close = (c.t - g.t).abs() <= REL_T * c.t.abs();
+                assert!(close, "{label}: ray {k} {ray:?}: CPU {c:?}, GPU {g:?}");
+                if c.triangle != g.triangle {
+                    a.near_ties += 1;
+                } else {
+                    assert!(
+                        (c.u - g.u).abs() <= 1e-4 && (c.v - g.v).abs() <= 1e-4,
+                        "{label}: ray {k}: barycentrics differ: CPU {c:?}, GPU {g:?}"
+                    );
+                }
+                a.hits += 1;
+            }
+            _ => panic!("{label}: ray {k} {ray:?}: CPU {c:?}, GPU {g:?}"),
+        }
+        if check_any {
+            assert_eq!(
+                *g_any,
+                bvh.any_hit(&r),
+                "{label}: ray {k} {ray:?}: any-hit differs"
+            );
+        }
+    }
+    assert!(
+        a.near_ties as f64 <= MAX_NEAR_TIES * a.rays as f64,
+        "{label}: {} near ties in {} rays",
+        a.near_ties,
+        a.rays
+    );
+    eprintln!("{label}: {a:?}");
+    a
+}
+
+fn cast_and_compare(
+    ctx: &GpuContext,
+    label: &str,
+    positions: &[[Vec3; 3]],
+    rays: &[Ray],
+) -> Agreement {
+    let bvh = Bvh::build(positions);
+    let caster = RayCaster::new(ctx, &bvh, CastEntry::Range).unwrap();
+    let gpu = caster
+        .cast(rays)
+        .unwrap_or_else(|e| panic!("{label}: {e:#}"));
+    compare(label, &bvh, rays, &gpu, true)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Agreement
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn gpu_matches_cpu_on_a_random_soup() {
+    let ctx = context();
+    let mut rng = Rng::new(11);
+    let soup = synth::random_soup(20_000, 0.01, &mut rng);
+    let bounds = synth::bounds(&soup);
+    let mut rays = synth::random_rays(&bounds, 10_000, &mut rng);
+    rays.extend(synth::aimed_rays(&soup, &bounds, 10_000, &mut rng));
+    for (k, r) in rays.iter_mut().enumerate() {
+        if k % 3 == 0 {
+            r.t_max = rng.range(0.0, 1.5) / r.dir.length();
+        }
+    }
+    let a = cast_and_compare(&ctx, "random soup", &soup, &rays);
+    assert!(a.hits >= 8_000, "only {} hits", a.hits);
+}
+
+#[test]
+fn gpu_matches_cpu_on_adversarial_soups() {
+    let ctx = context();
+    let mut rng = Rng::new(12);
+    for offset in [Vec3::ZERO, Vec3::new(1e5, -1e5, 1e5)] {
+        let soup = synth::adversarial_soup(offset, &mut rng);
+        let bounds = synth::bounds(&soup);
+        let mut rays = synth::aimed_rays(&soup, &bounds, 7_000, &mut rng);
+        rays.extend(synth::random_rays(&bounds, 3_000, &mut rng));
+        // Axis-parallel rays with signed zeros, from the grid of axis-aligned quads.
+        for _ in 0..2_000 {
+            let o = offset
+                + Vec3::new(
+                    rng.below(9) as f32,
+                    rng.below(9) as f32,
+                    rng.below(9) as f32,
+                ) * 0.125;
+            let mut d = Vec3::ZERO;
+            d[rng.below(3)] = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+            d = Vec3::select(
+                d.cmpeq(Vec3::ZERO),
+                Vec3::splat(if rng.below(2) == 0 { 0.0 } else { -0.0 }),
+                d,
+            );
+            rays.push(Ray::new(o, d));
+        }
+        // Rays leaving surfaces, the shape of shadow and bounce rays.
+        for _ in 0..2_000 {
+            let o = {
+                let tri = soup[rng.below(soup.len())];
+                rng.point_on(&tri)
+            };
+            let mut r = Ray::new(o, rng.unit_vector());
+            r.t_min = 1e-4;
+            rays.push(r);
+        }
+        let a = cast_and_compare(&ctx, &format!("adversarial soup at {offset}"), &soup, &rays);
+        assert!(a.hits >= 5_000, "only {} hits", a.hits);
+    }
+}
+
+#[test]
+fn gpu_matches_cpu_on_the_cornell_box() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf");
+    let scene = pathlab::scene::gltf::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let ctx = context();
+    let camera = scene.camera(None).unwrap();
+    let mut rng = Rng::new(13);
+    let mut rays = Vec::new();
+    let tan = (0.5 * camera.yfov).tan();
+    for j in 0..100 {
+        for i in 0..100 {
+            let x = ((i as f32 + rng.f32()) / 100.0 * 2.0 - 1.0) * tan;
+            let y = ((j as f32 + rng.f32()) / 100.0 * 2.0 - 1.0) * tan;
+            rays.push(Ray::new(
+                camera.position,
+                camera.forward + x * camera.right() + y * camera.up,
+            ));
+        }
+    }
+    let bounds = scene.bounds();
+    for _ in 0..5_000 {
+        let o = {
+            let tri = scene.positions[rng.below(scene.positions.len())];
+            rng.point_on(&tri)
+        };
+        let mut r = Ray::new(o, rng.unit_vector());
+        r.t_min = 1e-4;
+        rays.push(r);
+        rays.push(Ray::new(
+            rng.vec3(bounds.min, bounds.max),
+            rng.unit_vector(),
+        ));
+    }
+    let a = cast_and_compare(&ctx, "Cornell box", &scene.positions, &rays);
+    assert!(a.hits >= 15_000, "only {} hits", a.hits);
+}
+
+#[test]
+fn gpu_public_interface_matches_the_range_kernel() {
+    // trace_closest / trace_any mean t in (0, t_max]: the Range kernel with t_min = 0.
+    let ctx = context();
+    let mut rng = Rng::new(14);
+    let soup = synth::adversarial_soup(Vec3::ZERO, &mut rng);
+    let bvh = Bvh::build(&soup);
+    let bounds = synth::bounds(&soup);
+    let mut rays = synth::aimed_rays(&soup, &bounds, 10_000, &mut rng);
+    for (k, r) in rays.iter_mut().enumerate() {
+        if k % 2 == 0 {
+            r.t_max = rng.range(0.0, 2.0);
+        }
+    }
+    let range = RayCaster::new(&ctx, &bvh, CastEntry::Range)
+        .unwrap()
+        .cast(&rays)
+        .unwrap();
+    let public = RayCaster::new(&ctx, &bvh, CastEntry::Public)
+        .unwrap()
+        .cast(&rays)
+        .unwrap();
+    let mut range_hits = 0;
+    for (k, (a, b)) in range.iter().zip(&public).enumerate() {
+        assert_eq!(
+            a, b,
+            "ray {k}: the public entry points differ from bvh_traverse"
+        );
+        range_hits += a.0.is_some() as usize;
+    }
+    assert!(range_hits >= 5_000);
+    compare("public interface", &bvh, &rays, &public, true);
+}
+
+#[test]
+fn gpu_traversal_is_watertight() {
+    let ctx = context();
+    let mut rng = Rng::new(15);
+    let m = Mat3::from_rotation_z(0.41)
+        * Mat3::from_rotation_x(1.1)
+        * Mat3::from_diagonal(Vec3::new(1.7, 0.9, 1.3));
+    let offset = Vec3::new(3.1, -0.7, 12.5);
+    let mut cube = synth::tessellated_cube(12);
+    cube.transform(m, offset);
+    let tris = cube.triangles();
+    let bvh = Bvh::build(&tris);
+    let mut rays = Vec::new();
+    for &(a, b) in &cube.edges() {
+        let (pa, pb) = (cube.vertices[a as usize], cube.vertices[b as usize]);
+        for s in [0.0, 0.5, rng.f32(), rng.f32()] {
+            let target = if s == 0.0 { pa } else { pa + s * (pb - pa) };
+            let origin = m * rng.vec3(Vec3::splat(-0.8), Vec3::splat(0.8)) + offset;
+            rays.push(Ray::new(origin, target - origin));
+        }
+    }
+    let gpu = RayCaster::new(&ctx, &bvh, CastEntry::Range)
+        .unwrap()
+        .cast(&rays)
+        .unwrap();
+    for (k, (ray, (hit, any))) in rays.iter().zip(&gpu).enumerate() {
+        let h = hit.unwrap_or_else(|| panic!("ray {k} {ray:?} escaped the closed cube on the GPU"));
+        assert!((h.t - 1.0).abs() < 1e-3, "ray {k}: t = {}", h.t);
+        assert!(any, "ray {k}: any-hit missed");
+    }
+    assert!(rays.len() > 10_000);
+    compare("watertight cube", &bvh, &rays, &gpu, true);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Throughput
+// ---------------------------------------------------------------------------------------------
+
+/// Rays per second of the closest-hit and any-hit kernels (dispatch time only, after a warm-up
+/// cast that pays for the driver's shader compilation). Printed, not asserted: it measures the
+/// machine as much as the code. The results of the timed casts are checked against the CPU on
+/// a sample.
+#[test]
+fn gpu_traversal_rate() {
+    let ctx = context();
+    let mut rng = Rng::new(16);
+    let cornell = pathlab::scene::gltf::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let soup = synth::random_soup(100_000, 0.004, &mut rng);
+    let sphere = synth::uv_sphere(250, 500, |d| {
+        1.0 + 0.05 * (13.0 * d.x).sin() * (11.0 * d.y).cos()
+    })
+    .triangles();
+    for (label, positions, n) in [
+        ("Cornell box (32 tris)", &cornell.positions, 1 << 18),
+        ("random soup (100k tris)", &soup, 1 << 17),
+        ("bumpy sphere (250k tris)", &sphere, 1 << 17),
+    ] {
+        let bvh = Bvh::build(positions);
+        let bounds = synth::bounds(positions);
+        // Half primary-like rays from outside aimed at the geometry, half bounce-like rays
+        // leaving surfaces in random directions.
+        let mut rays = Vec::with_capacity(n);
+        let e = bounds.extent();
+        let eye = bounds.center() - Vec3::new(0.0, 0.0, 1.5 * e.max_element());
+        for k in 0..n {
+            if k % 2 == 0 {
+                let target = rng.vec3(bounds.min, bounds.max);
+                rays.push(Ray::new(eye, target - eye));
+            } else {
+                let o = {
+                    let tri = positions[rng.below(positions.len())];
+                    rng.point_on(&tri)
+                };
+                let mut r = Ray::new(o, rng.unit_vector());
+                r.t_min = 1e-4;
+                rays.push(r);
+            }
+        }
+        for (entry, what) in [
+            (CastEntry::ClosestOnly, "closest"),
+            (CastEntry::AnyOnly, "any"),
+        ] {
+            let caster = RayCaster::new(&ctx, &bvh, entry).unwrap();
+            let (_, first) = caster.cast_timed(&rays[..4096]).unwrap();
+            let (results, seconds) = caster.cast_timed(&rays).unwrap();
+            eprintln!(
+                "{label}: {what}-hit {:.2} M rays/s ({n} rays in {:.3} s; first dispatch incl. compile {:.2} s) on {}",
+                n as f64 / seconds * 1e-6,
+                seconds,
+                first,
+                ctx.info.name
+            );
+            let sample: Vec<usize> = (0..n).step_by(97).collect();
+            for &k in &sample {
+                let r = cpu_ray(&rays[k]);
+                match entry {
+                    CastEntry::ClosestOnly => {
+                        let (c, g) = (bvh.closest_hit(&r), results[k].0);
+                        assert_eq!(
+                            c.is_some(),
+                            g.is_some(),
+                            "{label}: ray {k}: CPU {c:?}, GPU {g:?}"
+                        );
+                    }
+                    _ => assert_eq!(
+                        bvh.any_hit(&r),
+                        results[k].1,
+                        "{label}: ray {k}: any-hit differs"
+                    ),
+                }
+            }
+        }
+    }
+}
