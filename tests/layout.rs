@@ -69,3 +69,16 @@ fn render_structs_match_their_wgsl_twins() {
         fields!(GpuLight: p0, tri, e1, threshold, e2, alias_index),
     );
 }
+
+/// The BVH's WGSL structs pack fields into vectors (their names differ from the Rust fields), so
+/// their sizes are compared here and the field offsets against the layout constants in
+/// tests/bvh.rs.
+#[test]
+fn bvh_structs_match_their_wgsl_twins_in_size() {
+    let module = naga::front::wgsl::parse_str(pathlab::render::kernel::BVH_TRAVERSE)
+        .expect("traversal parses");
+    let (_, node) = wgsl_layout(&module, "bvh_Node");
+    let (_, tri) = wgsl_layout(&module, "bvh_Tri");
+    assert_eq!(node as usize, size_of::<pathlab::bvh::GpuNode>());
+    assert_eq!(tri as usize, size_of::<pathlab::bvh::GpuTriangle>());
+}
