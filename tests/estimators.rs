@@ -131,14 +131,9 @@ fn away_from_emitters(stats: &PixelStats) -> Vec<bool> {
 // ---------------------------------------------------------------------------------------------
 
 fn validate_wgsl(name: &str, src: &str) {
-    let module = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    if let Err(e) = pathlab::render::kernel::validate_wgsl(name, src) {
+        panic!("{e}");
+    }
 }
 
 #[test]

@@ -4,14 +4,9 @@ use pathlab::render::kernel::{path_kernel_source, KernelFeatures};
 use pathlab::sampler::SamplerKind;
 
 fn validate(name: &str, src: &str) {
-    let module = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    if let Err(e) = pathlab::render::kernel::validate_wgsl(name, src) {
+        panic!("{e}");
+    }
 }
 
 #[test]

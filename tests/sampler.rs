@@ -5,7 +5,9 @@
 //! Statistical tests use fixed seeds and state their significance; with fixed seeds each run is
 //! the same computation, so a pass is reproducible.
 
-use pathlab::gpu::util::{compute_pipeline, read_pod, storage_buffer, storage_buffer_zeroed};
+use pathlab::gpu::util::{
+    compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
+};
 use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
 use pathlab::sampler::strata::{bound, isqrt, mask, permute, unit_in};
@@ -166,36 +168,14 @@ fn wgsl_and_rust_twins_agree_bit_for_bit() {
             wgpu::BufferUsages::COPY_SRC,
         )
         .unwrap();
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("twin"),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: job_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: out_buf.as_entire_binding(),
-                },
-            ],
-        });
-        let mut enc = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("twin"),
-            });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("twin"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(jobs.len().div_ceil(64) as u32, 1, 1);
-        }
-        ctx.queue.submit([enc.finish()]);
-        ctx.wait().unwrap();
+        run_once(
+            &ctx,
+            &pipeline,
+            0,
+            &[(0, &job_buf), (1, &out_buf)],
+            [jobs.len().div_ceil(64) as u32, 1, 1],
+        )
+        .unwrap();
         let gpu: Vec<u32> = read_pod(&ctx, &out_buf, words).unwrap();
 
         let mut mismatches = 0;

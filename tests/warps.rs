@@ -3,7 +3,9 @@
 //! domain, and the WGSL twin (shaders/sampling/warp.wgsl) computes what the Rust twin computes.
 
 use glam::Vec3;
-use pathlab::gpu::util::{compute_pipeline, read_pod, storage_buffer, storage_buffer_zeroed};
+use pathlab::gpu::util::{
+    compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
+};
 use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
 use pathlab::sampling::*;
@@ -424,36 +426,14 @@ fn wgsl_twin_matches_rust_twin() {
         wgpu::BufferUsages::COPY_SRC,
     )
     .unwrap();
-    let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("warp twin"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: in_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: out_buf.as_entire_binding(),
-            },
-        ],
-    });
-    let mut enc = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("warp twin"),
-        });
-    {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("warp twin"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(us.len().div_ceil(64) as u32, 1, 1);
-    }
-    ctx.queue.submit([enc.finish()]);
-    ctx.wait().unwrap();
+    run_once(
+        &ctx,
+        &pipeline,
+        0,
+        &[(0, &in_buf), (1, &out_buf)],
+        [us.len().div_ceil(64) as u32, 1, 1],
+    )
+    .unwrap();
     let gpu: Vec<[f32; 4]> = read_pod(&ctx, &out_buf, words).unwrap();
 
     let t = tri();

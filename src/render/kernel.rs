@@ -169,3 +169,17 @@ pub fn kernel_source(features: &KernelFeatures, estimator: &Estimator) -> Result
     ]
     .join("\n"))
 }
+
+/// Parses and validates WGSL with naga, as the tests do for every kernel variant (no GPU
+/// needed); the error names `name` and points into the source.
+pub fn validate_wgsl(name: &str, src: &str) -> Result<(), String> {
+    let module = naga::front::wgsl::parse_str(src)
+        .map_err(|e| format!("{name}: {}", e.emit_to_string(src)))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .map_err(|e| format!("{name}: {}", e.emit_to_string(src)))?;
+    Ok(())
+}
