@@ -8,7 +8,12 @@
 //! pathlab's own closest-hit traversal over the same 200k rays, a direct measure of tree quality.
 //!
 //! Meshes: (a) MetalRoughSpheresNoTextures.glb (1,040,409 triangles) from /work/shared when it
-//! is there and loads, (b) a deterministic displaced sphere of 1,000,000 triangles.
+//! is there and loads, (b) a deterministic displaced sphere of 1,000,000 triangles. Every build
+//! is timed three times and the fastest kept (the first also pays for fresh pages).
+//!
+//! `cargo bench --bench bvh_build -- ours` leaves obvhs out; `-- profile [N]` only builds (b)
+//! N times (default 5), for profiling the builder. Run as a test (`cargo test --benches`) it
+//! only checks a 10k-triangle mesh.
 
 use glam::{Vec3, Vec3A};
 use obvhs::bvh2::builder::build_bvh2_from_tris;
@@ -34,7 +39,8 @@ const PRESETS: [(&str, BvhBuildParams); 4] = [
 // CPU time
 // ---------------------------------------------------------------------------------------------
 
-/// This thread's time on CPU in seconds (nanosecond counter of the scheduler).
+/// This thread's time on CPU in seconds: the scheduler's nanosecond counter, which it brings up
+/// to date at least every tick (a few ms), so it is exact to well under 1% for the builds here.
 fn thread_cpu_seconds() -> f64 {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
     s.split_whitespace()
@@ -186,7 +192,7 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
     let rays = synth::aimed_rays(positions, &bounds, RAYS, &mut rng);
     let mut rows = Vec::new();
 
-    // Ours, best of three: the first run also pays for page faults of fresh allocations.
+    // Ours, best of three.
     let mut best: Option<(Bvh, f64, f64)> = None;
     for _ in 0..3 {
         let (bvh, cpu, wall) = timed(|| Bvh::build(positions));
@@ -223,8 +229,11 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
         .collect();
     let presets = if with_obvhs { &PRESETS[..] } else { &[] };
     for &(preset, params) in presets {
-        let (b2, cpu, wall) =
-            timed(|| build_bvh2_from_tris(&tris, params, &mut Duration::default()));
+        // Best of three, as for ours.
+        let (b2, cpu, wall) = (0..3)
+            .map(|_| timed(|| build_bvh2_from_tris(&tris, params, &mut Duration::default())))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
         match flatten_obvhs(&b2, positions) {
             Some(flat) => rows.push(row_for(
                 format!("obvhs {preset}"),
@@ -258,7 +267,7 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
             r.name,
             r.cpu,
             r.wall,
-            n as f64 / r.cpu * 1e-6,
+            n as f64 / r.cpu.max(r.wall.min(1e-3)) * 1e-6,
             r.sah,
             r.depth,
             r.nodes,
@@ -276,8 +285,6 @@ fn bench_mesh(label: &str, positions: &[[Vec3; 3]], with_obvhs: bool) {
 }
 
 fn main() {
-    // `-- ours` skips obvhs; `-- profile [N]` only builds the synthetic mesh N (5) times (both
-    // for profiling the builder).
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Some(k) = args.iter().position(|a| a == "profile") {
         let runs = args.get(k + 1).and_then(|r| r.parse().ok()).unwrap_or(5);
@@ -292,6 +299,13 @@ fn main() {
         return;
     }
     let with_obvhs = !args.iter().any(|a| a == "ours");
+    // `cargo bench` passes --bench; run as a test (`cargo test --benches`), only a quick check
+    // on a small mesh.
+    if !args.iter().any(|a| a == "--bench") {
+        let mesh = synth::uv_sphere(50, 100, |d| 1.0 + 0.05 * (13.0 * d.x).sin()).triangles();
+        bench_mesh("smoke test: small sphere", &mesh, with_obvhs);
+        return;
+    }
     println!("bvh_build: one thread; CPU time from /proc/thread-self/schedstat");
     if Path::new(SPHERES_GLB).exists() {
         match pathlab::scene::gltf::load(Path::new(SPHERES_GLB)) {

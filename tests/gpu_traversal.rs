@@ -276,10 +276,30 @@ fn gpu_traversal_is_watertight() {
 // Throughput
 // ---------------------------------------------------------------------------------------------
 
-/// Rays per second of the closest-hit and any-hit kernels (dispatch time only, after a warm-up
-/// cast that pays for the driver's shader compilation). Printed, not asserted: it measures the
-/// machine as much as the code. The results of the timed casts are checked against the CPU on
-/// a sample.
+/// This process's CPU time in seconds, all threads (lavapipe's workers included), from
+/// /proc/self/stat (clock ticks of 1/100 s).
+fn process_cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<f64> = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|f| f.parse().ok())
+        .collect();
+    // After the command name: state (not numeric, dropped), then utime and stime are the 12th
+    // and 13th numeric fields.
+    fields
+        .get(10)
+        .zip(fields.get(11))
+        .map_or(f64::NAN, |(u, s)| (u + s) / 100.0)
+}
+
+/// Rays per second of the closest-hit and any-hit kernels, by wall clock over the dispatches
+/// and per CPU-second (lavapipe's threads share the machine with everything else, so the CPU
+/// figure is the steadier one), after a warm-up cast that pays for the driver's shader
+/// compilation. Printed, not asserted: it measures the machine as much as the code. The results
+/// of the timed casts are checked against the CPU reference on a sample.
 #[test]
 fn gpu_traversal_rate() {
     let ctx = context();
@@ -325,11 +345,14 @@ fn gpu_traversal_rate() {
         ] {
             let caster = RayCaster::new(&ctx, &bvh, entry).unwrap();
             let (_, first) = caster.cast_timed(&rays[..4096]).unwrap();
+            let cpu0 = process_cpu_seconds();
             let (results, seconds) = caster.cast_timed(&rays).unwrap();
+            let cpu = process_cpu_seconds() - cpu0;
             eprintln!(
-                "{label}: {what}-hit {:.2} M rays/s ({n} rays in {:.3} s; first dispatch incl. compile {:.2} s) on {}",
+                "{label}: {what}-hit {:.2} M rays/s wall, {:.2} M rays/CPU-s ({n} rays; \
+                 first dispatch incl. compile {:.2} s) on {}",
                 n as f64 / seconds * 1e-6,
-                seconds,
+                n as f64 / cpu * 1e-6,
                 first,
                 ctx.info.name
             );

@@ -1,16 +1,28 @@
 //! Binned SAH construction straight into the GPU layout.
 //!
 //! The builder follows Wald's binned SAH ("On fast Construction of SAH-based Bounding Volume
-//! Hierarchies", 2007): every node bins its primitives' centroids into [`BINS`] slabs along each
-//! axis, sweeps the bins for the split of least surface-area cost and partitions its primitive
-//! range in place. Primitive references (box + original index) are moved, not indexed, so that
-//! both passes stream through contiguous memory.
+//! Hierarchies", 2007), top-down on one thread:
+//!
+//! - Each range of more than [`SMALL`] primitives bins its centroids into 16 slabs per axis (8
+//!   below 256 primitives), sweeps the bins for the cut of least surface-area cost and
+//!   partitions. Ranges above `4 · SAMPLES` bin an even sample of about [`SAMPLES`] primitives
+//!   and let the partition measure the children's boxes.
+//! - Ranges of at most [`SMALL`] primitives sort along their widest centroid axis and cost every
+//!   cut exactly; this is also where the leaf-or-split decision of the SAH is made.
+//! - Primitive references (box and original index, 32 bytes) are moved, not indexed: a binned
+//!   partition streams a range from one buffer into the other, so both passes read contiguous
+//!   memory and every reference moves once per level.
+//! - Children's centroid bounds are not measured: the child box (which the bins give exactly)
+//!   bounds them, intersected with the parent's.
+//! - The depth cap ([`MAX_DEPTH`]): an SAH cut is allowed only while median splits below it
+//!   could still finish within the cap; past that, ranges are halved by count.
 //!
 //! Nodes are emitted depth-first as they are split, each one holding the boxes of its two
-//! children (see [`GpuNode`]), so the tree never exists in any other form.
+//! children (see [`GpuNode`]), and leaves write their triangles in order as they are made, so
+//! the tree never exists in any other form.
 
 use super::{child_ref, leaf_ref, BvhStats, GpuNode, GpuTriangle, MAX_DEPTH, MAX_LEAF_SIZE};
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use std::time::Instant;
 
 // ---------------------------------------------------------------------------------------------
@@ -21,14 +33,15 @@ use std::time::Instant;
 const BINS: usize = 16;
 
 /// Ranges of more than `4 · SAMPLES` primitives bin a sample of about this many.
-const SAMPLES: usize = 4096;
+const SAMPLES: usize = 1024;
 
 /// Ranges of at most this many primitives get the exact SAH (sorted sweep) instead of bins.
 const SMALL: usize = 16;
 
 /// SAH cost of visiting an inner node (fetching it and testing both child boxes), relative to
-/// [`COST_TRIANGLE`]. Measured on lavapipe, one node visit costs about as much as one
-/// watertight triangle test.
+/// [`COST_TRIANGLE`]. On lavapipe, trees built with 1.5, 3 and 5 traverse within a few percent
+/// of each other; 3 gives leaves of about 3 (random soups) to 4.5 (meshes) triangles, which keeps
+/// nodes and triangles under 64 bytes per triangle and the build shallow.
 pub const COST_NODE: f32 = 3.0;
 
 /// SAH cost of one ray–triangle test.
@@ -38,19 +51,47 @@ pub const COST_TRIANGLE: f32 = 1.0;
 // Working data
 // ---------------------------------------------------------------------------------------------
 
-/// A primitive reference: the triangle's box. Its original index lives at the same position
-/// in [`Builder::index`].
+/// A primitive reference: the triangle's box, with its original index in the `w` lane of
+/// `lo` (see [`PrimRef::new`]), so that moving a reference is one 32-byte copy.
 #[derive(Clone, Copy)]
 struct PrimRef {
-    lo: Vec3A,
-    hi: Vec3A,
+    lo4: Vec4,
+    hi4: Vec4,
 }
 
+/// Index `i` is stored as the float with bits `INDEX_BIAS + i`: a normal number in [1, 2¹⁶)
+/// for every index below 2²⁷, so the SIMD arithmetic that also runs on the `w` lanes never
+/// meets a denormal (which would cost a microcode assist per operation).
+const INDEX_BIAS: u32 = 0x3f80_0000;
+
 impl PrimRef {
+    fn new(lo: Vec3A, hi: Vec3A, index: u32) -> PrimRef {
+        let w = f32::from_bits(INDEX_BIAS + index);
+        PrimRef {
+            lo4: lo.extend(w),
+            hi4: hi.extend(1.0),
+        }
+    }
+
+    #[inline(always)]
+    fn lo(&self) -> Vec3A {
+        Vec3A::from_vec4(self.lo4)
+    }
+
+    #[inline(always)]
+    fn hi(&self) -> Vec3A {
+        Vec3A::from_vec4(self.hi4)
+    }
+
+    #[inline(always)]
+    fn index(&self) -> u32 {
+        self.lo4.w.to_bits() - INDEX_BIAS
+    }
+
     /// Twice the box centre; binning only needs centroids up to a common scale.
     #[inline(always)]
     fn centroid2(&self) -> Vec3A {
-        self.lo + self.hi
+        Vec3A::from_vec4(self.lo4 + self.hi4)
     }
 }
 
@@ -154,16 +195,14 @@ struct BinGrid {
     origin: Vec3A,
     /// Bins per unit length, zero on axes where all centroids coincide.
     scale: Vec3A,
-    /// Bins in use: fewer than [`BINS`] for small ranges, where the sweep would dominate.
-    bins: usize,
     /// `bins − 1` as a float, the clamp of the bin coordinate.
     last: Vec3A,
 }
 
 impl BinGrid {
-    /// `None` when the centroids coincide on every axis.
-    fn new(centroids: &Bounds, n: usize) -> Option<BinGrid> {
-        let bins = n.clamp(2, BINS);
+    /// A grid of `bins` (≤ [`BINS`]) per axis; `None` when the centroids coincide on every
+    /// axis.
+    fn new(centroids: &Bounds, bins: usize) -> Option<BinGrid> {
         let extent = centroids.hi - centroids.lo;
         // Slightly under `bins` per extent, so the largest centroid lands in the last bin; axes
         // too thin to divide get scale 0 and are skipped.
@@ -175,7 +214,6 @@ impl BinGrid {
         Some(BinGrid {
             origin: centroids.lo,
             scale: Vec3A::select(usable, scale, Vec3A::ZERO),
-            bins,
             last: Vec3A::splat((bins - 1) as f32),
         })
     }
@@ -204,6 +242,40 @@ impl BinGrid {
         let f = if f < last { f } else { last };
         (f - 0.5) + ROUND_MAGIC
     }
+
+    /// The largest coordinate in `[lo, hi]` whose bin on `axis` is at most `bin`. The bin is a
+    /// monotone function of the coordinate (every step of [`BinGrid::round`] is), so "bin ≤
+    /// `bin`" is exactly "coordinate ≤ this": the partition compares once per primitive instead
+    /// of recomputing bins. Found by bisection over the floats in order (at most 32 steps).
+    fn last_left(&self, axis: usize, bin: usize, lo: f32, hi: f32) -> f32 {
+        let (origin, scale, last) = (self.origin[axis], self.scale[axis], self.last[axis]);
+        let threshold = bin as f32 + ROUND_MAGIC;
+        let left = |c: f32| BinGrid::round(c, origin, scale, last) <= threshold;
+        // Floats as integers in numeric order.
+        let key = |f: f32| {
+            let b = f.to_bits() as i32;
+            (b ^ (((b >> 31) as u32) >> 1) as i32) as i64
+        };
+        let from_key = |k: i64| {
+            let k = k as i32;
+            f32::from_bits((k ^ (((k >> 31) as u32) >> 1) as i32) as u32)
+        };
+        if left(hi) {
+            return hi;
+        }
+        // Invariant: left(from_key(a)) and !left(from_key(b)).
+        let (mut a, mut b) = (key(lo), key(hi));
+        debug_assert!(left(lo));
+        while b - a > 1 {
+            let m = a + (b - a) / 2;
+            if left(from_key(m)) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        from_key(a)
+    }
 }
 
 /// Adding 1.5·2²³ to a float in [−½, 2²²) rounds it to an integer held in the low mantissa bits.
@@ -222,16 +294,16 @@ fn median_levels(mut n: usize) -> u32 {
     levels
 }
 
-struct Builder {
+struct Builder<'a> {
     /// Most inner nodes on a path (≤ [`MAX_DEPTH`]).
     max_depth: u32,
-    /// Two buffers of references and their original indices: a binned partition reads a range
-    /// from one and writes it to the other, so every reference moves once per level.
+    /// Two buffers of references: a binned partition reads a range from one and writes it to
+    /// the other, so every reference moves once per level.
     prims: [Vec<PrimRef>; 2],
-    index: [Vec<u32>; 2],
-    /// Original triangle index of each final position, filled in leaf by leaf.
-    order: Vec<u32>,
     nodes: Vec<GpuNode>,
+    /// The output triangles, appended leaf by leaf (leaves come in range order).
+    triangles: Vec<GpuTriangle>,
+    positions: &'a [[Vec3; 3]],
     stats: BvhStats,
     /// Σ over inner nodes of their half area, and Σ over leaves of half area × count.
     inner_area: f64,
@@ -259,15 +331,12 @@ pub(super) fn build(
     let mut bounds = Bounds::EMPTY;
     let mut centroids = Bounds::EMPTY;
     let mut prims = Vec::with_capacity(n);
-    for p in positions {
+    for (i, p) in positions.iter().enumerate() {
         let a = Vec3A::from(p[0]);
         let b = Vec3A::from(p[1]);
         let c = Vec3A::from(p[2]);
-        let r = PrimRef {
-            lo: a.min(b).min(c),
-            hi: a.max(b).max(c),
-        };
-        bounds.grow_box(r.lo, r.hi);
+        let r = PrimRef::new(a.min(b).min(c), a.max(b).max(c), i as u32);
+        bounds.grow_box(r.lo(), r.hi());
         centroids.grow_point(r.centroid2());
         prims.push(r);
     }
@@ -276,19 +345,10 @@ pub(super) fn build(
     let max_depth = max_depth.clamp(median_levels(n).max(1), MAX_DEPTH);
     let mut b = Builder {
         max_depth,
-        prims: [
-            prims,
-            vec![
-                PrimRef {
-                    lo: Vec3A::ZERO,
-                    hi: Vec3A::ZERO
-                };
-                n
-            ],
-        ],
-        index: [(0..n as u32).collect(), vec![0; n]],
-        order: vec![0; n],
+        prims: [prims, vec![PrimRef::new(Vec3A::ZERO, Vec3A::ZERO, 0); n]],
         nodes: Vec::with_capacity(n / 2 + 1),
+        triangles: Vec::with_capacity(n),
+        positions,
         stats: BvhStats {
             triangles: n,
             min_leaf_size: u32::MAX,
@@ -309,19 +369,8 @@ pub(super) fn build(
         side: 0,
     });
 
-    let triangles: Vec<GpuTriangle> = b
-        .order
-        .iter()
-        .map(|&i| {
-            let p = &positions[i as usize];
-            GpuTriangle {
-                p0: p[0].to_array(),
-                p1: p[1].to_array(),
-                p2: p[2].to_array(),
-                index: i,
-            }
-        })
-        .collect();
+    let triangles = std::mem::take(&mut b.triangles);
+    debug_assert_eq!(triangles.len(), n);
 
     let mut stats = b.stats;
     stats.nodes = b.nodes.len();
@@ -340,12 +389,13 @@ pub(super) fn build(
     (b.nodes, triangles, stats)
 }
 
-impl Builder {
+impl Builder<'_> {
     fn run(&mut self, root: Task) {
         let mut tasks = Vec::with_capacity(2 * self.max_depth as usize);
         tasks.push(root);
         while let Some(t) = tasks.pop() {
             let n = t.end - t.start;
+
             let leaf_cost = COST_TRIANGLE * n as f32 * t.bounds.half_area();
             // The depth cap: an SAH split may peel off a single primitive, so it is allowed only
             // while the worst case still leaves room for median splits below it.
@@ -404,7 +454,17 @@ impl Builder {
     }
 
     fn emit_leaf(&mut self, t: &Task) {
-        self.order[t.start..t.end].copy_from_slice(&self.index[t.buf as usize][t.start..t.end]);
+        debug_assert_eq!(self.triangles.len(), t.start);
+        for p in &self.prims[t.buf as usize][t.start..t.end] {
+            let i = p.index();
+            let v = &self.positions[i as usize];
+            self.triangles.push(GpuTriangle {
+                p0: v[0].to_array(),
+                p1: v[1].to_array(),
+                p2: v[2].to_array(),
+                index: i,
+            });
+        }
         let n = (t.end - t.start) as u32;
         let r = leaf_ref(t.start as u32, n);
         if t.parent == NO_PARENT {
@@ -436,9 +496,18 @@ impl Builder {
     /// coincide (nothing to bin).
     #[inline(never)]
     fn find_split(&self, t: &Task) -> Option<Split> {
+        // Fewer bins below 256 primitives, where the per-node sweep would dominate.
+        if t.end - t.start < 256 {
+            self.find_split_with::<8>(t)
+        } else {
+            self.find_split_with::<BINS>(t)
+        }
+    }
+
+    fn find_split_with<const NB: usize>(&self, t: &Task) -> Option<Split> {
         let n = t.end - t.start;
-        let grid = BinGrid::new(&t.centroids, n)?;
-        let nb = grid.bins;
+        let grid = BinGrid::new(&t.centroids, NB)?;
+        let nb = NB;
 
         // Large ranges bin an evenly strided sample: the cost curve needs only a few thousand
         // primitives to be located well, and the partition measures the children exactly.
@@ -448,19 +517,18 @@ impl Builder {
 
         // Two sets of bins for alternate primitives: neighbouring primitives usually share bins,
         // and one set would make every update wait for the previous one's store.
-        let mut boxes = [[Bounds::EMPTY; BINS]; 3];
-        let mut counts = [[0u32; BINS]; 3];
-        let bin_one =
-            |boxes: &mut [[Bounds; BINS]; 3], counts: &mut [[u32; BINS]; 3], p: &PrimRef| {
-                let b = grid.bin3(p.centroid2());
-                for axis in 0..3 {
-                    boxes[axis][b[axis]].grow_box(p.lo, p.hi);
-                    counts[axis][b[axis]] += 1;
-                }
-            };
-        if m >= 64 {
-            let mut boxes2 = [[Bounds::EMPTY; BINS]; 3];
-            let mut counts2 = [[0u32; BINS]; 3];
+        let mut boxes = [[Bounds::EMPTY; NB]; 3];
+        let mut counts = [[0u32; NB]; 3];
+        let bin_one = |boxes: &mut [[Bounds; NB]; 3], counts: &mut [[u32; NB]; 3], p: &PrimRef| {
+            let b = grid.bin3(p.centroid2());
+            for axis in 0..3 {
+                boxes[axis][b[axis]].grow_box(p.lo(), p.hi());
+                counts[axis][b[axis]] += 1;
+            }
+        };
+        if m >= 256 {
+            let mut boxes2 = [[Bounds::EMPTY; NB]; 3];
+            let mut counts2 = [[0u32; NB]; 3];
             if stride == 1 {
                 let mut pairs = prims.chunks_exact(2);
                 for pair in &mut pairs {
@@ -493,7 +561,7 @@ impl Builder {
 
         // Sweep the three axes together (independent chains of box unions), left to right
         // storing the left costs, then right to left finding the cheapest cut.
-        let mut left_cost = [[f32::INFINITY; BINS]; 3];
+        let mut left_cost = [[f32::INFINITY; NB]; 3];
         let mut acc = [Bounds::EMPTY; 3];
         let mut count = [0u32; 3];
         for i in 0..nb - 1 {
@@ -599,10 +667,9 @@ impl Builder {
     /// instead of branches: a box is clamped to ±∞ for the side it is not on.
     #[inline(always)]
     fn partition_on<const A: usize, const MEASURE: bool>(&mut self, t: &Task, s: &Split) -> Sides {
-        let g = &s.grid;
-        let (origin, scale, last) = (g.origin[A], g.scale[A], g.last[A]);
-        // `bin ≤ s.bin` ⟺ the rounded coordinate is at most `s.bin + magic` (both exact).
-        let threshold = s.bin as f32 + ROUND_MAGIC;
+        let plane = s
+            .grid
+            .last_left(A, s.bin, t.centroids.lo[A], t.centroids.hi[A]);
         const INF: Vec3A = Vec3A::splat(f32::INFINITY);
         const NEG_INF: Vec3A = Vec3A::splat(f32::NEG_INFINITY);
         // Indexed by "is on this side": keep the value, or make it neutral.
@@ -611,31 +678,24 @@ impl Builder {
 
         let n = t.end - t.start;
         let [p0, p1] = &mut self.prims;
-        let [i0, i1] = &mut self.index;
-        let (src, dst, isrc, idst) = if t.buf == 0 {
-            (p0, p1, i0, i1)
-        } else {
-            (p1, p0, i1, i0)
-        };
+        let (src, dst) = if t.buf == 0 { (p0, p1) } else { (p1, p0) };
         let src = &src[t.start..t.end];
-        let isrc = &isrc[t.start..t.end];
         let dst = &mut dst[t.start..t.end];
-        let idst = &mut idst[t.start..t.end];
         let mut lb = Bounds::EMPTY;
         let mut rb = Bounds::EMPTY;
         let mut w = 0usize;
         let mut r = n;
-        for (p, &id) in src.iter().zip(isrc) {
-            let left = BinGrid::round(p.centroid2()[A], origin, scale, last) <= threshold;
+        for p in src {
+            let left = p.centroid2()[A] <= plane;
             let at = if left { w } else { r - 1 };
             dst[at] = *p;
-            idst[at] = id;
             let (l, rt) = (left as usize, !left as usize);
             if MEASURE {
-                lb.lo = lb.lo.min(p.lo.max(FLOOR[l]));
-                lb.hi = lb.hi.max(p.hi.min(CEIL[l]));
-                rb.lo = rb.lo.min(p.lo.max(FLOOR[rt]));
-                rb.hi = rb.hi.max(p.hi.min(CEIL[rt]));
+                let (lo, hi) = (p.lo(), p.hi());
+                lb.lo = lb.lo.min(lo.max(FLOOR[l]));
+                lb.hi = lb.hi.max(hi.min(CEIL[l]));
+                rb.lo = rb.lo.min(lo.max(FLOOR[rt]));
+                rb.hi = rb.hi.max(hi.min(CEIL[rt]));
             }
             w += l;
             r -= rt;
@@ -661,7 +721,13 @@ impl Builder {
         if n <= MAX_LEAF_SIZE {
             let own: f32 = prims
                 .iter()
-                .map(|p| Bounds { lo: p.lo, hi: p.hi }.half_area())
+                .map(|p| {
+                    Bounds {
+                        lo: p.lo(),
+                        hi: p.hi(),
+                    }
+                    .half_area()
+                })
                 .sum();
             if leaf_cost <= COST_NODE * t.bounds.half_area() + COST_TRIANGLE * own {
                 return None;
@@ -692,23 +758,25 @@ impl Builder {
             order[j] = i as u8;
         }
         let mut right_cost = [0f32; SMALL];
+        let mut right_box = [Bounds::EMPTY; SMALL];
         let mut acc = Bounds::EMPTY;
         for i in (1..n).rev() {
             let p = &prims[order[i] as usize];
-            acc.grow_box(p.lo, p.hi);
+            acc.grow_box(p.lo(), p.hi());
             right_cost[i] = acc.half_area() * (n - i) as f32;
+            right_box[i] = acc;
         }
+        // With no finite cost (overflowing areas) the cut stays at the median of the order.
         let mut best = (f32::INFINITY, n / 2);
         let mut acc = Bounds::EMPTY;
         for i in 0..n - 1 {
             let p = &prims[order[i] as usize];
-            acc.grow_box(p.lo, p.hi);
+            acc.grow_box(p.lo(), p.hi());
             let cost = acc.half_area() * (i + 1) as f32 + right_cost[i + 1];
             if cost < best.0 {
                 best = (cost, i + 1);
             }
         }
-        // With no finite cost (overflowing areas) the cut stays at the median of the order.
         let (cost, left_count) = best;
         let split_cost = COST_NODE * t.bounds.half_area() + COST_TRIANGLE * cost;
         let cheaper = split_cost < leaf_cost;
@@ -716,22 +784,29 @@ impl Builder {
             return None;
         }
 
-        let mut sorted = [PrimRef {
-            lo: Vec3A::ZERO,
-            hi: Vec3A::ZERO,
-        }; SMALL];
-        let mut sorted_index = [0u32; SMALL];
+        let mut sorted = [prims[0]; SMALL];
+        let mut left = Bounds::EMPTY;
         for (k, &o) in order[..n].iter().enumerate() {
-            sorted[k] = prims[o as usize];
-            sorted_index[k] = self.index[b][t.start + o as usize];
+            let p = prims[o as usize];
+            if k < left_count {
+                left.grow_box(p.lo(), p.hi());
+            }
+            sorted[k] = p;
         }
         self.prims[b][t.start..t.end].copy_from_slice(&sorted[..n]);
-        self.index[b][t.start..t.end].copy_from_slice(&sorted_index[..n]);
+        let right = right_box[left_count];
         let mid = t.start + left_count;
-        Some((
-            self.measured(t.start, mid, t.buf),
-            self.measured(mid, t.end, t.buf),
-        ))
+        let child = |start, end, bounds: Bounds| Task {
+            start,
+            end,
+            bounds,
+            centroids: bounds.centroid_range(&t.centroids),
+            depth: 0,
+            buf: t.buf,
+            parent: 0,
+            side: 0,
+        };
+        Some((child(t.start, mid, left), child(mid, t.end, right)))
     }
 
     /// A task for `start..end` of buffer `buf` with its bounds measured.
@@ -739,7 +814,7 @@ impl Builder {
         let mut bounds = Bounds::EMPTY;
         let mut centroids = Bounds::EMPTY;
         for p in &self.prims[buf as usize][start..end] {
-            bounds.grow_box(p.lo, p.hi);
+            bounds.grow_box(p.lo(), p.hi());
             centroids.grow_point(p.centroid2());
         }
         Task {
@@ -755,7 +830,7 @@ impl Builder {
     }
 
     /// Halves the range by count along the widest centroid axis: the fallback when centroids
-    /// coincide or the depth cap forbids SAH splits. Rare, so it may allocate.
+    /// coincide or the depth cap forbids SAH splits.
     fn median_split(&mut self, t: &Task) -> (Task, Task) {
         let extent = t.centroids.hi - t.centroids.lo;
         let axis = if extent.x >= extent.y && extent.x >= extent.z {
@@ -766,21 +841,11 @@ impl Builder {
             2
         };
         let b = t.buf as usize;
-        let mut items: Vec<(f32, PrimRef, u32)> = (t.start..t.end)
-            .map(|i| {
-                (
-                    self.prims[b][i].centroid2()[axis],
-                    self.prims[b][i],
-                    self.index[b][i],
-                )
-            })
-            .collect();
-        let half = items.len() / 2;
-        items.select_nth_unstable_by(half, |x, y| x.0.total_cmp(&y.0));
-        for (k, (_, p, i)) in items.into_iter().enumerate() {
-            self.prims[b][t.start + k] = p;
-            self.index[b][t.start + k] = i;
-        }
+        let range = &mut self.prims[b][t.start..t.end];
+        let half = range.len() / 2;
+        range.select_nth_unstable_by(half, |x, y| {
+            x.centroid2()[axis].total_cmp(&y.centroid2()[axis])
+        });
         self.stats.median_splits += 1;
         let mid = t.start + half;
         (

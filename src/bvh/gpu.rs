@@ -78,22 +78,10 @@ impl<'a> RayCaster<'a> {
     /// A caster running entry point `entry` of `wgsl`, a kernel with the ray-cast kernel's
     /// bindings (`shaders/bvh/raycast.wgsl`): for trying variants of the traversal.
     pub fn from_wgsl(ctx: &'a GpuContext, bvh: &Bvh, wgsl: &str, entry: &str) -> Result<Self> {
-        Self::from_raw(ctx, bvh.node_bytes(), bvh.triangle_bytes(), wgsl, entry)
-    }
-
-    #[doc(hidden)]
-    pub fn from_raw(
-        ctx: &'a GpuContext,
-        node_bytes: &[u8],
-        tri_bytes: &[u8],
-        wgsl: &str,
-        entry: &str,
-    ) -> Result<Self> {
         let pipeline = util::compute_pipeline(ctx, "bvh raycast", wgsl, entry, &[])?;
-        let nodes =
-            util::storage_buffer(ctx, "bvh nodes", node_bytes, wgpu::BufferUsages::empty())?;
-        let triangles =
-            util::storage_buffer(ctx, "bvh triangles", tri_bytes, wgpu::BufferUsages::empty())?;
+        let none = wgpu::BufferUsages::empty();
+        let nodes = util::storage_buffer(ctx, "bvh nodes", bvh.node_bytes(), none)?;
+        let triangles = util::storage_buffer(ctx, "bvh triangles", bvh.triangle_bytes(), none)?;
         Ok(RayCaster {
             ctx,
             pipeline,

@@ -13,8 +13,11 @@
 //! - No root-to-leaf path has more than [`MAX_DEPTH`] inner nodes, so a traversal stack of
 //!   [`MAX_DEPTH`] entries never overflows (the builder falls back to median splits near the cap).
 //! - Leaves hold at most [`MAX_LEAF_SIZE`] triangles.
-//! - Hit tests are watertight and hit both faces; ties in `t` resolve to the lower original
-//!   triangle index, so the BVH and the brute-force reference return the same hit.
+//! - Hit tests are watertight (Woop, Benthin, Wald 2013, with a conditioning guard in place of
+//!   their double-precision fallback, see `intersect.rs`) and hit both faces; ties in `t`
+//!   resolve to the lower original triangle index. Box tests are conservative beyond every
+//!   hit the triangle test can report, so the BVH and the brute-force reference return the
+//!   same hit, bit for bit; the WGSL traversal repeats the same operations.
 
 mod build;
 pub mod gpu;
@@ -155,8 +158,8 @@ impl Bvh {
     }
 
     /// [`Bvh::build`] with a lower depth cap (clamped to `[levels a median-split tree needs,
-    /// MAX_DEPTH]`), for testing the fallback and for comparison: a cap of 1 gives a tree of
-    /// median splits only.
+    /// MAX_DEPTH]`), for testing the fallback and for comparison: a cap of 1 forces median
+    /// splits wherever the depth budget binds, which is most of the way down from the root.
     pub fn build_with_depth_cap(positions: &[[Vec3; 3]], max_depth: u32) -> Bvh {
         let (nodes, triangles, stats) = build::build(positions, max_depth);
         Bvh {
