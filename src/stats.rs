@@ -223,6 +223,25 @@ fn moments(n: u64, sum: f64, sum_sq: f64) -> (f64, f64) {
 // Image-wide figures
 
 impl PixelStats {
+    /// Mean over pixels of channel `c` (0–2 = R, G, B; 3 = luminance) and the standard error of
+    /// that mean. Pixels are independent estimates, so the variance of the image mean is
+    /// Σ_i var_i / (n P²) with var_i the per-sample variance of pixel i.
+    pub fn image_mean(&self, c: usize) -> (f64, f64) {
+        let p = self.mean.len() as f64;
+        let (mean, var_sum): (f64, f64) = if c == 3 {
+            (
+                self.luminance_mean.iter().map(|&m| m as f64).sum(),
+                self.luminance_variance.iter().map(|&v| v as f64).sum(),
+            )
+        } else {
+            (
+                self.mean.iter().map(|m| m[c] as f64).sum(),
+                self.variance.iter().map(|v| v[c] as f64).sum(),
+            )
+        };
+        (mean / p, (var_sum / self.n as f64).sqrt() / p)
+    }
+
     /// Whether the variance and standard-error fields are estimates (n ≥ 2).
     pub fn has_error_estimate(&self) -> bool {
         self.n >= 2

@@ -67,21 +67,8 @@ fn est(integrator: Integrator, strategy: Strategy) -> Estimator {
     Estimator::new(integrator, strategy).unwrap()
 }
 
-/// Mean over pixels of channel `c` (3 = luminance) and its standard error Σ_i var_i / (n P²).
 fn image_mean(stats: &PixelStats, c: usize) -> (f64, f64) {
-    let p = stats.mean.len() as f64;
-    let (mean, var_sum): (f64, f64) = if c == 3 {
-        (
-            stats.luminance_mean.iter().map(|&m| m as f64).sum(),
-            stats.luminance_variance.iter().map(|&v| v as f64).sum(),
-        )
-    } else {
-        (
-            stats.mean.iter().map(|m| m[c] as f64).sum(),
-            stats.variance.iter().map(|v| v[c] as f64).sum(),
-        )
-    };
-    (mean / p, (var_sum / stats.n as f64).sqrt() / p)
+    stats.image_mean(c)
 }
 
 /// Per-pixel variance of one luminance sample, averaged over the image.

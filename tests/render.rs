@@ -38,22 +38,8 @@ fn render(scene: &Scene, settings: &RenderSettings, spp: u64) -> PixelSums {
     r.sums().unwrap()
 }
 
-/// Mean over pixels of channel `c` (3 = luminance), and its standard error: pixels are
-/// independent, so the variance of the image mean is Σ_i var_i / (n P²).
 fn image_mean(stats: &PixelStats, c: usize) -> (f64, f64) {
-    let p = stats.mean.len() as f64;
-    let (mean, var_sum): (f64, f64) = if c == 3 {
-        (
-            stats.luminance_mean.iter().map(|&m| m as f64).sum(),
-            stats.luminance_variance.iter().map(|&v| v as f64).sum(),
-        )
-    } else {
-        (
-            stats.mean.iter().map(|m| m[c] as f64).sum(),
-            stats.variance.iter().map(|v| v[c] as f64).sum(),
-        )
-    };
-    (mean / p, (var_sum / stats.n as f64).sqrt() / p)
+    stats.image_mean(c)
 }
 
 fn settings(width: u32, height: u32, max_depth: u32, rr: bool, seed: u32) -> RenderSettings {
