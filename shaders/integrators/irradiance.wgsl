@@ -11,12 +11,10 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         return vec3<f32>(0.0);
     }
     let st = shade_tris[hit.tri];
-    let front = dot(st.ng, -dir) > 0.0;
-    let ng = select(-st.ng, st.ng, front);
-    var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
-    if dot(ns, ng) < 0.0 {
-        ns = -ns;
-    }
+    let frame = surface_frame(st, hit, -dir);
+    let front = frame.front;
+    let ng = frame.ng;
+    let ns = frame.ns;
     let x = offset_ray(params.cam_pos + hit.t * dir, ng);
     return incident(x, ns, ng, vec3<f32>(1.0), s, rays);
 }

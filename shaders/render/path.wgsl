@@ -24,12 +24,10 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         let st = shade_tris[hit.tri];
         let mat = materials[st.material];
         let wo = -dir;
-        let front = dot(st.ng, wo) > 0.0;
-        let ng = select(-st.ng, st.ng, front);
-        var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
-        if dot(ns, ng) < 0.0 {
-            ns = -ns;
-        }
+        let frame = surface_frame(st, hit, wo);
+        let front = frame.front;
+        let ng = frame.ng;
+        let ns = frame.ns;
 
         // Emission, weighted against light sampling when light sampling could have found it.
         if (front || mat.emission.w > 0.0) && max3(mat.emission.xyz) > 0.0 {

@@ -24,3 +24,21 @@ struct Material {
 
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTri>;
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
+
+// The frame at a hit seen from direction `wo` (toward the viewer): both normals turned to the
+// viewer's side, and whether that side is the front face (the one that emits).
+struct Frame {
+    ng: vec3<f32>,
+    ns: vec3<f32>,
+    front: bool,
+}
+
+fn surface_frame(st: ShadeTri, hit: Hit, wo: vec3<f32>) -> Frame {
+    let front = dot(st.ng, wo) > 0.0;
+    let ng = select(-st.ng, st.ng, front);
+    var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
+    if dot(ns, ng) < 0.0 {
+        ns = -ns;
+    }
+    return Frame(ng, ns, front);
+}
