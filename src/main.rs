@@ -126,9 +126,11 @@ struct ConvergeArgs {
         default_value = "independent,stratified,sobol"
     )]
     sampler: Vec<SamplerKind>,
-    /// Estimator (only `path` for now).
-    #[arg(long, default_value = "path")]
-    estimator: String,
+    /// Estimators to compare, comma-separated: `path`, or `direct/STRATEGY` and
+    /// `irradiance/STRATEGY` (strategies: uniform, cosine, bsdf, light-area, light-solid-angle,
+    /// mis-balance, mis-power; `cv` for irradiance). Every sampler runs with each.
+    #[arg(long, value_delimiter = ',', default_value = "path")]
+    estimator: Vec<String>,
     /// Wall-clock seconds for all configurations together (the reference not included).
     #[arg(long, default_value_t = 60.0)]
     budget: f64,
@@ -406,7 +408,14 @@ fn render(args: RenderArgs) -> Result<()> {
             ("max_depth".into(), args.max_depth.to_string()),
             ("integrator".into(), estimator.name()),
             ("sampler".into(), args.sampler.name().into()),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            report
+                .gpu_seconds
+                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
+        )
+        .collect(),
     };
     output::write_outputs(&paths, &stats, &meta, args.exposure)
         .with_context(|| "writing the output failed")?;
@@ -428,6 +437,12 @@ fn render(args: RenderArgs) -> Result<()> {
             ctx.info.name,
             100.0 * stats.relative_std_error()
         );
+        if let Some(g) = report.gpu_seconds {
+            eprintln!(
+                "GPU time {g:.2} s by timestamp queries ({:.2} M samples per GPU second)",
+                report.spp as f64 * pixels / g.max(1e-9) / 1e6
+            );
+        }
         if let Some(o) = &outcome {
             eprintln!(
                 "target error {:.3}%, reached {:.3}%: stopped by {}",
@@ -444,12 +459,14 @@ fn render(args: RenderArgs) -> Result<()> {
 }
 
 fn converge(args: ConvergeArgs) -> Result<()> {
-    if args.estimator != "path" {
-        bail!(
-            "--estimator {}: only `path` is available for now",
-            args.estimator
-        );
-    }
+    let estimators = args
+        .estimator
+        .iter()
+        .map(|e| {
+            e.parse::<pathlab::integrator::Estimator>()
+                .map_err(|m| anyhow::anyhow!("--estimator {e}: {m}"))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let scene = load_scene(args.scene.scene.as_deref())?;
     let camera = scene.camera(args.scene.camera)?;
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
@@ -459,6 +476,7 @@ fn converge(args: ConvergeArgs) -> Result<()> {
         height: args.height,
         max_depth: args.max_depth,
         samplers: args.sampler,
+        estimators,
         budget: args.budget,
         replicas: args.replicas,
         reference: match args.reference {
@@ -479,8 +497,9 @@ fn converge(args: ConvergeArgs) -> Result<()> {
             None => "unknown".into(),
         };
         println!(
-            "{:<12} slope vs spp {}, vs seconds {}; 1% relative RMSE at {t}",
+            "{:<12} {:<24} slope vs spp {}, vs seconds {}; 1% relative RMSE at {t}",
             f.sampler,
+            f.estimator,
             slope(f.slope_spp),
             slope(f.slope_seconds)
         );

@@ -124,6 +124,120 @@ fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
 }
 
 #[test]
+fn converge_compares_strategies_against_one_reference_per_integrator() {
+    let dir = tmp("strategies");
+    let out = pathlab()
+        .args([
+            "converge",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--budget",
+            "6",
+            "--reference-spp",
+            "256",
+            "--replicas",
+            "2",
+            "--sampler",
+            "independent",
+            "--estimator",
+            "direct/uniform,direct/light-area,irradiance/cosine",
+            "-o",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // One reference per integrator, none for the path tracer.
+    assert!(dir.join("reference-direct.exr").is_file());
+    assert!(dir.join("reference-irradiance.exr").is_file());
+    assert!(!dir.join("reference.exr").exists());
+
+    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let of = |e: &str| -> Vec<&Vec<String>> {
+        rows.iter().filter(|r| r[col("estimator")] == e).collect()
+    };
+    for e in ["direct/uniform", "direct/light-area", "irradiance/cosine"] {
+        assert!(of(e).len() >= 3, "{e}: at least the waves 1, 2, 4 spp");
+    }
+    // GPU seconds: present where the adapter has timestamp queries, inside the wall seconds.
+    let timestamps = pathlab::gpu::GpuContext::new(None).unwrap().timestamps;
+    for r in &rows {
+        let wall: f64 = r[col("wall_seconds")].parse().unwrap();
+        let gpu = &r[col("gpu_seconds")];
+        if timestamps {
+            let gpu: f64 = gpu.parse().unwrap();
+            assert!(
+                gpu > 0.0 && gpu <= wall * 1.01 + 1e-3,
+                "gpu {gpu} s, wall {wall} s"
+            );
+        } else {
+            assert!(gpu.is_empty(), "no timestamps, no GPU seconds: {gpu}");
+        }
+    }
+    // At equal spp, light sampling beats uniform hemisphere sampling by far (variance ratio
+    // ~1000 on the Cornell box): its relative MSE is at least 10× smaller at 4 spp.
+    let rel_mse_at = |e: &str, spp: &str| -> f64 {
+        of(e)
+            .iter()
+            .find(|r| r[col("spp")] == spp)
+            .unwrap_or_else(|| panic!("{e} has a {spp}-spp wave"))[col("rel_mse")]
+        .parse()
+        .unwrap()
+    };
+    let (uniform, light) = (
+        rel_mse_at("direct/uniform", "4"),
+        rel_mse_at("direct/light-area", "4"),
+    );
+    assert!(
+        uniform > 10.0 * light,
+        "uniform {uniform} vs light-area {light}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("converge.json")).unwrap()).unwrap();
+    assert_eq!(json["fits"].as_array().unwrap().len(), 3);
+    assert_eq!(json["estimators"].as_array().unwrap().len(), 3);
+
+    // A reference file cannot serve two integrators.
+    let out = pathlab()
+        .args([
+            "converge",
+            "--estimator",
+            "path,direct/light-area",
+            "--reference",
+        ])
+        .arg(dir.join("reference-direct.exr"))
+        .arg("-o")
+        .arg(tmp("two-integrators"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("one integrator"), "{err}");
+    // A nonsense combination is refused with the integrator's own message.
+    let out = pathlab()
+        .args(["converge", "--estimator", "direct/cv"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--estimator direct/cv"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn converge_refuses_other_estimators_and_mismatched_references() {
     let out = pathlab()
         .args(["converge", "--estimator", "bdpt"])

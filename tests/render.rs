@@ -35,6 +35,17 @@ fn render(scene: &Scene, settings: &RenderSettings, spp: u64) -> PixelSums {
         .unwrap();
     assert_eq!(report.spp, spp);
     assert_eq!(report.dropped_samples, 0, "no sample may be NaN or Inf");
+    // Device seconds by timestamp queries: present where the adapter has them, and within the
+    // render's wall-clock span.
+    match (ctx().timestamps, report.gpu_seconds) {
+        (true, Some(g)) => assert!(
+            g > 0.0 && g <= report.seconds * 1.01 + 1e-3,
+            "gpu {g} s, wall {} s",
+            report.seconds
+        ),
+        (false, None) => {}
+        (t, g) => panic!("timestamps {t} but gpu seconds {g:?}"),
+    }
     r.sums().unwrap()
 }
 

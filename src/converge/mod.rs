@@ -11,14 +11,17 @@
 //! their per-sample variance overstates (or, for `fixed`, misrepresents) the error of the mean.
 //!
 //! # The convergence study (`pathlab converge`)
-//! Each configuration (a sampler with the `path` estimator) renders `R` replicas, replica `r`
-//! with seed `r + 1`, in waves of 1, 2, 4, … samples per pixel until its share of the budget
+//! Each configuration (a sampler with an estimator: `path`, or a direct-lighting or irradiance
+//! strategy such as `direct/light-area`) renders `R` replicas, replica `r` with seed `r + 1`, in waves of 1, 2, 4, … samples per pixel until its share of the budget
 //! (budget / configurations, wall clock, analysis included) would be exceeded by the next wave.
 //! Samplers that place a planned number of samples (stratified, lhs) start a fresh render for
 //! every wave; the others continue one progressive render per replica, so a wave's seconds are
 //! the time to reach its spp from zero either way. The reference is a file (`--reference`) or a
 //! long independent-sampler render with seed 0x5EED (`--reference-spp`), written to
-//! `OUTDIR/reference.exr`.
+//! `OUTDIR/reference.exr`. Strategies of one integrator estimate the same image, so they share
+//! a reference; each other integrator gets its own (`reference-direct.exr`,
+//! `reference-irradiance.exr`), rendered with its `mis-power` strategy, and a `--reference`
+//! file is accepted only for estimators of one integrator.
 //!
 //! All errors are of the per-pixel luminance (Rec. 709, [`crate::stats::luminance`]) over the
 //! P pixels, x_rp being replica r's mean in pixel p and ref_p the reference's.
@@ -28,11 +31,12 @@
 //! | column | meaning |
 //! |---|---|
 //! | `sampler` | the sampler of the configuration |
-//! | `estimator` | the estimator (`path`) |
+//! | `estimator` | the estimator (`path`, `direct/light-area`, …) |
 //! | `replicas` | R |
 //! | `spp` | samples per pixel of each replica at this wave |
 //! | `wall_seconds` | wall-clock render seconds to reach `spp`, mean over replicas (kernel compile excluded) |
 //! | `cpu_seconds` | process CPU seconds (all threads, lavapipe's included) of the same, mean over replicas; not GPU time |
+//! | `gpu_seconds` | device seconds of the same from timestamp queries (see `render/timer.rs`), mean over replicas; empty (`NaN`; `null` in JSON) where the adapter has no timestamps |
 //! | `mse_raw` | mean_r mean_p (x_rp − ref_p)² |
 //! | `ref_var` | the reference's own variance of the mean, mean over pixels (0 if the file has no `stderr` layers) |
 //! | `mse` | `mse_raw − ref_var`: the MSE against the converged image |
@@ -52,14 +56,15 @@
 //!
 //! ## Slopes
 //! [`fit_slope`] is the least-squares slope of ln `rmse` on ln `spp` (and on ln `wall_seconds`)
-//! over the resolved rows; −1/2 for plain Monte Carlo. The plots show every row with a positive
-//! `rmse`.
+//! over the resolved rows; −1/2 for plain Monte Carlo. The plots show `rel_rmse` (so that
+//! estimators of different quantities share axes) for every row with a positive `rmse`.
 
 pub mod font;
 pub mod plot;
 
 use crate::bvh::Bvh;
 use crate::gpu::GpuContext;
+use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, ImageMeta};
 use crate::render::{RenderReport, RenderSettings, Renderer, Stop};
 use crate::sampler::SamplerKind;
@@ -78,13 +83,14 @@ pub const REL_MSE_EPSILON: f64 = 1e-4;
 pub const REFERENCE_SEED: u32 = 0x5EED;
 
 /// The CSV columns, in order.
-pub const COLUMNS: [&str; 19] = [
+pub const COLUMNS: [&str; 20] = [
     "sampler",
     "estimator",
     "replicas",
     "spp",
     "wall_seconds",
     "cpu_seconds",
+    "gpu_seconds",
     "mse_raw",
     "ref_var",
     "mse",
@@ -205,6 +211,7 @@ pub fn render_to_target(
         };
         if let Some(stopped_by) = stopped_by {
             report.seconds = seconds;
+            report.gpu_seconds = renderer.gpu_seconds();
             return Ok(TargetOutcome {
                 report,
                 target,
@@ -231,6 +238,8 @@ pub struct ConvergeOptions {
     pub height: u32,
     pub max_depth: u32,
     pub samplers: Vec<SamplerKind>,
+    /// Every sampler is run with each of these.
+    pub estimators: Vec<Estimator>,
     /// Wall-clock seconds for all configurations together (the reference not included).
     pub budget: f64,
     pub replicas: u32,
@@ -247,6 +256,7 @@ pub struct Wave {
     pub spp: u64,
     pub wall_seconds: f64,
     pub cpu_seconds: f64,
+    pub gpu_seconds: f64,
     pub mse_raw: f64,
     pub ref_var: f64,
     pub mse: f64,
@@ -271,6 +281,11 @@ impl Wave {
             self.spp.to_string(),
             self.wall_seconds.to_string(),
             self.cpu_seconds.to_string(),
+            if self.gpu_seconds.is_finite() {
+                self.gpu_seconds.to_string()
+            } else {
+                String::new()
+            },
             self.mse_raw.to_string(),
             self.ref_var.to_string(),
             self.mse.to_string(),
@@ -292,6 +307,7 @@ impl Wave {
 #[derive(Clone, Debug, Serialize)]
 pub struct Fit {
     pub sampler: String,
+    pub estimator: String,
     /// d ln rmse / d ln spp.
     pub slope_spp: Option<f64>,
     /// d ln rmse / d ln wall_seconds.
@@ -438,6 +454,86 @@ fn settings(opts: &ConvergeOptions, sampler: SamplerKind, seed: u32) -> RenderSe
     }
 }
 
+/// The estimator that renders an integrator's reference (every integrator has `mis-power`).
+fn reference_estimator(integrator: Integrator) -> Estimator {
+    Estimator {
+        integrator,
+        strategy: Strategy::MisPower,
+    }
+}
+
+/// Where a rendered reference for `integrator` is written in `dir`.
+pub fn reference_path(dir: &Path, integrator: Integrator) -> PathBuf {
+    match integrator {
+        Integrator::Path => dir.join("reference.exr"),
+        i => dir.join(format!("reference-{}.exr", i.name())),
+    }
+}
+
+/// Renders (or reads) the reference of one integrator.
+fn make_reference(
+    ctx: &GpuContext,
+    scene: &Scene,
+    bvh: &Bvh,
+    camera: &Camera,
+    opts: &ConvergeOptions,
+    integrator: Integrator,
+    say: &mut impl FnMut(&str),
+) -> Result<(Reference, String)> {
+    let spp = match &opts.reference {
+        ReferenceSource::File(path) => return reference_from_file(path, opts.width, opts.height),
+        ReferenceSource::Render { spp } => *spp,
+    };
+    if spp < 2 {
+        bail!("--reference-spp must be at least 2");
+    }
+    let estimator = reference_estimator(integrator);
+    let path = reference_path(&opts.out_dir, integrator);
+    say(&format!(
+        "no --reference given: rendering one for {} with {spp} spp ({}, independent sampler, \
+         seed {REFERENCE_SEED:#x}) to {}",
+        integrator.name(),
+        estimator.label(),
+        path.display()
+    ));
+    let s = settings(opts, SamplerKind::Independent, REFERENCE_SEED);
+    let mut r = Renderer::with_estimator(ctx, scene, bvh, camera, &s, estimator)?;
+    let report = r.render(
+        Stop {
+            spp: Some(spp),
+            time: None,
+        },
+        |_| {},
+    )?;
+    let stats = r.sums()?.stats();
+    let meta = ImageMeta {
+        spp: report.spp,
+        seconds: report.seconds,
+        seed: REFERENCE_SEED as u64,
+        adapter: ctx.info.name.clone(),
+        scene: scene.name.clone(),
+        extra: vec![
+            ("max_depth".into(), opts.max_depth.to_string()),
+            ("integrator".into(), estimator.name()),
+            ("sampler".into(), "independent".into()),
+        ],
+    };
+    output::write_exr(&path, &stats, &meta)?;
+    say(&format!(
+        "reference: {spp} spp in {:.1} s, relative standard error {:.3}%",
+        report.seconds,
+        100.0 * stats.relative_std_error()
+    ));
+    Ok((
+        reference_from_stats(&stats),
+        format!(
+            "{}: rendered, {spp} spp, {}, independent sampler, seed {REFERENCE_SEED:#x}",
+            integrator.name(),
+            estimator.label()
+        ),
+    ))
+}
+
 /// Runs the study and writes `converge.csv`, `converge.json` and the plots into `out_dir`;
 /// `say` receives the lines meant for stdout.
 pub fn run(
@@ -451,6 +547,9 @@ pub fn run(
     if opts.samplers.is_empty() {
         bail!("--sampler: give at least one sampler");
     }
+    if opts.estimators.is_empty() {
+        bail!("--estimator: give at least one estimator");
+    }
     if opts.replicas == 0 {
         bail!("--replicas must be at least 1");
     }
@@ -460,66 +559,73 @@ pub fn run(
             opts.budget
         );
     }
+    let mut integrators: Vec<Integrator> = Vec::new();
+    for e in &opts.estimators {
+        if !integrators.contains(&e.integrator) {
+            integrators.push(e.integrator);
+        }
+    }
+    if let (ReferenceSource::File(path), true) = (&opts.reference, integrators.len() > 1) {
+        bail!(
+            "--reference {}: one reference image serves the estimators of one integrator, but \
+             --estimator mixes {} (run them separately, or leave --reference out)",
+            path.display(),
+            integrators
+                .iter()
+                .map(|i| i.name())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        );
+    }
     std::fs::create_dir_all(&opts.out_dir)
         .with_context(|| format!("cannot create {}", opts.out_dir.display()))?;
 
-    // The reference
-    let (reference, reference_description) = match &opts.reference {
-        ReferenceSource::File(path) => reference_from_file(path, opts.width, opts.height)?,
-        ReferenceSource::Render { spp } => {
-            if *spp < 2 {
-                bail!("--reference-spp must be at least 2");
-            }
-            let path = opts.out_dir.join("reference.exr");
-            say(&format!(
-                "no --reference given: rendering one with {spp} spp (independent sampler, seed \
-                 {REFERENCE_SEED:#x}) to {}",
-                path.display()
-            ));
-            let s = settings(opts, SamplerKind::Independent, REFERENCE_SEED);
-            let mut r = Renderer::new(ctx, scene, bvh, camera, &s)?;
-            let report = r.render(
-                Stop {
-                    spp: Some(*spp),
-                    time: None,
-                },
-                |_| {},
-            )?;
-            let stats = r.sums()?.stats();
-            let meta = ImageMeta {
-                spp: report.spp,
-                seconds: report.seconds,
-                seed: REFERENCE_SEED as u64,
-                adapter: ctx.info.name.clone(),
-                scene: scene.name.clone(),
-                extra: vec![
-                    ("max_depth".into(), opts.max_depth.to_string()),
-                    ("integrator".into(), "path".into()),
-                    ("sampler".into(), "independent".into()),
-                ],
-            };
-            output::write_exr(&path, &stats, &meta)?;
-            say(&format!(
-                "reference: {spp} spp in {:.1} s, relative standard error {:.3}%",
-                report.seconds,
-                100.0 * stats.relative_std_error()
-            ));
-            (
-                reference_from_stats(&stats),
-                format!("rendered: {spp} spp, independent sampler, seed {REFERENCE_SEED:#x}"),
-            )
+    // The references, one per integrator
+    let mut references: Vec<(Integrator, Reference, f64)> = Vec::new();
+    let mut descriptions = Vec::new();
+    for &integrator in &integrators {
+        let (reference, description) =
+            make_reference(ctx, scene, bvh, camera, opts, integrator, &mut say)?;
+        let mean = reference.luminance.iter().sum::<f64>() / reference.luminance.len() as f64;
+        if mean.is_nan() || mean <= 0.0 {
+            bail!(
+                "the {} reference of {} is black (mean luminance {mean}): relative errors are \
+                 undefined",
+                integrator.name(),
+                scene.name
+            );
         }
-    };
-    let ref_mean = reference.luminance.iter().sum::<f64>() / reference.luminance.len() as f64;
+        references.push((integrator, reference, mean));
+        descriptions.push(description);
+    }
 
     // The configurations, each in waves of doubling spp
-    let share = opts.budget / opts.samplers.len() as f64;
+    let configs: Vec<(Estimator, SamplerKind)> = opts
+        .estimators
+        .iter()
+        .flat_map(|&e| opts.samplers.iter().map(move |&s| (e, s)))
+        .collect();
+    let share = opts.budget / configs.len() as f64;
     let mut waves = Vec::new();
     let mut fits = Vec::new();
-    for &sampler in &opts.samplers {
+    for &(estimator, sampler) in &configs {
+        let (_, reference, ref_mean) = references
+            .iter()
+            .find(|(i, _, _)| *i == estimator.integrator)
+            .context("internal: no reference for an estimator's integrator")?;
+        let new_renderer = |seed: u32| {
+            Renderer::with_estimator(
+                ctx,
+                scene,
+                bvh,
+                camera,
+                &settings(opts, sampler, seed),
+                estimator,
+            )
+        };
         // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
         // out of the measured seconds and the budget.
-        Renderer::new(ctx, scene, bvh, camera, &settings(opts, sampler, 0))?.render(
+        new_renderer(0)?.render(
             Stop {
                 spp: Some(1),
                 time: None,
@@ -532,17 +638,12 @@ pub fn run(
         let mut renderers: Vec<Renderer> = Vec::new();
         if !fresh {
             for &seed in &seeds {
-                renderers.push(Renderer::new(
-                    ctx,
-                    scene,
-                    bvh,
-                    camera,
-                    &settings(opts, sampler, seed),
-                )?);
+                renderers.push(new_renderer(seed)?);
             }
         }
         let mut wall = vec![0.0; seeds.len()];
         let mut cpu = vec![0.0; seeds.len()];
+        let mut gpu = vec![0.0; seeds.len()];
         let mut spp = 1u64;
         let mut last_wave_cost = 0.0;
         let mut mine = Vec::new();
@@ -552,9 +653,10 @@ pub fn run(
             for (i, &seed) in seeds.iter().enumerate() {
                 let mut own;
                 let r = if fresh {
-                    own = Renderer::new(ctx, scene, bvh, camera, &settings(opts, sampler, seed))?;
+                    own = new_renderer(seed)?;
                     wall[i] = 0.0;
                     cpu[i] = 0.0;
+                    gpu[i] = 0.0;
                     &mut own
                 } else {
                     &mut renderers[i]
@@ -569,20 +671,22 @@ pub fn run(
                 )?;
                 cpu[i] += watch.cpu().unwrap_or(f64::NAN);
                 wall[i] += report.seconds;
+                gpu[i] += report.gpu_seconds.unwrap_or(f64::NAN);
                 images.push(r.sums()?.stats());
             }
             let wave = measure(
                 sampler,
+                estimator,
                 spp,
                 &images,
-                &reference,
-                ref_mean,
-                mean(&wall),
-                mean(&cpu),
+                reference,
+                *ref_mean,
+                [mean(&wall), mean(&cpu), mean(&gpu)],
             );
             say(&format!(
-                "{:<12} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})",
+                "{:<12} {:<24} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})",
                 sampler.name(),
+                estimator.label(),
                 spp,
                 wave.wall_seconds,
                 100.0 * wave.rel_rmse,
@@ -607,6 +711,7 @@ pub fn run(
         let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01);
         fits.push(Fit {
             sampler: sampler.name().to_string(),
+            estimator: estimator.label(),
             slope_spp: fit_slope(
                 &resolved
                     .iter()
@@ -627,7 +732,7 @@ pub fn run(
     let result = ConvergeResult {
         waves,
         fits,
-        reference_description,
+        reference_description: descriptions.join("; "),
     };
     write_results(&result, opts, scene)?;
     Ok(result)
@@ -640,12 +745,12 @@ fn mean(v: &[f64]) -> f64 {
 /// The row of one wave from the replicas' images.
 fn measure(
     sampler: SamplerKind,
+    estimator: Estimator,
     spp: u64,
     images: &[PixelStats],
     reference: &Reference,
     ref_mean: f64,
-    wall_seconds: f64,
-    cpu_seconds: f64,
+    [wall_seconds, cpu_seconds, gpu_seconds]: [f64; 3],
 ) -> Wave {
     let r = images.len() as f64;
     let p = reference.luminance.len() as f64;
@@ -693,11 +798,12 @@ fn measure(
     let predicted_rmse = predicted_mse.sqrt();
     Wave {
         sampler: sampler.name().to_string(),
-        estimator: "path".to_string(),
+        estimator: estimator.label(),
         replicas: images.len() as u32,
         spp,
         wall_seconds,
         cpu_seconds,
+        gpu_seconds,
         mse_raw,
         ref_var: reference.var_of_mean,
         mse,
@@ -734,6 +840,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         "height": opts.height,
         "max_depth": opts.max_depth,
         "replicas": opts.replicas,
+        "estimators": opts.estimators.iter().map(|e| e.label()).collect::<Vec<_>>(),
         "budget_seconds": opts.budget,
         "reference": result.reference_description,
         "rel_mse_epsilon": REL_MSE_EPSILON,
@@ -745,20 +852,27 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
 
+    // A curve is named by its sampler, and by its estimator too when the study has several.
+    let several = opts.estimators.len() > 1;
+    let name = |f: &Fit| match several {
+        true => format!("{} {}", f.sampler, f.estimator),
+        false => f.sampler.clone(),
+    };
     let curves = |x: fn(&Wave) -> f64, slope: fn(&Fit) -> Option<f64>| -> Vec<plot::Curve> {
         result
             .fits
             .iter()
             .map(|f| plot::Curve {
                 label: match slope(f) {
-                    Some(s) => format!("{} (slope {s:.2})", f.sampler),
-                    None => f.sampler.clone(),
+                    Some(s) => format!("{} (slope {s:.2})", name(f)),
+                    None => name(f),
                 },
                 points: result
                     .waves
                     .iter()
-                    .filter(|w| w.sampler == f.sampler)
-                    .map(|w| (x(w), w.rmse))
+                    .filter(|w| w.sampler == f.sampler && w.estimator == f.estimator)
+                    .filter(|w| w.rmse > 0.0)
+                    .map(|w| (x(w), w.rel_rmse))
                     .collect(),
             })
             .collect()
@@ -768,7 +882,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         &plot::Plot {
             title: title.clone(),
             x_label: "wall seconds".into(),
-            y_label: "RMSE (luminance)".into(),
+            y_label: "relative RMSE (luminance)".into(),
             curves: curves(|w| w.wall_seconds, |f| f.slope_seconds),
         },
         &dir.join("error_vs_seconds"),
@@ -777,7 +891,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         &plot::Plot {
             title,
             x_label: "samples per pixel".into(),
-            y_label: "RMSE (luminance)".into(),
+            y_label: "relative RMSE (luminance)".into(),
             curves: curves(|w| w.spp as f64, |f| f.slope_spp),
         },
         &dir.join("error_vs_spp"),

@@ -193,6 +193,28 @@ impl Estimator {
             .filter_map(|(i, s)| Estimator::new(i, s).ok())
             .collect()
     }
+
+    /// The name [`FromStr`] reads back: `path` for the path tracer (it has one strategy),
+    /// `integrator/strategy` otherwise.
+    pub fn label(&self) -> String {
+        match self.integrator {
+            Integrator::Path => self.integrator.name().to_string(),
+            _ => self.name(),
+        }
+    }
+}
+
+/// `path`, `direct/light-area`, `irradiance/cv`, …; a bare integrator takes the default
+/// strategy (mis-power).
+impl FromStr for Estimator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (i, st) = match s.split_once('/') {
+            Some((i, st)) => (i.parse()?, st.parse()?),
+            None => (s.parse()?, Strategy::default()),
+        };
+        Estimator::new(i, st)
+    }
 }
 
 #[cfg(test)]
@@ -210,6 +232,20 @@ mod tests {
         let e = "light".parse::<Strategy>().unwrap_err();
         assert!(e.contains("light-area"), "{e}");
         assert!("bidir".parse::<Integrator>().is_err());
+    }
+
+    #[test]
+    fn estimator_labels_round_trip() {
+        for e in Estimator::all() {
+            assert_eq!(e.label().parse::<Estimator>(), Ok(e), "{}", e.label());
+        }
+        assert_eq!(
+            "direct".parse::<Estimator>().map(|e| e.strategy),
+            Ok(Strategy::default())
+        );
+        assert!("path/uniform".parse::<Estimator>().is_err());
+        assert!("direct/nonsense".parse::<Estimator>().is_err());
+        assert!("bdpt".parse::<Estimator>().is_err());
     }
 
     #[test]

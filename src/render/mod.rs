@@ -11,6 +11,7 @@
 
 pub mod kernel;
 pub mod scene_data;
+mod timer;
 
 use crate::bvh::Bvh;
 use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
@@ -23,6 +24,7 @@ use anyhow::{bail, Result};
 use kernel::{KernelFeatures, Params};
 use scene_data::SceneData;
 use std::time::{Duration, Instant};
+use timer::GpuTimer;
 use wgpu::util::DeviceExt;
 
 /// Samples per pixel between two folds of the GPU's f32 sums into the host's f64 totals.
@@ -93,6 +95,9 @@ pub struct RenderReport {
     pub compile_seconds: f64,
     pub rays: u64,
     pub dropped_samples: u64,
+    /// Device seconds of this render's passes, from timestamp queries; `None` where the adapter
+    /// has none (see `timer.rs`).
+    pub gpu_seconds: Option<f64>,
 }
 
 pub struct Renderer<'a> {
@@ -119,6 +124,7 @@ pub struct Renderer<'a> {
     pub compile_seconds: f64,
     rays: u64,
     dropped: u64,
+    timer: Option<GpuTimer>,
 }
 
 /// Checks an image size before any buffer is made.
@@ -349,6 +355,7 @@ impl<'a> Renderer<'a> {
             compile_seconds: 0.0,
             rays: 0,
             dropped: 0,
+            timer: GpuTimer::new(ctx),
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -363,6 +370,11 @@ impl<'a> Renderer<'a> {
 
     pub fn pass_spp(&self) -> u32 {
         self.pass_spp
+    }
+
+    /// Device seconds of every pass so far (timestamp queries); `None` without them.
+    pub fn gpu_seconds(&self) -> Option<f64> {
+        self.timer.as_ref().map(|t| t.seconds)
     }
 
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
@@ -389,11 +401,13 @@ impl<'a> Renderer<'a> {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("pass"),
             });
+        // The compile dispatch (spp 0) is not timed.
+        let timer = self.timer.as_mut().filter(|_| spp > 0);
         for i in 0..n as u64 {
             enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("render dispatch"),
-                timestamp_writes: None,
+                timestamp_writes: timer.as_ref().and_then(|t| t.writes(i, n as u64)),
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_groups[0], &[]);
@@ -403,6 +417,9 @@ impl<'a> Renderer<'a> {
                 self.base_params.height,
                 1,
             );
+        }
+        if let Some(t) = timer {
+            t.resolve(&mut enc);
         }
         self.ctx.queue.submit([enc.finish()]);
         self.samples_done += spp as u64;
@@ -416,6 +433,7 @@ impl<'a> Renderer<'a> {
         }
         self.base_params.total_spp = stop.spp.map_or(0, |n| n.min(u32::MAX as u64) as u32);
         let start = Instant::now();
+        let gpu_start = self.timer.as_ref().map(|t| t.seconds);
         loop {
             let remaining = stop.spp.map(|n| n.saturating_sub(self.samples_done));
             if remaining == Some(0) {
@@ -436,6 +454,9 @@ impl<'a> Renderer<'a> {
                 self.fold()?;
             }
             self.ctx.wait()?;
+            if let Some(t) = self.timer.as_mut() {
+                t.collect(self.ctx)?;
+            }
             progress(self.samples_done);
         }
         self.read_counters()?;
@@ -445,6 +466,9 @@ impl<'a> Renderer<'a> {
             compile_seconds: self.compile_seconds,
             rays: self.rays,
             dropped_samples: self.dropped,
+            gpu_seconds: gpu_start
+                .zip(self.timer.as_ref())
+                .map(|(s, t)| t.seconds - s),
         })
     }
 
