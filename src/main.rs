@@ -491,17 +491,19 @@ fn converge(args: ConvergeArgs) -> Result<()> {
     println!("{}", result.reference_description);
     for f in &result.fits {
         let slope = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.3}"));
-        let t = match f.seconds_to_1pct {
+        let at = |t: Option<f64>| match t {
             Some(t) if f.extrapolated => format!("{t:.1} s (extrapolated)"),
             Some(t) => format!("{t:.2} s"),
             None => "unknown".into(),
         };
         println!(
-            "{:<12} {:<24} slope vs spp {}, vs seconds {}; 1% relative RMSE at {t}",
+            "{:<12} {:<24} slope vs spp {}, vs seconds {}; 1% relative RMSE at {} wall, {} CPU",
             f.sampler,
             f.estimator,
             slope(f.slope_spp),
-            slope(f.slope_seconds)
+            slope(f.slope_seconds),
+            at(f.seconds_to_1pct),
+            at(f.cpu_seconds_to_1pct)
         );
     }
     println!("wrote {}", args.output.display());
@@ -575,6 +577,14 @@ fn bench(args: BenchArgs) -> Result<()> {
                 "",
                 cpu,
                 samples / cpu.max(1e-9) / 1e6
+            );
+        }
+        if let Some(gpu) = report.gpu_seconds {
+            println!(
+                "{:<28} GPU {:.3} s (timestamp queries): {:.3} M samples per GPU-second",
+                "",
+                gpu,
+                samples / gpu.max(1e-9) / 1e6
             );
         }
     }

@@ -314,6 +314,9 @@ pub struct Fit {
     pub slope_seconds: Option<f64>,
     /// Wall seconds to reach 1% relative RMSE.
     pub seconds_to_1pct: Option<f64>,
+    /// Process CPU seconds to reach 1% relative RMSE, the same way: steadier than wall seconds
+    /// on a shared machine, and on lavapipe the device's work is the process's CPU time.
+    pub cpu_seconds_to_1pct: Option<f64>,
     /// Whether `seconds_to_1pct` is extrapolated from the fitted slope (not reached).
     pub extrapolated: bool,
 }
@@ -359,9 +362,15 @@ fn fit_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 /// ln rel_rmse on ln spp over the waves of at least 4 spp (all waves if fewer than two), and the
 /// seconds from the last wave's, scaled in proportion to spp. (A fit on ln seconds would be
 /// skewed by the fixed per-wave costs that dominate the first waves' seconds.)
-pub fn seconds_to_reach(waves: &[&Wave], target: f64) -> (Option<f64>, bool) {
+///
+/// `seconds` picks the clock (`|w| w.wall_seconds`, `|w| w.cpu_seconds`).
+pub fn seconds_to_reach(
+    waves: &[&Wave],
+    target: f64,
+    seconds: fn(&Wave) -> f64,
+) -> (Option<f64>, bool) {
     if let Some(w) = waves.iter().find(|w| w.rel_rmse <= target) {
-        return (Some(w.wall_seconds), false);
+        return (Some(seconds(w)), false);
     }
     let Some(last) = waves.last() else {
         return (None, true);
@@ -376,7 +385,7 @@ pub fn seconds_to_reach(waves: &[&Wave], target: f64) -> (Option<f64>, bool) {
     match fit_line(&pts) {
         Some((a, b)) if b < 0.0 => {
             let spp = ((target.ln() - a) / b).exp();
-            (Some(last.wall_seconds * spp / last.spp as f64), true)
+            (Some(seconds(last) * spp / last.spp as f64), true)
         }
         _ => (None, true),
     }
@@ -708,7 +717,8 @@ pub fn run(
             spp *= 2;
         }
         let resolved: Vec<&Wave> = mine.iter().filter(|w| w.resolved).collect();
-        let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01);
+        let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01, |w| w.wall_seconds);
+        let (cpu_seconds_to_1pct, _) = seconds_to_reach(&resolved, 0.01, |w| w.cpu_seconds);
         fits.push(Fit {
             sampler: sampler.name().to_string(),
             estimator: estimator.label(),
@@ -725,6 +735,7 @@ pub fn run(
                     .collect::<Vec<_>>(),
             ),
             seconds_to_1pct,
+            cpu_seconds_to_1pct,
             extrapolated,
         });
         waves.extend(mine);
