@@ -24,14 +24,19 @@ pub struct Plot {
     pub curves: Vec<Curve>,
 }
 
-const W: u32 = 720;
+/// The plot area spans LEFT..PLOT_RIGHT × TOP..(height − BOTTOM); the legend sits to its right,
+/// as wide as its longest label, so that it never covers a curve.
+const PLOT_RIGHT: f64 = 700.0;
 const H: u32 = 480;
 const LEFT: f64 = 80.0;
-const RIGHT: f64 = 20.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 56.0;
+/// Legend rows: a 20-pixel line sample, then the label.
+const LEGEND_ROW: f64 = 14.0;
+const LEGEND_GAP: f64 = 16.0;
 
-/// Curve colours (colour-blind-safe Okabe–Ito palette), reused in order.
+/// Curve colours (colour-blind-safe Okabe–Ito palette), reused in order; the second round of
+/// curves is dashed so that no two curves look alike.
 const COLOURS: [[u8; 3]; 7] = [
     [0, 114, 178],
     [213, 94, 0],
@@ -107,22 +112,44 @@ fn tick_label(v: f64) -> String {
 struct Layout {
     x: Axis,
     y: Axis,
+    /// The whole figure, legend included.
+    width: u32,
+    height: u32,
 }
 
 impl Layout {
     fn of(plot: &Plot) -> Layout {
         let pts = || plot.curves.iter().flat_map(|c| c.points.iter());
+        let longest = plot
+            .curves
+            .iter()
+            .map(|c| c.label.chars().count())
+            .max()
+            .unwrap_or(0);
+        let legend = 26.0 + (longest as u32 * font::ADVANCE) as f64 + 12.0;
+        let rows = TOP + 10.0 + LEGEND_ROW * plot.curves.len() as f64 + BOTTOM;
         Layout {
             x: Axis::new(pts().map(|p| p.0)),
             y: Axis::new(pts().map(|p| p.1)),
+            width: (PLOT_RIGHT + LEGEND_GAP + legend).ceil() as u32,
+            height: H.max(rows.ceil() as u32),
         }
     }
     fn px(&self, x: f64) -> f64 {
-        LEFT + self.x.frac(x) * (W as f64 - LEFT - RIGHT)
+        LEFT + self.x.frac(x) * (PLOT_RIGHT - LEFT)
     }
     fn py(&self, y: f64) -> f64 {
-        H as f64 - BOTTOM - self.y.frac(y) * (H as f64 - TOP - BOTTOM)
+        self.height as f64 - BOTTOM - self.y.frac(y) * (self.height as f64 - TOP - BOTTOM)
     }
+    /// Top-left of legend row `i` (its text's top).
+    fn legend(&self, i: usize) -> (f64, f64) {
+        (PLOT_RIGHT + LEGEND_GAP, TOP + 10.0 + LEGEND_ROW * i as f64)
+    }
+}
+
+/// Curve `i`'s colour and whether it is dashed.
+fn style(i: usize) -> ([u8; 3], bool) {
+    (COLOURS[i % COLOURS.len()], (i / COLOURS.len()) % 2 == 1)
 }
 
 fn usable(p: &(f64, f64)) -> bool {
@@ -140,14 +167,15 @@ fn escape(s: &str) -> String {
 /// The plot as an SVG document.
 pub fn svg(plot: &Plot) -> String {
     let l = Layout::of(plot);
-    let (x0, x1) = (LEFT, W as f64 - RIGHT);
-    let (y0, y1) = (TOP, H as f64 - BOTTOM);
+    let (w, h) = (l.width, l.height);
+    let (x0, x1) = (LEFT, PLOT_RIGHT);
+    let (y0, y1) = (TOP, h as f64 - BOTTOM);
     let mut s = String::new();
     let _ = writeln!(
         s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
     );
-    let _ = writeln!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
+    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
     for &t in &l.x.ticks {
         let x = l.px(t);
         let _ = writeln!(
@@ -185,7 +213,7 @@ pub fn svg(plot: &Plot) -> String {
         s,
         r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
         0.5 * (x0 + x1),
-        H as f64 - 14.0,
+        h as f64 - 14.0,
         escape(&plot.x_label)
     );
     let _ = writeln!(
@@ -196,7 +224,12 @@ pub fn svg(plot: &Plot) -> String {
         escape(&plot.y_label)
     );
     for (i, c) in plot.curves.iter().enumerate() {
-        let [r, g, b] = COLOURS[i % COLOURS.len()];
+        let ([r, g, b], dashed) = style(i);
+        let dash = if dashed {
+            r#" stroke-dasharray="7 4""#
+        } else {
+            ""
+        };
         let pts: Vec<String> = c
             .points
             .iter()
@@ -205,7 +238,7 @@ pub fn svg(plot: &Plot) -> String {
             .collect();
         let _ = writeln!(
             s,
-            r#"<polyline points="{}" fill="none" stroke="rgb({r},{g},{b})" stroke-width="2"/>"#,
+            r#"<polyline points="{}" fill="none" stroke="rgb({r},{g},{b})" stroke-width="2"{dash}/>"#,
             pts.join(" ")
         );
         for p in c.points.iter().filter(|p| usable(p)) {
@@ -216,11 +249,11 @@ pub fn svg(plot: &Plot) -> String {
                 l.py(p.1)
             );
         }
-        let ly = y0 + 16.0 + 16.0 * i as f64;
-        let lx = x1 - 250.0;
+        let (lx, ly) = l.legend(i);
+        let ly = ly + 8.0;
         let _ = writeln!(
             s,
-            r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="rgb({r},{g},{b})" stroke-width="3"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
+            r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="rgb({r},{g},{b})" stroke-width="3"{dash}/><text x="{:.1}" y="{ly:.1}" font-size="10">{}</text>"#,
             ly - 4.0,
             lx + 20.0,
             ly - 4.0,
@@ -244,10 +277,25 @@ impl Canvas {
     }
 
     /// A line `width` pixels thick (a square brush stepped along the longer axis).
-    fn line(&mut self, (ax, ay): (f64, f64), (bx, by): (f64, f64), c: [u8; 3], width: i64) {
+    fn line(&mut self, a: (f64, f64), b: (f64, f64), c: [u8; 3], width: i64) {
+        self.stroke(a, b, c, width, false);
+    }
+
+    /// [`Canvas::line`], or dashed: 7 steps drawn, 4 left out.
+    fn stroke(
+        &mut self,
+        (ax, ay): (f64, f64),
+        (bx, by): (f64, f64),
+        c: [u8; 3],
+        width: i64,
+        dashed: bool,
+    ) {
         let steps = (bx - ax).abs().max((by - ay).abs()).ceil().max(1.0) as i64;
         let half = width / 2;
         for i in 0..=steps {
+            if dashed && i % 11 >= 7 {
+                continue;
+            }
             let t = i as f64 / steps as f64;
             let x = (ax + t * (bx - ax)).round() as i64;
             let y = (ay + t * (by - ay)).round() as i64;
@@ -307,9 +355,9 @@ impl Canvas {
 /// The plot rasterised to an RGB image.
 pub fn raster(plot: &Plot) -> RgbImage {
     let l = Layout::of(plot);
-    let (x0, x1) = (LEFT, W as f64 - RIGHT);
-    let (y0, y1) = (TOP, H as f64 - BOTTOM);
-    let mut c = Canvas(RgbImage::from_pixel(W, H, Rgb(BACKGROUND)));
+    let (x0, x1) = (LEFT, PLOT_RIGHT);
+    let (y0, y1) = (TOP, l.height as f64 - BOTTOM);
+    let mut c = Canvas(RgbImage::from_pixel(l.width, l.height, Rgb(BACKGROUND)));
     for &t in &l.x.ticks {
         let x = l.px(t).round();
         c.line((x, y0), (x, y1), GRID, 1);
@@ -334,14 +382,14 @@ pub fn raster(plot: &Plot) -> RgbImage {
     c.text(
         &plot.x_label,
         0.5 * (x0 + x1),
-        H as f64 - 22.0,
+        l.height as f64 - 22.0,
         1,
         0.5,
         AXIS,
     );
     c.text_vertical(&plot.y_label, 14.0, 0.5 * (y0 + y1), 1, AXIS);
     for (i, curve) in plot.curves.iter().enumerate() {
-        let colour = COLOURS[i % COLOURS.len()];
+        let (colour, dashed) = style(i);
         let pts: Vec<(f64, f64)> = curve
             .points
             .iter()
@@ -349,14 +397,13 @@ pub fn raster(plot: &Plot) -> RgbImage {
             .map(|p| (l.px(p.0), l.py(p.1)))
             .collect();
         for w in pts.windows(2) {
-            c.line(w[0], w[1], colour, 2);
+            c.stroke(w[0], w[1], colour, 2, dashed);
         }
         for &p in &pts {
             c.line(p, p, colour, 5);
         }
-        let ly = y0 + 10.0 + 14.0 * i as f64;
-        let lx = x1 - 250.0;
-        c.line((lx, ly + 3.0), (lx + 20.0, ly + 3.0), colour, 3);
+        let (lx, ly) = l.legend(i);
+        c.stroke((lx, ly + 3.0), (lx + 20.0, ly + 3.0), colour, 3, dashed);
         c.text(&curve.label, lx + 26.0, ly, 1, 0.0, AXIS);
     }
     c.0
@@ -372,4 +419,59 @@ pub fn write(plot: &Plot, stem: &Path) -> anyhow::Result<()> {
         .save(&png_path)
         .with_context(|| format!("cannot write {}", png_path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn curves(n: usize, label_len: usize) -> Plot {
+        Plot {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            curves: (0..n)
+                .map(|i| Curve {
+                    label: format!("{i}{}", "x".repeat(label_len)),
+                    points: vec![(1.0, 1.0 + i as f64), (100.0, 0.1 + 0.01 * i as f64)],
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_legend_sits_beside_the_plot_and_fits_its_longest_label() {
+        let p = curves(3, 60);
+        let img = raster(&p);
+        let label_px = 61 * font::ADVANCE;
+        assert!(img.width() as f64 >= PLOT_RIGHT + LEGEND_GAP + 26.0 + label_px as f64);
+        // Nothing but background and the frame between the plot area and the legend.
+        for y in 0..img.height() {
+            for x in (PLOT_RIGHT as u32 + 3)..(PLOT_RIGHT + LEGEND_GAP) as u32 - 1 {
+                assert_eq!(img.get_pixel(x, y).0, BACKGROUND, "({x}, {y})");
+            }
+        }
+        // Many curves make the figure taller rather than overflow.
+        assert!(raster(&curves(40, 5)).height() > H);
+        assert!(svg(&p).contains(&format!("width=\"{}\"", img.width())));
+    }
+
+    #[test]
+    fn curves_beyond_the_palette_are_dashed() {
+        assert_eq!(style(0), (COLOURS[0], false));
+        assert_eq!(style(COLOURS.len()), (COLOURS[0], true));
+        let p = curves(COLOURS.len() + 1, 3);
+        let img = raster(&p);
+        let l = Layout::of(&p);
+        // The legend samples of curve 0 (solid) and curve 7 (dashed), same colour.
+        let count = |i: usize| {
+            let (lx, ly) = l.legend(i);
+            (lx as u32..lx as u32 + 20)
+                .filter(|&x| img.get_pixel(x, ly as u32 + 3).0 == COLOURS[0])
+                .count()
+        };
+        assert_eq!(count(0), 20);
+        assert!(count(COLOURS.len()) < 18, "{}", count(COLOURS.len()));
+        assert!(svg(&p).contains("stroke-dasharray"));
+    }
 }
