@@ -48,7 +48,9 @@ fn render_structs_match_their_wgsl_twins() {
         "Params",
         size_of::<Params>(),
         fields!(Params: cam_pos, tan_half_fov, cam_forward, aspect, cam_right, max_depth, cam_up,
-            rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp),
+            rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp,
+            rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, _rect_pad0,
+            rect_normal, _rect_pad1, rect_emission, _rect_pad2),
     );
     check(
         &module,

@@ -14,6 +14,8 @@ const S_LIGHT_SOLID_ANGLE: u32 = 4u;
 const S_MIS_BALANCE: u32 = 5u;
 const S_MIS_POWER: u32 = 6u;
 const S_CV: u32 = 7u;
+const S_LIGHT_RECT: u32 = 8u;
+const S_LIGHT_CENTRE: u32 = 9u;
 
 // Balance heuristic weight of a strategy with pdf `a` against one with pdf `b`.
 fn balance_heuristic(a: f32, b: f32) -> f32 {
@@ -177,6 +179,39 @@ fn light_solid_angle(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, r
 }
 
 // ---------------------------------------------------------------------------------------------
+// The scene's one rectangular light (params.rect_*): a point at (u, v) of its parametrisation
+// ---------------------------------------------------------------------------------------------
+
+// L_e V cos θ_x cos θ_y A / d² for the light point corner + u·edge_u + v·edge_v: with (u, v)
+// uniform in the square an unbiased estimate (pdf 1 / A); at (½, ½) the point-light
+// approximation of the whole light at its centre. Counts its shadow ray in `rays`.
+fn rect_light_point(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, uv: vec2<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+    let y = params.rect_corner + uv.x * params.rect_edge_u + uv.y * params.rect_edge_v;
+    let n = params.rect_normal;
+    let d = y - x;
+    let dist2 = dot(d, d);
+    if !(dist2 > 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let wi = d * inverseSqrt(dist2);
+    let cos_x = dot(ns, wi);
+    var cos_l = -dot(n, wi);
+    if params.rect_two_sided != 0u {
+        cos_l = abs(cos_l);
+    }
+    if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || cos_l <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    // The shadow ray ends just before the light: its end is pulled back toward x.
+    let y_off = offset_ray(y, select(-n, n, dot(n, wi) < 0.0));
+    *rays += 1u;
+    if trace_any(x, y_off - x, 1.0) {
+        return vec3<f32>(0.0);
+    }
+    return params.rect_emission * (cos_x * cos_l * params.rect_area / dist2);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Control variate: Lambert's formula for the unoccluded irradiance of a triangle
 // ---------------------------------------------------------------------------------------------
 
@@ -249,6 +284,12 @@ fn incident(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, f: vec3<f32>, s: ptr<fun
     if STRATEGY == S_BSDF {
         let b = bsdf_sample(ns, sampler_next_2d(s));
         return f * directional(x, ns, ng, b.wi, b.pdf, rays);
+    }
+    if STRATEGY == S_LIGHT_RECT {
+        return f * rect_light_point(x, ns, ng, sampler_next_2d(s), rays);
+    }
+    if STRATEGY == S_LIGHT_CENTRE {
+        return f * rect_light_point(x, ns, ng, vec2<f32>(0.5), rays);
     }
     let u = vec4<f32>(sampler_next_2d(s), sampler_next_2d(s));
     if STRATEGY == S_LIGHT_AREA {

@@ -29,6 +29,18 @@ struct Params {
     scene_scale: f32,
     // Samples per pixel the whole render plans (for samplers that stratify over them).
     total_spp: u32,
+    // The scene's one rectangular light (light-rect and light-centre strategies; zero when the
+    // scene has none): corner, edges, area, emitting side's unit normal, radiance.
+    rect_corner: vec3<f32>,
+    rect_area: f32,
+    rect_edge_u: vec3<f32>,
+    rect_two_sided: u32,
+    rect_edge_v: vec3<f32>,
+    _rect_pad0: u32,
+    rect_normal: vec3<f32>,
+    _rect_pad1: u32,
+    rect_emission: vec3<f32>,
+    _rect_pad2: u32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

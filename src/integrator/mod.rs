@@ -78,6 +78,15 @@ pub enum Strategy {
     /// Control variate: the closed-form unoccluded irradiance of every light triangle (Lambert's
     /// formula) plus a light-area estimate of the visible minus the unoccluded part.
     Cv,
+    /// A point uniform by area on the scene's one rectangular light (a parallelogram of two
+    /// emissive triangles), from a single 2D sample: stratifying that sample stratifies the
+    /// rectangle itself (light-area picks a triangle first, so its strata are not the
+    /// rectangle's).
+    LightRect,
+    /// Biased: one shadow ray to the centre of the scene's rectangular light, as if all its
+    /// power came from that point (L_e A cos θ_x cos θ_y / d²). Deterministic; exact only as the
+    /// light shrinks.
+    LightCentre,
 }
 
 impl Strategy {
@@ -90,6 +99,8 @@ impl Strategy {
         Strategy::MisBalance,
         Strategy::MisPower,
         Strategy::Cv,
+        Strategy::LightRect,
+        Strategy::LightCentre,
     ];
 
     pub fn name(&self) -> &'static str {
@@ -102,7 +113,20 @@ impl Strategy {
             Strategy::MisBalance => "mis-balance",
             Strategy::MisPower => "mis-power",
             Strategy::Cv => "cv",
+            Strategy::LightRect => "light-rect",
+            Strategy::LightCentre => "light-centre",
         }
+    }
+
+    /// Whether the strategy samples the scene's one rectangular light (see
+    /// [`crate::scene::RectLight`]) rather than the light table.
+    pub fn needs_rect_light(&self) -> bool {
+        matches!(self, Strategy::LightRect | Strategy::LightCentre)
+    }
+
+    /// Whether the strategy's expectation differs from the integral it estimates.
+    pub fn biased(&self) -> bool {
+        matches!(self, Strategy::LightCentre)
     }
 
     /// The value of the kernels' `STRATEGY` constant (shaders/integrators/incident.wgsl).
@@ -222,8 +246,9 @@ mod tests {
             .unwrap_err()
             .contains("irradiance"));
         assert!(validate(Integrator::Irradiance, Strategy::Cv).is_ok());
-        // path: 1; direct: every strategy but cv; irradiance: all eight.
-        assert_eq!(Estimator::all().len(), 1 + 7 + 8);
+        // path: 1; direct: every strategy but cv; irradiance: all ten.
+        assert_eq!(Estimator::all().len(), 1 + 9 + 10);
+        assert!(Strategy::LightCentre.biased() && !Strategy::LightRect.biased());
         assert_eq!(Estimator::default().name(), "path/mis-power");
     }
 }

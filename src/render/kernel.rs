@@ -26,6 +26,19 @@ pub struct Params {
     pub light_count: u32,
     pub scene_scale: f32,
     pub total_spp: u32,
+    /// The scene's one rectangular light, for the light-rect and light-centre strategies (zero
+    /// when the scene has none): a corner, its two edges, the emitting side's unit normal.
+    pub rect_corner: [f32; 3],
+    pub rect_area: f32,
+    pub rect_edge_u: [f32; 3],
+    /// 1 when the light emits from both faces.
+    pub rect_two_sided: u32,
+    pub rect_edge_v: [f32; 3],
+    pub _rect_pad0: u32,
+    pub rect_normal: [f32; 3],
+    pub _rect_pad1: u32,
+    pub rect_emission: [f32; 3],
+    pub _rect_pad2: u32,
 }
 
 pub const COMMON: &str = include_str!("../../shaders/render/common.wgsl");

@@ -194,6 +194,14 @@ impl<'a> Renderer<'a> {
                 scene.area_lights.len()
             );
         }
+        let rect = if estimator.integrator != Integrator::Path && estimator.strategy.needs_rect_light()
+        {
+            Some(scene.rect_light().map_err(|e| {
+                anyhow::anyhow!("strategy '{}' samples one rectangular light: {e}", estimator.strategy)
+            })?)
+        } else {
+            None
+        };
         check_size(ctx, settings.width, settings.height)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
@@ -321,6 +329,15 @@ impl<'a> Renderer<'a> {
         base_params.seed = settings.seed;
         base_params.light_count = data.lights.len() as u32;
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
+        if let Some(r) = rect {
+            base_params.rect_corner = r.corner.to_array();
+            base_params.rect_edge_u = r.edge_u.to_array();
+            base_params.rect_edge_v = r.edge_v.to_array();
+            base_params.rect_normal = r.normal.to_array();
+            base_params.rect_area = r.area;
+            base_params.rect_emission = r.emission.to_array();
+            base_params.rect_two_sided = r.two_sided as u32;
+        }
 
         // About a million samples per pass by default, in whole dispatches.
         let pass_spp = settings

@@ -13,6 +13,7 @@
 //! sequence of calls exactly. All values are multiples of 2^-24 in `[0, 1)`.
 
 pub mod fixed;
+pub mod grid;
 pub mod independent;
 pub mod lhs;
 pub mod sobol;
@@ -33,6 +34,9 @@ pub enum SamplerKind {
     Sobol,
     /// One random sequence shared by all pixels.
     Fixed,
+    /// The centres of the stratified sampler's strata, shared by all pixels and dimensions: a
+    /// deterministic quadrature rule (biased, no variance).
+    Grid,
 }
 
 impl SamplerKind {
@@ -42,6 +46,7 @@ impl SamplerKind {
         SamplerKind::Lhs,
         SamplerKind::Sobol,
         SamplerKind::Fixed,
+        SamplerKind::Grid,
     ];
 
     pub fn name(self) -> &'static str {
@@ -51,6 +56,7 @@ impl SamplerKind {
             SamplerKind::Lhs => "lhs",
             SamplerKind::Sobol => "sobol",
             SamplerKind::Fixed => "fixed",
+            SamplerKind::Grid => "grid",
         }
     }
 
@@ -62,6 +68,7 @@ impl SamplerKind {
             SamplerKind::Lhs => include_str!("../../shaders/sampler/lhs.wgsl"),
             SamplerKind::Sobol => include_str!("../../shaders/sampler/sobol.wgsl"),
             SamplerKind::Fixed => include_str!("../../shaders/sampler/fixed.wgsl"),
+            SamplerKind::Grid => include_str!("../../shaders/sampler/grid.wgsl"),
         }
     }
 
@@ -76,12 +83,21 @@ impl SamplerKind {
         matches!(self, SamplerKind::Independent)
     }
 
-    /// Whether sample placement needs the planned samples per pixel (`total_spp`): stratified
-    /// and Latin-hypercube layouts are built for exactly that many samples. With `total_spp = 0`
+    /// Whether the sampler ignores the seed where it is active (`grid`): replicas with different
+    /// seeds would be identical, so it cannot be measured by replica spread.
+    pub fn deterministic(self) -> bool {
+        matches!(self, SamplerKind::Grid)
+    }
+
+    /// Whether sample placement needs the planned samples per pixel (`total_spp`): stratified,
+    /// grid and Latin-hypercube layouts are built for exactly that many samples. With `total_spp = 0`
     /// (a time-limited render) they fall back to independent samples, so a render that wants
     /// them must fix `--spp`.
     pub fn needs_total(self) -> bool {
-        matches!(self, SamplerKind::Stratified | SamplerKind::Lhs)
+        matches!(
+            self,
+            SamplerKind::Stratified | SamplerKind::Lhs | SamplerKind::Grid
+        )
     }
 }
 
@@ -115,6 +131,7 @@ pub fn sample_2d(
         SamplerKind::Lhs => lhs::sample_2d(pixel, index, dim, seed, total),
         SamplerKind::Sobol => sobol::sample_2d(pixel, index, dim, seed),
         SamplerKind::Fixed => fixed::sample_2d(index, dim, seed),
+        SamplerKind::Grid => grid::sample_2d(pixel, index, dim, seed, total),
     }
 }
 
@@ -133,6 +150,7 @@ pub fn sample_1d(
         SamplerKind::Lhs => lhs::sample_1d(pixel, index, dim, seed, total),
         SamplerKind::Sobol => sobol::sample_1d(pixel, index, dim, seed),
         SamplerKind::Fixed => fixed::sample_1d(index, dim, seed),
+        SamplerKind::Grid => grid::sample_1d(pixel, index, dim, seed, total),
     }
 }
 

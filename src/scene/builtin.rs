@@ -327,3 +327,72 @@ fn clip_to_hemisphere(poly: &[DVec3], n: DVec3) -> Vec<DVec3> {
     }
     out
 }
+
+// ---------------------------------------------------------------------------------------------
+// A soft shadow: an occluder between a rectangular light and a floor
+// ---------------------------------------------------------------------------------------------
+
+/// The soft-shadow scene's light: a 1 × 1 square of radiance 10 at height 2, centred over the
+/// origin, emitting downward (triangles 4–5, one parallelogram: see `Scene::rect_light`).
+pub const SOFT_SHADOW_LIGHT_HEIGHT: f32 = 2.0;
+/// Half the side of the soft-shadow scene's square occluder, floating at height 1.
+pub const SOFT_SHADOW_OCCLUDER_HALF: f32 = 0.4;
+
+/// The lecture's area-light shadow figures (slide 13): a diffuse floor (y = 0, 8 × 8, albedo
+/// 0.6), a one-sided square light (1 × 1, radiance 10, at height 2, facing down) and, halfway
+/// between them, a square occluder (0.8 × 0.8 at height 1, albedo 0.5). With the light's half
+/// side b = 0.5 and the occluder's a = 0.4 at half the light's height, a floor point (x, z) is in
+/// full shadow where |x|, |z| ≤ 2a − b = 0.3 and in the penumbra out to 2a + b = 1.3, so the
+/// penumbra is wide and shows every estimator's noise. The camera looks at the shadow from the
+/// front, below the light, so the light's emitting face is in view.
+///
+/// Triangles 0–1 are the floor, 2–3 the occluder, 4–5 the light.
+pub fn soft_shadow() -> Scene {
+    let mut scene = Scene {
+        name: "soft-shadow (built-in)".to_string(),
+        ..Default::default()
+    };
+    scene.materials.push(Material {
+        name: Some("floor".to_string()),
+        ..Material::diffuse(Vec3::splat(0.6))
+    });
+    scene.materials.push(Material {
+        name: Some("occluder".to_string()),
+        ..Material::diffuse(Vec3::splat(0.5))
+    });
+    scene.materials.push(Material {
+        name: Some("light".to_string()),
+        ..Material::emitter(Vec3::ZERO, Vec3::splat(10.0), false)
+    });
+    // Counter-clockwise seen from above: front faces +Y.
+    let quad_up = |scene: &mut Scene, h: f32, y: f32, m: u32| {
+        scene.push_quad(
+            Vec3::new(-h, y, -h),
+            Vec3::new(-h, y, h),
+            Vec3::new(h, y, h),
+            Vec3::new(h, y, -h),
+            m,
+        );
+    };
+    quad_up(&mut scene, 4.0, 0.0, 0);
+    quad_up(&mut scene, SOFT_SHADOW_OCCLUDER_HALF, 1.0, 1);
+    // Counter-clockwise seen from below: the light's front face is −Y.
+    let (h, y) = (0.5, SOFT_SHADOW_LIGHT_HEIGHT);
+    scene.push_quad(
+        Vec3::new(-h, y, -h),
+        Vec3::new(h, y, -h),
+        Vec3::new(h, y, h),
+        Vec3::new(-h, y, h),
+        2,
+    );
+    let mut camera = Camera::look_at(
+        Vec3::new(0.0, 1.6, -3.6),
+        Vec3::new(0.0, 0.0, 0.4),
+        Vec3::Y,
+        55f32.to_radians(),
+    );
+    camera.name = Some("front".to_string());
+    scene.cameras.push(camera);
+    scene.collect_area_lights();
+    scene
+}

@@ -16,9 +16,11 @@ pub mod builtin;
 pub mod error;
 pub mod features;
 pub mod gltf;
+pub mod rect_light;
 
 pub use error::LoadError;
 pub use features::SceneFeatures;
+pub use rect_light::RectLight;
 
 use crate::geometry::{triangle_area, triangle_normal, Aabb};
 use glam::{Vec2, Vec3, Vec4};
