@@ -6,6 +6,7 @@
 
 pub mod bvh;
 pub mod converge;
+pub mod figures;
 pub mod geometry;
 pub mod gpu;
 pub mod integrator;

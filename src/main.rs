@@ -39,6 +39,29 @@ enum Command {
     Bench(BenchArgs),
     /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
     Converge(ConvergeArgs),
+    /// Regenerate the lecture's estimator and sampler comparisons: images, strips and a table.
+    Figures(FiguresArgs),
+}
+
+#[derive(Args, Clone)]
+struct FiguresArgs {
+    /// Output folder (created if missing) for the PNGs, figures.csv and figures.md.
+    out_dir: PathBuf,
+    /// Width and height of every image (default 128; 32 with --quick).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Samples per pixel of each reference (default 1024; 256 with --quick).
+    #[arg(long)]
+    reference_spp: Option<u64>,
+    /// Seed of every configuration; the references use seed + 0x5EED.
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// Tiny images and short references, for tests (explicit --width/--reference-spp win).
+    #[arg(long)]
+    quick: bool,
+    /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+    #[arg(long)]
+    adapter: Option<String>,
 }
 
 #[derive(Args, Clone)]
@@ -190,6 +213,7 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Converge(a)) => converge(a),
+        Some(Command::Figures(a)) => figures(a),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);
@@ -486,6 +510,31 @@ fn converge(args: ConvergeArgs) -> Result<()> {
         );
     }
     println!("wrote {}", args.output.display());
+    Ok(())
+}
+
+fn figures(args: FiguresArgs) -> Result<()> {
+    let base = if args.quick {
+        pathlab::figures::FiguresOptions::quick(args.out_dir.clone())
+    } else {
+        pathlab::figures::FiguresOptions::new(args.out_dir.clone())
+    };
+    let opts = pathlab::figures::FiguresOptions {
+        size: args.width.unwrap_or(base.size),
+        reference_spp: args.reference_spp.unwrap_or(base.reference_spp),
+        seed: args.seed,
+        ..base
+    };
+    pathlab::figures::check_options(&opts)?;
+    let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let clock = Stopwatch::start();
+    let result = pathlab::figures::run(&ctx, &opts, |l| println!("{l}"))?;
+    println!(
+        "wrote {} files to {} in {:.1} s",
+        result.files.len(),
+        opts.out_dir.display(),
+        clock.wall()
+    );
     Ok(())
 }
 

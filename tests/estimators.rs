@@ -126,7 +126,7 @@ fn validate_wgsl(name: &str, src: &str) {
 #[test]
 fn every_estimator_kernel_validates() {
     let all = Estimator::all();
-    assert_eq!(all.len(), 16);
+    assert_eq!(all.len(), 20);
     for e in &all {
         for &sampler in SamplerKind::ALL {
             for brute_force in [None, Some(4), Some(32)] {
@@ -313,7 +313,12 @@ fn every_irradiance_strategy_matches_lamberts_formula_on_the_plane() {
     let setup = RectLightSetup::default();
     let scene = builtin::plane_under_rect_light(&setup);
     let exact = plane_expected_irradiance(&setup, &scene);
-    for (i, &s) in Strategy::ALL.iter().enumerate() {
+    // light-centre is biased by design: its own test is below.
+    for (i, &s) in Strategy::ALL
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.biased())
+    {
         let e = est(Integrator::Irradiance, s);
         let stats = render(
             &scene,
@@ -339,7 +344,11 @@ fn every_direct_strategy_matches_albedo_e_over_pi_on_the_plane() {
         .iter()
         .map(|e| k * e)
         .collect();
-    for (i, &s) in Strategy::ALL.iter().enumerate() {
+    for (i, &s) in Strategy::ALL
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.biased())
+    {
         let Ok(e) = Estimator::new(Integrator::Direct, s) else {
             continue;
         };
@@ -352,6 +361,116 @@ fn every_direct_strategy_matches_albedo_e_over_pi_on_the_plane() {
         let z = assert_matches(&e.name(), &stats, &exact);
         println!("plane {}: worst |z| {z:.2}", e.name());
     }
+}
+
+/// light-centre replaces the light by a point at its centre: with the grid sampler at 1 spp the
+/// camera ray goes through the pixel centre, so every pixel must equal the point-light value
+/// E = L_e A cos θ_x cos θ_y / d² at the shading point, exactly (to f32 rounding: 2·10⁻⁴
+/// relative), and a second render with another seed must be bit for bit the same. The bias
+/// against Lambert's formula is then stated, not hidden: more than 1% of the image mean here.
+#[test]
+fn light_centre_is_the_point_light_value_at_the_light_centre() {
+    let setup = RectLightSetup::default();
+    let scene = builtin::plane_under_rect_light(&setup);
+    let e = est(Integrator::Irradiance, Strategy::LightCentre);
+    let grid = |seed| RenderSettings {
+        sampler: SamplerKind::Grid,
+        ..settings(PLANE_SIZE, 2, seed)
+    };
+    let a = render(&scene, &grid(1), e, 1);
+    let b = render(&scene, &grid(2), e, 1);
+    assert_eq!(
+        a.mean, b.mean,
+        "light-centre with the grid sampler is deterministic"
+    );
+
+    let cam = scene.camera(None).unwrap();
+    let (eye, fwd, right, up) = (
+        cam.position.as_dvec3(),
+        cam.forward.as_dvec3(),
+        cam.right().as_dvec3(),
+        cam.up.as_dvec3(),
+    );
+    let tan = (0.5 * cam.yfov as f64).tan();
+    let lift = 3.0e-5 * scene.bounds().extent().max_element() as f64;
+    let centre = setup.light_center.as_dvec3();
+    let area = (setup.light_size.x * setup.light_size.y) as f64;
+    let n = PLANE_SIZE as usize;
+    let (mut worst, mut sum_point, mut sum_area) = (0.0f64, 0.0, 0.0);
+    for py in 0..n {
+        for px in 0..n {
+            let ndc_x = (px as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+            let ndc_y = (py as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+            let d: DVec3 = (fwd + right * (ndc_x * tan) + up * (-ndc_y * tan)).normalize();
+            let p = eye + d * (-eye.y / d.y);
+            let x = DVec3::new(p.x, lift, p.z);
+            let to = centre - x;
+            let d2 = to.length_squared();
+            let cos = to.y / d2.sqrt(); // the same at x (normal +Y) and at the light (−Y)
+            let want = setup.radiance as f64 * area * cos * cos / d2;
+            let got = a.luminance_mean[py * n + px] as f64;
+            worst = worst.max((got - want).abs() / want);
+            sum_point += want;
+            sum_area +=
+                builtin::rect_light_irradiance(&setup, Vec3::new(p.x as f32, 0.0, p.z as f32))
+                    as f64;
+        }
+    }
+    println!(
+        "light-centre: worst relative difference from the point-light formula {worst:.2e};          image mean {:.4} against Lambert's {:.4}",
+        sum_point / (n * n) as f64,
+        sum_area / (n * n) as f64
+    );
+    assert!(
+        worst < 2e-4,
+        "light-centre differs from the point light by {worst:.2e}"
+    );
+    assert!(
+        (sum_point - sum_area).abs() > 0.01 * sum_area,
+        "the point-light approximation of a 1 × 1 light at height 1 must be visibly biased"
+    );
+}
+
+#[test]
+fn rectangle_strategies_and_the_grid_sampler_refuse_what_they_cannot_do() {
+    // 80 light triangles: no single parallelogram.
+    let sphere = builtin::furnace_sphere(0.5, 1.0, 1);
+    let bvh = Bvh::build(&sphere.positions);
+    let cam = sphere.camera(None).unwrap();
+    for s in [Strategy::LightRect, Strategy::LightCentre] {
+        let e = Renderer::with_estimator(
+            ctx(),
+            &sphere,
+            &bvh,
+            &cam,
+            &settings(8, 2, 0),
+            est(Integrator::Direct, s),
+        )
+        .err()
+        .expect("a rectangle strategy needs one rectangular light");
+        assert!(format!("{e}").contains("exactly two"), "{e}");
+    }
+    // The built-in scenes with a quad light are accepted, with the right rectangle.
+    let setup = RectLightSetup::default();
+    let r = builtin::plane_under_rect_light(&setup)
+        .rect_light()
+        .unwrap();
+    assert_eq!(r.centre(), setup.light_center);
+    assert!((r.area - 1.0).abs() < 1e-6 && r.normal == Vec3::NEG_Y);
+    builtin::cornell_box().rect_light().unwrap();
+    builtin::soft_shadow().rect_light().unwrap();
+    // The grid sampler with the path tracer.
+    let scene = builtin::plane_under_rect_light(&setup);
+    let bvh = Bvh::build(&scene.positions);
+    let cam = scene.camera(None).unwrap();
+    let s = RenderSettings {
+        sampler: SamplerKind::Grid,
+        ..settings(8, 2, 0)
+    };
+    let e = Renderer::with_estimator(ctx(), &scene, &bvh, &cam, &s, Estimator::default())
+        .err()
+        .expect("grid + path must be refused");
+    assert!(format!("{e}").contains("--integrator direct"), "{e}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -379,7 +498,11 @@ fn agree(a_name: &str, a: &PixelStats, b_name: &str, b: &PixelStats) {
 fn direct_strategies_agree_on_the_cornell_box_and_with_the_path_tracer() {
     let scene = builtin::cornell_box();
     let mut results: Vec<(Estimator, PixelStats)> = Vec::new();
-    for (i, &s) in Strategy::ALL.iter().enumerate() {
+    for (i, &s) in Strategy::ALL
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.biased())
+    {
         let Ok(e) = Estimator::new(Integrator::Direct, s) else {
             continue;
         };
@@ -505,8 +628,9 @@ fn irradiance_strategies_agree_on_the_cornell_box() {
     let la = est(Integrator::Irradiance, Strategy::LightArea);
     let base = render(&scene, &settings(BOX_SIZE, 2, 120), la, BOX_SPP);
     let v = mean_variance(&base);
+    // light-centre is biased by design (its own test is above).
     for (i, &s) in Strategy::ALL.iter().enumerate() {
-        if s == Strategy::LightArea {
+        if s == Strategy::LightArea || s.biased() {
             continue;
         }
         let e = est(Integrator::Irradiance, s);

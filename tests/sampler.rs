@@ -233,6 +233,7 @@ fn names_parse_and_flags_are_stated() {
             ("lhs", false, true),
             ("sobol", false, false),
             ("fixed", false, false),
+            ("grid", false, true),
         ]
     );
 }
@@ -544,7 +545,8 @@ fn independent_is_uniform_by_chi_square() {
     // each at α = 10⁻³; then the other samplers' marginals over many pixels at the same test.
     // Each pixel has its own seed so that `fixed`, which shares one stream among pixels, is
     // tested on as many distinct streams as the others.
-    for &kind in SamplerKind::ALL {
+    // `grid` is a quadrature rule, not random: its points are tested exactly below.
+    for &kind in SamplerKind::ALL.iter().filter(|k| **k != SamplerKind::Grid) {
         let mut h2 = vec![0u64; 1024];
         let mut h1 = vec![0u64; 256];
         for pixel in 0..1024u32 {
@@ -598,7 +600,7 @@ fn neighbouring_pixels_are_decorrelated() {
             "{}: neighbour correlation {r:+.4} (se {se:.4})",
             kind.name()
         );
-        if kind == SamplerKind::Fixed {
+        if kind == SamplerKind::Fixed || kind == SamplerKind::Grid {
             assert_eq!(r, 1.0);
         } else {
             assert!(r.abs() < 4.0 * se, "{}: r = {r}", kind.name());
@@ -612,7 +614,8 @@ fn consecutive_dimension_pairs_are_decorrelated() {
     // x of pair k and the x and y of pair k + 1 over 256 pixels × 64 samples × 7 pair steps
     // (114688 pairs, standard error 0.0030); |r| < 4 standard errors. A seed per pixel keeps
     // `fixed`'s streams distinct.
-    for &kind in SamplerKind::ALL {
+    // `grid` repeats one point in every dimension by design (sampler::grid).
+    for &kind in SamplerKind::ALL.iter().filter(|k| **k != SamplerKind::Grid) {
         let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
         for pixel in 0..256 {
             for index in 0..64 {
@@ -636,4 +639,50 @@ fn consecutive_dimension_pairs_are_decorrelated() {
             assert!(r.abs() < 4.0 * se, "{} {what}: r = {r}", kind.name());
         }
     }
+}
+
+#[test]
+fn grid_points_are_the_stratum_centres_in_every_pixel_and_dimension() {
+    // Each point is the centre of its stratum rounded up to the 2^-24 grid: within 2^-24 above
+    // the exact centre (f64), and the same for every pixel, seed and dimension.
+    for total in [1u32, 2, 3, 10, 16, 36, 50, 97, 4096] {
+        for index in 0..total {
+            let (_, x0, rows, row) = pathlab::sampler::stratified::stratum_cell(index, total);
+            let cx = (x0 as f64 + 0.5 * rows as f64) / total as f64;
+            let cy = (row as f64 + 0.5) / rows as f64;
+            let c1 = (index as f64 + 0.5) / total as f64;
+            let want = SamplerState::start(SamplerKind::Grid, 0, index, 0, total).next_2d();
+            for [x, w] in [[want[0] as f64, cx], [want[1] as f64, cy]] {
+                assert!(
+                    x >= w && x - w < 5.97e-8,
+                    "total {total} index {index}: {x} is not the centre {w}"
+                );
+            }
+            for (pixel, seed) in [(1, 0), (513, 7), (u32::MAX, 0xdead_beef)] {
+                let mut s = SamplerState::start(SamplerKind::Grid, pixel, index, seed, total);
+                for _ in 0..3 {
+                    assert_eq!(s.next_2d(), want, "total {total} index {index}");
+                    let v = s.next_1d() as f64;
+                    assert!(v >= c1 && v - c1 < 5.97e-8, "1D: {v} is not {c1}");
+                }
+            }
+        }
+    }
+    // 16 samples: exactly the 4 × 4 grid of odd eighths, each point once.
+    let mut pts: Vec<[f32; 2]> = (0..16)
+        .map(|i| SamplerState::start(SamplerKind::Grid, 3, i, 5, 16).next_2d())
+        .collect();
+    pts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mut want = Vec::new();
+    for a in 0..4 {
+        for b in 0..4 {
+            want.push([(2 * a + 1) as f32 / 8.0, (2 * b + 1) as f32 / 8.0]);
+        }
+    }
+    assert_eq!(pts, want);
+    // One sample per pixel: the centre.
+    assert_eq!(
+        SamplerState::start(SamplerKind::Grid, 9, 0, 1, 1).next_2d(),
+        [0.5, 0.5]
+    );
 }

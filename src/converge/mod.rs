@@ -367,12 +367,33 @@ pub fn seconds_to_reach(waves: &[&Wave], target: f64) -> (Option<f64>, bool) {
 }
 
 /// The reference's per-pixel luminance and its mean variance of the mean.
-struct Reference {
-    luminance: Vec<f64>,
-    var_of_mean: f64,
+pub(crate) struct Reference {
+    pub(crate) luminance: Vec<f64>,
+    pub(crate) var_of_mean: f64,
 }
 
-fn reference_from_stats(stats: &PixelStats) -> Reference {
+/// One image's luminance error against a reference (the columns of the same names).
+pub(crate) struct ImageError {
+    pub(crate) mse: f64,
+    pub(crate) rel_mse: f64,
+}
+
+/// `mse` = mean_p (x_p − ref_p)² − ref_var and `rel_mse` as in the table above, for one image.
+pub(crate) fn image_error(image: &PixelStats, reference: &Reference) -> ImageError {
+    let (mut mse_raw, mut rel_mse) = (0.0, 0.0);
+    for (&x, &r) in image.luminance_mean.iter().zip(&reference.luminance) {
+        let e2 = (x as f64 - r).powi(2);
+        mse_raw += e2;
+        rel_mse += e2 / (r * r + REL_MSE_EPSILON);
+    }
+    let p = reference.luminance.len().max(1) as f64;
+    ImageError {
+        mse: mse_raw / p - reference.var_of_mean,
+        rel_mse: rel_mse / p,
+    }
+}
+
+pub(crate) fn reference_from_stats(stats: &PixelStats) -> Reference {
     let n = stats.n.max(1) as f64;
     let p = stats.luminance_variance.len().max(1) as f64;
     Reference {
@@ -453,6 +474,12 @@ pub fn run(
     }
     if opts.replicas == 0 {
         bail!("--replicas must be at least 1");
+    }
+    if let Some(s) = opts.samplers.iter().find(|s| s.deterministic()) {
+        bail!(
+            "--sampler {}: it ignores the seed, so its replicas would be identical and its error              cannot be measured by replica spread (see `pathlab figures` for its comparison)",
+            s.name()
+        );
     }
     if !(opts.budget > 0.0 && opts.budget.is_finite()) {
         bail!(

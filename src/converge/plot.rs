@@ -304,6 +304,14 @@ impl Canvas {
     }
 }
 
+/// Draws `s` into `img` with the plots' bitmap font, `scale` image pixels per font pixel;
+/// `anchor` 0 = left, 0.5 = centre, 1 = right of `x`; `y` is the top of the glyphs.
+pub fn draw_text(img: &mut RgbImage, s: &str, x: f64, y: f64, scale: u32, anchor: f64, c: [u8; 3]) {
+    let mut canvas = Canvas(std::mem::take(img));
+    canvas.text(s, x, y, scale, anchor, c);
+    *img = canvas.0;
+}
+
 /// The plot rasterised to an RGB image.
 pub fn raster(plot: &Plot) -> RgbImage {
     let l = Layout::of(plot);

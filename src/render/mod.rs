@@ -194,14 +194,22 @@ impl<'a> Renderer<'a> {
                 scene.area_lights.len()
             );
         }
-        let rect = if estimator.integrator != Integrator::Path && estimator.strategy.needs_rect_light()
-        {
-            Some(scene.rect_light().map_err(|e| {
-                anyhow::anyhow!("strategy '{}' samples one rectangular light: {e}", estimator.strategy)
-            })?)
-        } else {
-            None
-        };
+        if settings.sampler == SamplerKind::Grid && estimator.integrator == Integrator::Path {
+            bail!(
+                "--sampler grid puts every dimension of a sample at the same stratum centre, so a                  path's bounces would follow its pixel offset: use it with --integrator direct or                  irradiance (two dimensions: pixel and light point)"
+            );
+        }
+        let rect =
+            if estimator.integrator != Integrator::Path && estimator.strategy.needs_rect_light() {
+                Some(scene.rect_light().map_err(|e| {
+                    anyhow::anyhow!(
+                        "strategy '{}' samples one rectangular light: {e}",
+                        estimator.strategy
+                    )
+                })?)
+            } else {
+                None
+            };
         check_size(ctx, settings.width, settings.height)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");

@@ -343,8 +343,10 @@ pub const SOFT_SHADOW_OCCLUDER_HALF: f32 = 0.4;
 /// between them, a square occluder (0.8 × 0.8 at height 1, albedo 0.5). With the light's half
 /// side b = 0.5 and the occluder's a = 0.4 at half the light's height, a floor point (x, z) is in
 /// full shadow where |x|, |z| ≤ 2a − b = 0.3 and in the penumbra out to 2a + b = 1.3, so the
-/// penumbra is wide and shows every estimator's noise. The camera looks at the shadow from the
-/// front, below the light, so the light's emitting face is in view.
+/// penumbra is wide and shows every estimator's noise. The camera looks down at the shadow from
+/// the front, below the light and with the light out of the frame: a light seen directly would
+/// add the same large camera-jitter noise at its edges to every estimator (radiance 10 against
+/// about 0.5 for the lit floor) and swamp the comparison of how each samples the light.
 ///
 /// Triangles 0–1 are the floor, 2–3 the occluder, 4–5 the light.
 pub fn soft_shadow() -> Scene {
@@ -386,10 +388,10 @@ pub fn soft_shadow() -> Scene {
         2,
     );
     let mut camera = Camera::look_at(
-        Vec3::new(0.0, 1.6, -3.6),
-        Vec3::new(0.0, 0.0, 0.4),
+        Vec3::new(0.0, 1.5, -3.0),
+        Vec3::new(0.0, 0.0, 0.3),
         Vec3::Y,
-        55f32.to_radians(),
+        50f32.to_radians(),
     );
     camera.name = Some("front".to_string());
     scene.cameras.push(camera);
