@@ -112,7 +112,8 @@ struct RenderArgs {
     /// Samples per pixel per GPU pass (default: chosen from the image size).
     #[arg(long)]
     pass_spp: Option<u32>,
-    /// Sample placement: independent, stratified, lhs, sobol or fixed.
+    /// Sample placement: independent, stratified, lhs, sobol, fixed, or grid (stratum centres
+    /// shared by all pixels: deterministic, biased; direct/irradiance only; needs --spp).
     #[arg(long, default_value = "independent")]
     sampler: SamplerKind,
     /// Integrator: path (full path tracing), direct (direct lighting at the first hit) or
@@ -120,7 +121,9 @@ struct RenderArgs {
     #[arg(long, default_value = "path")]
     integrator: pathlab::integrator::Integrator,
     /// Direct-lighting strategy for direct/irradiance: uniform, cosine, bsdf, light-area,
-    /// light-solid-angle, mis-balance, mis-power; cv (control variate) for irradiance.
+    /// light-solid-angle, mis-balance, mis-power; cv (control variate) for irradiance;
+    /// light-rect (uniform on the scene's one rectangular light) and light-centre (BIASED: one
+    /// shadow ray to that light's centre, as a point light).
     #[arg(long, default_value = "mis-power")]
     strategy: pathlab::integrator::Strategy,
     /// No progress bar or summary.

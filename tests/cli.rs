@@ -100,3 +100,61 @@ fn no_vulkan_driver_says_how_to_install_lavapipe() {
     assert!(err.contains("mesa-vulkan-drivers"), "{err}");
     assert!(!tmp("none.png").exists());
 }
+
+#[test]
+fn grid_sampler_and_rectangle_strategies_are_checked_by_render() {
+    // Refused, with the reason, and no output file.
+    let refused = tmp("refused.png");
+    for (args, says) in [
+        (
+            vec!["--spp", "1", "--sampler", "grid"],
+            "--integrator direct",
+        ),
+        (
+            vec!["--spp", "1", "--strategy", "light-centre"],
+            "direct or irradiance",
+        ),
+        (
+            vec!["--sampler", "grid", "--integrator", "direct", "--time", "1"],
+            "give --spp",
+        ),
+    ] {
+        let out = pathlab()
+            .args(["render", "--width", "8"])
+            .args(&args)
+            .arg("-o")
+            .arg(&refused)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!refused.exists(), "{args:?} wrote a file");
+    }
+    // Accepted: the Cornell box's light is one parallelogram.
+    let ok = tmp("centre.png");
+    let out = pathlab()
+        .args([
+            "render",
+            "--width",
+            "8",
+            "--spp",
+            "1",
+            "--integrator",
+            "direct",
+            "--strategy",
+            "light-centre",
+            "--sampler",
+            "grid",
+            "-o",
+        ])
+        .arg(&ok)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(ok.exists());
+}
