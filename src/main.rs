@@ -39,6 +39,29 @@ enum Command {
     Bench(BenchArgs),
     /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
     Converge(ConvergeArgs),
+    /// Regenerate the lecture's estimator and sampler comparisons: images, strips and a table.
+    Figures(FiguresArgs),
+}
+
+#[derive(Args, Clone)]
+struct FiguresArgs {
+    /// Output folder (created if missing) for the PNGs, figures.csv and figures.md.
+    out_dir: PathBuf,
+    /// Width and height of every image (default 128; 32 with --quick).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Samples per pixel of each reference (default 1024; 256 with --quick).
+    #[arg(long)]
+    reference_spp: Option<u64>,
+    /// Seed of every configuration; the references use seed + 0x5EED.
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// Tiny images and short references, for tests (explicit --width/--reference-spp win).
+    #[arg(long)]
+    quick: bool,
+    /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+    #[arg(long)]
+    adapter: Option<String>,
 }
 
 #[derive(Args, Clone)]
@@ -89,7 +112,8 @@ struct RenderArgs {
     /// Samples per pixel per GPU pass (default: chosen from the image size).
     #[arg(long)]
     pass_spp: Option<u32>,
-    /// Sample placement: independent, stratified, lhs, sobol or fixed.
+    /// Sample placement: independent, stratified, lhs, sobol, fixed, or grid (stratum centres
+    /// shared by all pixels: deterministic, biased; direct/irradiance only; needs --spp).
     #[arg(long, default_value = "independent")]
     sampler: SamplerKind,
     /// Integrator: path (full path tracing), direct (direct lighting at the first hit) or
@@ -97,7 +121,9 @@ struct RenderArgs {
     #[arg(long, default_value = "path")]
     integrator: pathlab::integrator::Integrator,
     /// Direct-lighting strategy for direct/irradiance: uniform, cosine, bsdf, light-area,
-    /// light-solid-angle, mis-balance, mis-power; cv (control variate) for irradiance.
+    /// light-solid-angle, mis-balance, mis-power; cv (control variate) for irradiance;
+    /// light-rect (uniform on the scene's one rectangular light) and light-centre (BIASED: one
+    /// shadow ray to that light's centre, as a point light).
     #[arg(long, default_value = "mis-power")]
     strategy: pathlab::integrator::Strategy,
     /// No progress bar or summary.
@@ -192,6 +218,7 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Converge(a)) => converge(a),
+        Some(Command::Figures(a)) => figures(a),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);
@@ -507,6 +534,31 @@ fn converge(args: ConvergeArgs) -> Result<()> {
         );
     }
     println!("wrote {}", args.output.display());
+    Ok(())
+}
+
+fn figures(args: FiguresArgs) -> Result<()> {
+    let base = if args.quick {
+        pathlab::figures::FiguresOptions::quick(args.out_dir.clone())
+    } else {
+        pathlab::figures::FiguresOptions::new(args.out_dir.clone())
+    };
+    let opts = pathlab::figures::FiguresOptions {
+        size: args.width.unwrap_or(base.size),
+        reference_spp: args.reference_spp.unwrap_or(base.reference_spp),
+        seed: args.seed,
+        ..base
+    };
+    pathlab::figures::check_options(&opts)?;
+    let ctx = GpuContext::new(args.adapter.as_deref())?;
+    let clock = Stopwatch::start();
+    let result = pathlab::figures::run(&ctx, &opts, |l| println!("{l}"))?;
+    println!(
+        "wrote {} files to {} in {:.1} s",
+        result.files.len(),
+        opts.out_dir.display(),
+        clock.wall()
+    );
     Ok(())
 }
 
