@@ -147,6 +147,30 @@ fn converge_refuses_other_estimators_and_mismatched_references() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("nope.exr"), "{err}");
+
+    // The grid sampler ignores the seed: replicas would be identical. Refused before any file.
+    let grid_out = tmp("grid-out");
+    let out = pathlab()
+        .args([
+            "converge",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--sampler",
+            "grid",
+            "-o",
+        ])
+        .arg(&grid_out)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--sampler grid") && err.contains("replica"),
+        "{err}"
+    );
+    assert!(!grid_out.exists());
 }
 
 #[test]

@@ -29,7 +29,8 @@
 //! Seconds are of the render alone (the kernel's compile is paid by a warm-up render first):
 //! `wall_seconds` by the clock, `cpu_seconds` the process CPU time (every thread, lavapipe's
 //! included; not GPU time). `efficiency` = 1 / (`mse` · `wall_seconds`), the lecture's
-//! 1 / (V · T). `error_correlation` is the Pearson correlation of the errors x − ref of
+//! 1 / (V · T), NaN where `mse` ≤ 0 (an error below the reference's own, not resolved; use a
+//! longer reference). `error_correlation` is the Pearson correlation of the errors x − ref of
 //! horizontally neighbouring pixels: near 0 for independent noise, near 1 when every pixel
 //! makes the same error (the fixed sequence). The deterministic configurations (grid, centre)
 //! have no variance: their whole error is bias.
@@ -565,7 +566,12 @@ pub fn run(
                 rmse: err.mse.max(0.0).sqrt(),
                 mse: err.mse,
                 rel_mse: err.rel_mse,
-                efficiency: 1.0 / (err.mse * r.wall),
+                // Below the reference's own error the MSE is not resolved: no efficiency.
+                efficiency: if err.mse > 0.0 {
+                    1.0 / (err.mse * r.wall)
+                } else {
+                    f64::NAN
+                },
                 error_correlation: neighbour_error_correlation(&r.stats, reference),
             };
             say(&format!(
