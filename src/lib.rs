@@ -10,6 +10,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod integrator;
 pub mod output;
+pub mod preview;
 pub mod render;
 pub mod sampler;
 pub mod sampling;

@@ -39,6 +39,10 @@ enum Command {
     Bench(BenchArgs),
     /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
     Converge(ConvergeArgs),
+    /// Open a window that shows the render converging (orbit, pan, zoom; keys switch sampler,
+    /// integrator and strategy, save and reset).
+    #[cfg(feature = "preview")]
+    Preview(pathlab::preview::PreviewArgs),
 }
 
 #[derive(Args, Clone)]
@@ -190,6 +194,8 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Converge(a)) => converge(a),
+        #[cfg(feature = "preview")]
+        Some(Command::Preview(a)) => pathlab::preview::window::run(a),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 /// Environment variable that picks an adapter by name, like `--adapter`.
 pub const ADAPTER_ENV: &str = "PATHLAB_ADAPTER";
 
-const NO_VULKAN_HELP: &str = "no Vulkan adapter found. pathlab needs a Vulkan driver: on \
+pub(crate) const NO_VULKAN_HELP: &str = "no Vulkan adapter found. pathlab needs a Vulkan driver: on \
 Debian/Ubuntu install Mesa's software driver lavapipe with `apt-get install -y mesa-vulkan-drivers` \
 (or your GPU vendor's Vulkan driver)";
 
@@ -44,7 +44,7 @@ fn summarize(info: &wgpu::AdapterInfo) -> AdapterSummary {
     }
 }
 
-fn instance() -> wgpu::Instance {
+pub(crate) fn instance() -> wgpu::Instance {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = wgpu::Backends::VULKAN;
     wgpu::Instance::new(desc)
@@ -68,6 +68,38 @@ fn preference(t: wgpu::DeviceType) -> u32 {
         wgpu::DeviceType::Other => 3,
         wgpu::DeviceType::Cpu => 4,
     }
+}
+
+/// Picks from `adapters` (not empty) the one named by `name` (substring, case-insensitive), else
+/// by `PATHLAB_ADAPTER`, else the most capable one.
+pub(crate) fn choose_adapter(
+    adapters: Vec<wgpu::Adapter>,
+    name: Option<&str>,
+) -> Result<wgpu::Adapter> {
+    let wanted = name
+        .map(str::to_string)
+        .or_else(|| std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty()));
+    let adapter = match &wanted {
+            Some(w) => {
+                let lw = w.to_lowercase();
+                let found = adapters
+                    .iter()
+                    .position(|a| a.get_info().name.to_lowercase().contains(&lw));
+                match found {
+                    Some(i) => adapters.into_iter().nth(i).unwrap(),
+                    None => {
+                        let names: Vec<String> =
+                            adapters.iter().map(|a| a.get_info().name).collect();
+                        bail!("no adapter matches {w:?}; available: {}", names.join(", "));
+                    }
+                }
+            }
+            None => adapters
+                .into_iter()
+                .min_by_key(|a| preference(a.get_info().device_type))
+                .unwrap(),
+        };
+    Ok(adapter)
 }
 
 /// A device and queue with what the kernels need to know about them.
@@ -94,34 +126,11 @@ impl GpuContext {
         if adapters.is_empty() {
             bail!(NO_VULKAN_HELP);
         }
-        let wanted = name
-            .map(str::to_string)
-            .or_else(|| std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty()));
-        let adapter = match &wanted {
-            Some(w) => {
-                let lw = w.to_lowercase();
-                let found = adapters
-                    .iter()
-                    .position(|a| a.get_info().name.to_lowercase().contains(&lw));
-                match found {
-                    Some(i) => adapters.into_iter().nth(i).unwrap(),
-                    None => {
-                        let names: Vec<String> =
-                            adapters.iter().map(|a| a.get_info().name).collect();
-                        bail!("no adapter matches {w:?}; available: {}", names.join(", "));
-                    }
-                }
-            }
-            None => adapters
-                .into_iter()
-                .min_by_key(|a| preference(a.get_info().device_type))
-                .unwrap(),
-        };
+        let adapter = choose_adapter(adapters, name)?;
         Self::on_adapter(adapter)
     }
 
-    fn on_adapter(adapter: wgpu::Adapter) -> Result<Self> {
-        let info = summarize(&adapter.get_info());
+    pub(crate) fn on_adapter(adapter: wgpu::Adapter) -> Result<Self> {        let info = summarize(&adapter.get_info());
         let supported = adapter.features();
         let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_CACHE;
         let features = supported & wanted;

@@ -2,6 +2,7 @@
 
 pub mod cache;
 pub mod context;
+pub mod surface;
 pub mod util;
 
 pub use context::GpuContext;

@@ -1,0 +1,49 @@
+// ---------------------------------------------------------------------------------------------
+// The preview's display pass: the running mean of the accumulator, tone mapped exactly as the
+// PNG writer does (scale by 2^exposure, clamp to [0, 1], the sRGB transfer function), drawn
+// over the whole target with one triangle. The mean is the host's folded sums plus the GPU's
+// unfolded ones, over the samples per pixel; each target pixel shows the accumulator pixel under
+// it (nearest), so a window of the accumulator's size shows it one to one.
+// ---------------------------------------------------------------------------------------------
+
+struct Display {
+    // Accumulator size in pixels.
+    image: vec2<u32>,
+    // Target (window) size in pixels.
+    view: vec2<u32>,
+    // 1 / samples per pixel; 0 before the first pass.
+    inv_n: f32,
+    // 2^exposure.
+    scale: f32,
+    _pad: vec2<f32>,
+}
+
+@group(0) @binding(0) var<uniform> display: Display;
+// The GPU's f32 sums since the last fold (rgb + luminance), as the render kernel leaves them.
+@group(0) @binding(1) var<storage, read> unfolded: array<vec4<f32>>;
+// The host's f64 totals of the folded samples, as f32.
+@group(0) @binding(2) var<storage, read> folded: array<vec4<f32>>;
+
+@vertex
+fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+// Clamp to [0, 1], then IEC 61966-2-1, as `linear_to_srgb` in src/output/png.rs.
+fn srgb(v: f32) -> f32 {
+    let c = clamp(v, 0.0, 1.0);
+    if c <= 0.0031308 {
+        return 12.92 * c;
+    }
+    return 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+}
+
+@fragment
+fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
+    let image = vec2<f32>(display.image);
+    let px = min(vec2<u32>(pos.xy * image / vec2<f32>(display.view)), display.image - 1u);
+    let i = px.y * display.image.x + px.x;
+    let mean = (unfolded[i].rgb + folded[i].rgb) * display.inv_n * display.scale;
+    return vec4<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b), 1.0);
+}

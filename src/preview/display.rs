@@ -1,0 +1,278 @@
+//! The display pass (`shaders/preview/display.wgsl`): draws the running mean, tone mapped, into
+//! the window's surface texture, or into an offscreen texture of the same format for a
+//! screenshot of exactly what the window shows.
+
+use crate::gpu::util::read_buffer;
+use crate::gpu::GpuContext;
+use crate::render::Renderer;
+use anyhow::{bail, Result};
+use bytemuck::{Pod, Zeroable};
+use std::path::Path;
+
+pub const DISPLAY_WGSL: &str = include_str!("../../shaders/preview/display.wgsl");
+
+/// Twin of `Display` in `shaders/preview/display.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct DisplayParams {
+    image: [u32; 2],
+    view: [u32; 2],
+    inv_n: f32,
+    scale: f32,
+    _pad: [f32; 2],
+}
+
+/// The display pipeline and what it reads of one renderer.
+pub struct Display {
+    format: wgpu::TextureFormat,
+    pipeline: wgpu::RenderPipeline,
+    params: wgpu::Buffer,
+    /// The host's folded totals as f32 (uploaded after each fold).
+    folded: Option<wgpu::Buffer>,
+    bind_group: Option<wgpu::BindGroup>,
+    /// Samples per pixel in `folded` as last uploaded.
+    folded_n: Option<u64>,
+}
+
+impl Display {
+    /// Builds the pipeline for targets of `format`.
+    pub fn new(ctx: &GpuContext, format: wgpu::TextureFormat) -> Result<Self> {
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("preview display"),
+                source: wgpu::ShaderSource::Wgsl(DISPLAY_WGSL.into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("preview display"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            bail!("the preview's display shader failed to build: {e}");
+        }
+        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("display params"),
+            size: std::mem::size_of::<DisplayParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Display {
+            format,
+            pipeline,
+            params,
+            folded: None,
+            bind_group: None,
+            folded_n: None,
+        })
+    }
+
+    /// Reads from `renderer` from now on (after it was made, or re-made at another size).
+    pub fn bind(&mut self, ctx: &GpuContext, renderer: &Renderer) {
+        let (w, h) = renderer.size();
+        let folded = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("folded sums (display)"),
+            size: (w as u64 * h as u64 * 16).max(16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.bind_group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("preview display"),
+            layout: &self.pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: renderer.unfolded_sums().as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: folded.as_entire_binding(),
+                },
+            ],
+        }));
+        self.folded = Some(folded);
+        self.folded_n = None;
+    }
+
+    /// Uploads what changed since the last frame: the folded totals after a fold or restart, and
+    /// the sizes, sample count and exposure.
+    pub fn update(
+        &mut self,
+        ctx: &GpuContext,
+        renderer: &Renderer,
+        view: (u32, u32),
+        exposure: f32,
+    ) {
+        let totals = renderer.folded();
+        if let Some(folded) = &self.folded {
+            if self.folded_n != Some(totals.n) {
+                let f32s: Vec<[f32; 4]> = totals
+                    .sum
+                    .iter()
+                    .map(|s| s.map(|x| x as f32))
+                    .collect();
+                ctx.queue
+                    .write_buffer(folded, 0, bytemuck::cast_slice(&f32s));
+                self.folded_n = Some(totals.n);
+            }
+        }
+        let (w, h) = renderer.size();
+        let n = renderer.samples_done();
+        let p = DisplayParams {
+            image: [w, h],
+            view: [view.0.max(1), view.1.max(1)],
+            inv_n: if n == 0 { 0.0 } else { 1.0 / n as f32 },
+            scale: exposure.exp2(),
+            _pad: [0.0; 2],
+        };
+        ctx.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
+    }
+
+    /// Records the display pass into `target` (a view of a texture of this display's format).
+    pub fn draw(&self, enc: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("preview display"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if let Some(bg) = &self.bind_group {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, bg, &[]);
+            pass.draw(0..3, 0..1);
+        }
+    }
+
+    /// Draws a frame of `width`×`height` as the window shows it into an offscreen texture and
+    /// returns it as 8-bit RGB rows (top first). Call [`Display::update`] with the same size first.
+    pub fn capture(&self, ctx: &GpuContext, width: u32, height: u32) -> Result<Vec<u8>> {
+        let bgra = match self.format {
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb => true,
+            wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb => false,
+            f => bail!("cannot capture the preview from a surface of format {f:?}"),
+        };
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("preview capture"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: self.format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        // Rows of a texture copy are padded to 256 bytes.
+        let row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("preview capture"),
+            size: row as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("preview capture"),
+            });
+        self.draw(&mut enc, &texture.create_view(&Default::default()));
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        ctx.queue.submit([enc.finish()]);
+        let bytes = read_buffer(ctx, &buffer, row as u64 * height as u64)?;
+        let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
+        for y in 0..height as usize {
+            let line = &bytes[y * row as usize..][..width as usize * 4];
+            for p in line.chunks_exact(4) {
+                if bgra {
+                    rgb.extend_from_slice(&[p[2], p[1], p[0]]);
+                } else {
+                    rgb.extend_from_slice(&p[..3]);
+                }
+            }
+        }
+        Ok(rgb)
+    }
+}
+
+/// Writes 8-bit RGB rows as a PNG (atomically, as every output file).
+pub fn write_rgb8_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+    use image::ImageEncoder;
+    crate::output::write_atomically(path, |w| {
+        image::codecs::png::PngEncoder::new(w).write_image(
+            rgb,
+            width,
+            height,
+            image::ExtendedColorType::Rgb8,
+        )?;
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn display_shader_validates() {
+        crate::render::kernel::validate_wgsl("display.wgsl", super::DISPLAY_WGSL).unwrap();
+    }
+}

@@ -1,0 +1,94 @@
+//! `pathlab preview`: a window that shows the progressive accumulator as it converges.
+//!
+//! The sampling is the `render` command's own [`crate::render::Renderer`], run one pass at a
+//! time with passes sized from their measured time towards a frame budget, so the window stays
+//! responsive even on lavapipe; the display pass (`shaders/preview/display.wgsl`) tone maps the
+//! running mean into the window.
+//!
+//! The split: [`control`] is the windowless state machine (camera, keys, restart/resize/pause,
+//! pass sizes, title line), compiled and unit-tested in every build; [`display`] and [`window`]
+//! (wgpu surface and winit) exist only with the default-on `preview` cargo feature, so a
+//! `--no-default-features` build has no window dependencies at all.
+
+pub mod control;
+#[cfg(feature = "preview")]
+pub mod display;
+#[cfg(feature = "preview")]
+pub mod window;
+
+use crate::integrator::{Integrator, Strategy};
+use crate::sampler::SamplerKind;
+use std::path::PathBuf;
+
+/// The options of `pathlab preview`.
+#[derive(clap::Args, Clone)]
+pub struct PreviewArgs {
+    /// A .gltf or .glb file; the built-in Cornell box when omitted.
+    pub scene: Option<PathBuf>,
+    /// Which of the file's cameras to use (0-based).
+    #[arg(long)]
+    pub camera: Option<usize>,
+    /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Window (and image) width in pixels.
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    /// Default: the width divided by the camera's aspect ratio, else square.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
+    #[arg(long, default_value_t = 8)]
+    pub max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// Turn Russian roulette off.
+    #[arg(long)]
+    pub no_rr: bool,
+    /// Depth (segments) from which Russian roulette may end paths.
+    #[arg(long, default_value_t = 4)]
+    pub rr_depth: u32,
+    /// Sample placement: independent, stratified, lhs, sobol or fixed (key S cycles).
+    #[arg(long, default_value = "independent")]
+    pub sampler: SamplerKind,
+    /// Integrator: path, direct or irradiance (key I cycles).
+    #[arg(long, default_value = "path")]
+    pub integrator: Integrator,
+    /// Strategy of the direct and irradiance integrators (key M cycles).
+    #[arg(long, default_value = "mis-power")]
+    pub strategy: Strategy,
+    /// Exposure in stops, for the window and the PNG.
+    #[arg(long, default_value_t = 0.0)]
+    pub exposure: f32,
+    /// Stop sampling at this many samples per pixel; with --save or --screenshot, write them
+    /// and close the window (the image is then `render`'s with the same options, bit for bit).
+    #[arg(long)]
+    pub spp: Option<u64>,
+    /// Where key P (and a finished --spp run) saves: a .png path; the .exr is written beside it.
+    /// Default: <scene name>-preview.png.
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+    /// With --spp: also write the window's last frame (what it displays) to this .png.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Time budget of one frame in milliseconds: each pass is sized to take about this long.
+    #[arg(long, default_value_t = 33.0)]
+    pub frame_ms: f64,
+}
+
+impl PreviewArgs {
+    /// The PNG and EXR paths a save writes.
+    pub fn save_paths(&self, scene_name: &str) -> [PathBuf; 2] {
+        let png = self.save.clone().unwrap_or_else(|| {
+            let stem = self
+                .scene
+                .as_ref()
+                .and_then(|p| p.file_stem())
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| scene_name.to_string());
+            PathBuf::from(format!("{stem}-preview.png"))
+        });
+        let exr = png.with_extension("exr");
+        [png.with_extension("png"), exr]
+    }
+}
