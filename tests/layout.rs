@@ -48,7 +48,8 @@ fn render_structs_match_their_wgsl_twins() {
         "Params",
         size_of::<Params>(),
         fields!(Params: cam_pos, tan_half_fov, cam_forward, aspect, cam_right, max_depth, cam_up,
-            rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp),
+            rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp,
+            row_offset),
     );
     check(
         &module,

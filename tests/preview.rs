@@ -43,8 +43,29 @@ fn rgb8(path: &Path) -> image::RgbImage {
         .to_rgb8()
 }
 
-/// Runs the preview and `render` with the same `options` at `w`×`h` and compares what they write.
-fn preview_matches_render(name: &str, w: u32, h: u32, options: &[&str]) {
+/// Passes and tiles from the preview's summary line ("… in P passes … as T tiles …").
+fn passes_and_tiles(log: &str) -> (u64, u64) {
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("preview: "))
+        .unwrap_or_else(|| panic!("no summary line in\n{log}"));
+    let number_before = |word: &str| -> u64 {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let i = words.iter().position(|w| *w == word).unwrap();
+        words[i - 1].parse().unwrap()
+    };
+    (number_before("passes"), number_before("tiles"))
+}
+
+/// Runs the preview (`preview_options` on top of `options`) and `render` with the same `options`
+/// at `w`×`h`, compares what they write and returns the preview's (passes, tiles).
+fn preview_matches_render(
+    name: &str,
+    w: u32,
+    h: u32,
+    options: &[&str],
+    preview_options: &[&str],
+) -> (u64, u64) {
     let d = dir();
     let (png, shot, out_png) = (
         d.join(format!("{name}-preview.png")),
@@ -64,11 +85,15 @@ fn preview_matches_render(name: &str, w: u32, h: u32, options: &[&str]) {
         .arg("preview")
         .args(&size)
         .args(options)
+        .args(preview_options)
         .arg("--save")
         .arg(&png)
         .arg("--screenshot")
         .arg(&shot));
-    eprintln!("{name}: preview in {:.1} s\n{log}", t.elapsed().as_secs_f64());
+    eprintln!(
+        "{name}: preview in {:.1} s\n{log}",
+        t.elapsed().as_secs_f64()
+    );
     let t = Instant::now();
     run(Command::new(env!("CARGO_BIN_EXE_pathlab"))
         .arg("render")
@@ -91,7 +116,10 @@ fn preview_matches_render(name: &str, w: u32, h: u32, options: &[&str]) {
         "{name}: the preview's image is black"
     );
     let differing = a.mean.iter().zip(&b.mean).filter(|(x, y)| x != y).count();
-    assert_eq!(differing, 0, "{name}: {differing} pixels of the mean differ");
+    assert_eq!(
+        differing, 0,
+        "{name}: {differing} pixels of the mean differ"
+    );
     assert_eq!(a.variance, b.variance, "{name}: the variance layers differ");
     assert_eq!(a.spp, b.spp);
     assert_eq!(a.attributes.get("spp"), b.attributes.get("spp"));
@@ -99,7 +127,11 @@ fn preview_matches_render(name: &str, w: u32, h: u32, options: &[&str]) {
 
     // The window's frame: the same picture, within one 8-bit level.
     let s = rgb8(&shot);
-    assert_eq!(s.dimensions(), (w, h), "{name}: the window is not the image's size");
+    assert_eq!(
+        s.dimensions(),
+        (w, h),
+        "{name}: the window is not the image's size"
+    );
     let reference = rgb8(&out_png);
     let worst = s
         .as_raw()
@@ -108,7 +140,11 @@ fn preview_matches_render(name: &str, w: u32, h: u32, options: &[&str]) {
         .map(|(&x, &y)| x.abs_diff(y))
         .max()
         .unwrap();
-    assert!(worst <= 1, "{name}: the window shows a pixel {worst} levels off");
+    assert!(
+        worst <= 1,
+        "{name}: the window shows a pixel {worst} levels off"
+    );
+    passes_and_tiles(&log)
 }
 
 #[test]
@@ -122,7 +158,18 @@ fn preview_saves_the_image_render_writes() {
     }
     // 36 spp: four whole dispatches and a partial one; a non-square image catches row/column
     // mix-ups between the accumulator, the display and the screenshot.
-    preview_matches_render("path", 48, 40, &["--spp", "36", "--seed", "7"]);
+    // A 1 ms frame budget makes the passes run as tiles of a few rows.
+    let (passes, tiles) = preview_matches_render(
+        "path",
+        48,
+        40,
+        &["--spp", "36", "--seed", "7"],
+        &["--frame-ms", "1"],
+    );
+    assert!(
+        tiles > passes,
+        "{passes} passes ran as {tiles} tiles: none was tiled"
+    );
     // A sampler that needs the planned total, and another integrator.
     preview_matches_render(
         "direct",
@@ -140,6 +187,7 @@ fn preview_saves_the_image_render_writes() {
             "--strategy",
             "light-area",
         ],
+        &[],
     );
 }
 

@@ -3,7 +3,8 @@
 // PNG writer does (scale by 2^exposure, clamp to [0, 1], the sRGB transfer function), drawn
 // over the whole target with one triangle. The mean is the host's folded sums plus the GPU's
 // unfolded ones, over the samples per pixel; each target pixel shows the accumulator pixel under
-// it (nearest), so a window of the accumulator's size shows it one to one.
+// it (nearest), so a window of the accumulator's size shows it one to one. While a pass runs as
+// tiles of rows, the rows it has reached have more samples than the others.
 // ---------------------------------------------------------------------------------------------
 
 struct Display {
@@ -15,7 +16,10 @@ struct Display {
     inv_n: f32,
     // 2^exposure.
     scale: f32,
-    _pad: vec2<f32>,
+    // Rows above this one have the samples of the pass in progress already (tiles of rows) ...
+    split_row: u32,
+    // ... and 1 / their samples per pixel.
+    inv_n_above: f32,
 }
 
 @group(0) @binding(0) var<uniform> display: Display;
@@ -44,6 +48,7 @@ fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let image = vec2<f32>(display.image);
     let px = min(vec2<u32>(pos.xy * image / vec2<f32>(display.view)), display.image - 1u);
     let i = px.y * display.image.x + px.x;
-    let mean = (unfolded[i].rgb + folded[i].rgb) * display.inv_n * display.scale;
+    let inv_n = select(display.inv_n, display.inv_n_above, px.y < display.split_row);
+    let mean = (unfolded[i].rgb + folded[i].rgb) * inv_n * display.scale;
     return vec4<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b), 1.0);
 }

@@ -29,6 +29,8 @@ struct Params {
     scene_scale: f32,
     // Samples per pixel the whole render plans (for samplers that stratify over them).
     total_spp: u32,
+    // First image row of the dispatch: the preview runs a pass as tiles of rows; 0 otherwise.
+    row_offset: u32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

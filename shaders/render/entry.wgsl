@@ -22,7 +22,7 @@ fn render(
     @builtin(local_invocation_index) li: u32,
 ) {
     // lid.x: the sample lane, lid.y: the pixel within the run of eight.
-    let px = vec2<u32>(wg.x * LANES + lid.y, wg.y);
+    let px = vec2<u32>(wg.x * LANES + lid.y, wg.y + params.row_offset);
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
     var v = vec4<f32>(0.0);

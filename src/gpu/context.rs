@@ -80,25 +80,24 @@ pub(crate) fn choose_adapter(
         .map(str::to_string)
         .or_else(|| std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty()));
     let adapter = match &wanted {
-            Some(w) => {
-                let lw = w.to_lowercase();
-                let found = adapters
-                    .iter()
-                    .position(|a| a.get_info().name.to_lowercase().contains(&lw));
-                match found {
-                    Some(i) => adapters.into_iter().nth(i).unwrap(),
-                    None => {
-                        let names: Vec<String> =
-                            adapters.iter().map(|a| a.get_info().name).collect();
-                        bail!("no adapter matches {w:?}; available: {}", names.join(", "));
-                    }
+        Some(w) => {
+            let lw = w.to_lowercase();
+            let found = adapters
+                .iter()
+                .position(|a| a.get_info().name.to_lowercase().contains(&lw));
+            match found {
+                Some(i) => adapters.into_iter().nth(i).unwrap(),
+                None => {
+                    let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+                    bail!("no adapter matches {w:?}; available: {}", names.join(", "));
                 }
             }
-            None => adapters
-                .into_iter()
-                .min_by_key(|a| preference(a.get_info().device_type))
-                .unwrap(),
-        };
+        }
+        None => adapters
+            .into_iter()
+            .min_by_key(|a| preference(a.get_info().device_type))
+            .unwrap(),
+    };
     Ok(adapter)
 }
 
@@ -130,7 +129,8 @@ impl GpuContext {
         Self::on_adapter(adapter)
     }
 
-    pub(crate) fn on_adapter(adapter: wgpu::Adapter) -> Result<Self> {        let info = summarize(&adapter.get_info());
+    pub(crate) fn on_adapter(adapter: wgpu::Adapter) -> Result<Self> {
+        let info = summarize(&adapter.get_info());
         let supported = adapter.features();
         let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_CACHE;
         let features = supported & wanted;

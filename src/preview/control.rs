@@ -133,7 +133,11 @@ pub enum Action {
 pub const KEYS: &[(&str, Action, &str)] = &[
     ("s", Action::NextSampler, "next sampler"),
     ("i", Action::NextIntegrator, "next integrator"),
-    ("m", Action::NextStrategy, "next strategy (direct, irradiance)"),
+    (
+        "m",
+        Action::NextStrategy,
+        "next strategy (direct, irradiance)",
+    ),
     ("p", Action::Save, "save PNG + EXR"),
     ("r", Action::Reset, "restart the accumulation"),
     ("c", Action::ResetView, "back to the scene camera"),
@@ -157,12 +161,23 @@ pub fn action_for_key(key: &str) -> Option<Action> {
 /// What the window shell reports, already in pixels and wheel steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Input {
-    Orbit { dx: f32, dy: f32 },
-    Pan { dx: f32, dy: f32 },
-    Zoom { steps: f32 },
+    Orbit {
+        dx: f32,
+        dy: f32,
+    },
+    Pan {
+        dx: f32,
+        dy: f32,
+    },
+    Zoom {
+        steps: f32,
+    },
     Key(Action),
     /// The window's inner size; 0×0 when minimised.
-    Resize { width: u32, height: u32 },
+    Resize {
+        width: u32,
+        height: u32,
+    },
     Minimized(bool),
 }
 
@@ -177,7 +192,10 @@ pub enum Effect {
     /// Another sampler, integrator or strategy: a new kernel, from sample 0.
     Rebuild,
     /// A new accumulator at this size, from sample 0.
-    Resize { width: u32, height: u32 },
+    Resize {
+        width: u32,
+        height: u32,
+    },
     Save,
     Quit,
 }
@@ -210,10 +228,8 @@ pub struct PreviewState {
 impl PreviewState {
     /// Samples per pixel after which sampling stops, if any.
     pub fn planned_spp(&self) -> Option<u64> {
-        self.spp.or(self
-            .sampler
-            .needs_total()
-            .then_some(INTERACTIVE_PLAN_SPP))
+        self.spp
+            .or(self.sampler.needs_total().then_some(INTERACTIVE_PLAN_SPP))
     }
 
     /// Whether passes should run now (not minimised, not yet at the planned count).
@@ -328,55 +344,94 @@ fn next<T: Copy + PartialEq>(all: &[T], current: T) -> T {
 
 // Pass size
 
-/// Chooses samples per pixel per pass so that a pass takes about `budget` seconds, from the
-/// measured time per sample per pixel (an exponential average, so one slow pass does not halve
-/// the next). Sizes of 8 and more are whole dispatches (so the passes split into the same
-/// dispatches as `render`'s); below that powers of two. Growth is at most ×2 per pass.
+/// One piece of sampling work: `spp` samples per pixel over `rows` rows of the image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pass {
+    pub spp: u32,
+    pub rows: u32,
+}
+
+/// Sizes the work of one frame so that it takes about `budget` seconds, from the measured time
+/// per sample per pixel per row (an exponential average, so one slow pass does not halve the
+/// next). Where a sample per pixel of the whole image fits the budget, passes cover every row
+/// and their samples per pixel are whole dispatches from 8 on ([`DISPATCH_SPP`], so that they
+/// split into `render`'s dispatches), powers of two below; where it does not (lavapipe, large
+/// windows), the smallest pass is run as tiles of rows. Work grows at most ×2 per pass.
 #[derive(Clone, Debug)]
 pub struct PassSizer {
     budget: f64,
-    min: u32,
-    spp: u32,
-    seconds_per_spp: Option<f64>,
+    min_spp: u32,
+    height: u32,
+    pass: Pass,
+    seconds_per_unit: Option<f64>,
 }
 
 impl PassSizer {
-    /// `min` is the smallest pass (1, or [`DISPATCH_SPP`] to keep every pass whole dispatches).
-    pub fn new(budget_seconds: f64, min: u32) -> Self {
-        let min = min.clamp(1, MAX_PASS_SPP);
+    /// `min_spp` is the fewest samples per pixel of a pass (1, or [`DISPATCH_SPP`] to keep every
+    /// pass whole dispatches); `height` the image's rows. The first pass is small: 8 rows.
+    pub fn new(budget_seconds: f64, min_spp: u32, height: u32) -> Self {
+        let min_spp = min_spp.clamp(1, MAX_PASS_SPP);
+        let height = height.max(1);
         PassSizer {
             budget: budget_seconds.max(1e-4),
-            min,
-            spp: min,
-            seconds_per_spp: None,
+            min_spp,
+            height,
+            pass: Pass {
+                spp: min_spp,
+                rows: height.min(8),
+            },
+            seconds_per_unit: None,
         }
     }
 
-    /// Samples per pixel of the next pass.
-    pub fn next(&self) -> u32 {
-        self.spp
+    /// The next piece of work.
+    pub fn next(&self) -> Pass {
+        self.pass
     }
 
-    /// The measured time of a pass of `spp` samples per pixel.
-    pub fn record(&mut self, spp: u32, seconds: f64) {
-        if spp == 0 || !(seconds.is_finite() && seconds > 0.0) {
+    /// The measured time of `pass`.
+    pub fn record(&mut self, pass: Pass, seconds: f64) {
+        let units = pass.spp as f64 * pass.rows as f64;
+        if units == 0.0 || !(seconds.is_finite() && seconds > 0.0) {
             return;
         }
-        let t = seconds / spp as f64;
-        let avg = match self.seconds_per_spp {
+        let t = seconds / units;
+        let avg = match self.seconds_per_unit {
             Some(a) => 0.5 * a + 0.5 * t,
             None => t,
         };
-        self.seconds_per_spp = Some(avg);
-        let wanted = (self.budget / avg).min(2.0 * self.spp.max(1) as f64);
-        self.spp = quantize(wanted).clamp(self.min, MAX_PASS_SPP);
+        self.seconds_per_unit = Some(avg);
+        let current = self.pass.spp as f64 * self.pass.rows as f64;
+        self.pass = self.fit((self.budget / avg).min(2.0 * current));
     }
 
-    /// The image changed size from `old` to `new` pixels: the time per sample per pixel scales.
-    pub fn rescale(&mut self, old_pixels: u64, new_pixels: u64) {
-        if let Some(a) = self.seconds_per_spp.as_mut() {
-            *a *= new_pixels.max(1) as f64 / old_pixels.max(1) as f64;
-            self.spp = quantize(self.budget / *a).clamp(self.min, MAX_PASS_SPP);
+    /// The image is now `new_width`×`new_height` instead of `old_width` wide: a row costs in
+    /// proportion to its width.
+    pub fn rescale(&mut self, old_width: u32, new_width: u32, new_height: u32) {
+        self.height = new_height.max(1);
+        match self.seconds_per_unit.as_mut() {
+            Some(a) => {
+                *a *= new_width.max(1) as f64 / old_width.max(1) as f64;
+                let units = self.budget / *a;
+                self.pass = self.fit(units);
+            }
+            None => self.pass.rows = self.pass.rows.min(self.height),
+        }
+    }
+
+    /// The pass for `units` (samples per pixel × rows) of work.
+    fn fit(&self, units: f64) -> Pass {
+        let whole = units / self.height as f64;
+        if whole >= self.min_spp as f64 {
+            Pass {
+                spp: quantize(whole).clamp(self.min_spp, MAX_PASS_SPP),
+                rows: self.height,
+            }
+        } else {
+            Pass {
+                spp: self.min_spp,
+                rows: ((units / self.min_spp as f64) as u32).clamp(1, self.height),
+            }
         }
     }
 }
@@ -405,6 +460,8 @@ pub struct Status {
     pub estimator: String,
     pub sampler: String,
     pub pass_spp: u32,
+    /// Rows per tile of a pass (the image's height when passes are not tiled).
+    pub pass_rows: u32,
     pub fps: f64,
     pub paused: bool,
 }
@@ -418,7 +475,7 @@ pub fn title(s: &Status) -> String {
     };
     format!(
         "pathlab preview: {} | {} spp, {:.1} s, {:.3} M samples/s, rel. error {err} | {} {} | \
-         pass {} spp, {:.1} fps{}",
+         pass {} spp × {} rows, {:.1} fps{}",
         s.scene,
         s.spp,
         s.seconds,
@@ -426,6 +483,7 @@ pub fn title(s: &Status) -> String {
         s.estimator,
         s.sampler,
         s.pass_spp,
+        s.pass_rows,
         s.fps,
         if s.paused { " | paused" } else { "" }
     )
@@ -436,7 +494,12 @@ mod tests {
     use super::*;
 
     fn scene_camera() -> Camera {
-        Camera::look_at(Vec3::new(0.0, 1.0, 4.0), Vec3::new(0.0, 1.0, 0.0), Vec3::Y, 0.7)
+        Camera::look_at(
+            Vec3::new(0.0, 1.0, 4.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::Y,
+            0.7,
+        )
     }
 
     fn state() -> PreviewState {
@@ -498,9 +561,16 @@ mod tests {
         v.pan(24.0, 0.0, 48);
         let after = v.camera();
         let half_height = 4.0 * (0.35f32).tan();
-        assert!(close(v.target, Vec3::new(-half_height, 1.0, 0.0)), "{:?}", v.target);
+        assert!(
+            close(v.target, Vec3::new(-half_height, 1.0, 0.0)),
+            "{:?}",
+            v.target
+        );
         assert!(close(after.forward, before.forward));
-        assert!(close(after.position - before.position, v.target - Vec3::new(0.0, 1.0, 0.0)));
+        assert!(close(
+            after.position - before.position,
+            v.target - Vec3::new(0.0, 1.0, 0.0)
+        ));
         v.pan(0.0, 10.0, 48);
         assert!(v.target.y > 1.0);
     }
@@ -557,7 +627,10 @@ mod tests {
         assert_eq!(s.handle(Input::Key(Action::NextStrategy)), Effect::Nothing);
         let mut seen = Vec::new();
         for _ in 0..Integrator::ALL.len() {
-            assert_eq!(s.handle(Input::Key(Action::NextIntegrator)), Effect::Rebuild);
+            assert_eq!(
+                s.handle(Input::Key(Action::NextIntegrator)),
+                Effect::Rebuild
+            );
             seen.push(s.estimator.integrator);
             assert!(validate(s.estimator.integrator, s.estimator.strategy).is_ok());
         }
@@ -572,31 +645,64 @@ mod tests {
         // A scene without area lights keeps the path tracer.
         let mut dark = state();
         dark.lights = false;
-        assert_eq!(dark.handle(Input::Key(Action::NextIntegrator)), Effect::Nothing);
+        assert_eq!(
+            dark.handle(Input::Key(Action::NextIntegrator)),
+            Effect::Nothing
+        );
         assert_eq!(dark.estimator.integrator, Integrator::Path);
     }
 
     #[test]
     fn resize_minimise_and_fixed_size() {
         let mut s = state();
-        assert_eq!(s.handle(Input::Resize { width: 64, height: 48 }), Effect::Redraw);
         assert_eq!(
-            s.handle(Input::Resize { width: 100, height: 80 }),
-            Effect::Resize { width: 100, height: 80 }
+            s.handle(Input::Resize {
+                width: 64,
+                height: 48
+            }),
+            Effect::Redraw
+        );
+        assert_eq!(
+            s.handle(Input::Resize {
+                width: 100,
+                height: 80
+            }),
+            Effect::Resize {
+                width: 100,
+                height: 80
+            }
         );
         assert_eq!((s.width, s.height), (100, 80));
         // Minimised (a 0×0 size, or the window says so): sampling pauses, the size is kept.
-        assert_eq!(s.handle(Input::Resize { width: 0, height: 0 }), Effect::Nothing);
+        assert_eq!(
+            s.handle(Input::Resize {
+                width: 0,
+                height: 0
+            }),
+            Effect::Nothing
+        );
         assert!(s.minimized && !s.sampling(0));
         assert_eq!((s.width, s.height), (100, 80));
-        assert_eq!(s.handle(Input::Resize { width: 100, height: 80 }), Effect::Redraw);
+        assert_eq!(
+            s.handle(Input::Resize {
+                width: 100,
+                height: 80
+            }),
+            Effect::Redraw
+        );
         assert!(s.sampling(0));
         s.handle(Input::Minimized(true));
         assert!(!s.sampling(0));
         s.handle(Input::Minimized(false));
         // A fixed-size run keeps its accumulator whatever the window does.
         s.fixed_size = true;
-        assert_eq!(s.handle(Input::Resize { width: 300, height: 200 }), Effect::Redraw);
+        assert_eq!(
+            s.handle(Input::Resize {
+                width: 300,
+                height: 200
+            }),
+            Effect::Redraw
+        );
         assert_eq!((s.width, s.height), (100, 80));
     }
 
@@ -611,50 +717,74 @@ mod tests {
         assert_eq!(s.planned_spp(), Some(INTERACTIVE_PLAN_SPP));
     }
 
+    /// Runs `passes` passes, each costing `per_unit` seconds per sample per pixel per row.
+    fn drive(p: &mut PassSizer, per_unit: f64, passes: usize) -> Vec<Pass> {
+        (0..passes)
+            .map(|_| {
+                let pass = p.next();
+                p.record(pass, pass.spp as f64 * pass.rows as f64 * per_unit);
+                p.next()
+            })
+            .collect()
+    }
+
     #[test]
     fn pass_size_converges_to_the_budget_in_whole_dispatches() {
-        // 2 ms per sample per pixel, a 50 ms budget: 25 spp wanted, 24 in whole dispatches.
-        let mut p = PassSizer::new(0.05, 1);
-        assert_eq!(p.next(), 1);
-        let mut sizes = Vec::new();
-        for _ in 0..12 {
-            let spp = p.next();
-            p.record(spp, spp as f64 * 0.002);
-            sizes.push(p.next());
-        }
-        // Growth is at most doubling, through powers of two below a dispatch.
-        assert_eq!(&sizes[..4], &[2, 4, 8, 16]);
-        assert_eq!(p.next(), 24);
-        // Slower passes (a bigger image, a busier machine) shrink it, never below the minimum.
-        for _ in 0..8 {
-            let spp = p.next();
-            p.record(spp, spp as f64 * 0.1);
-        }
-        assert_eq!(p.next(), 1);
-        let mut aligned = PassSizer::new(0.05, DISPATCH_SPP);
-        aligned.record(8, 8.0);
-        assert_eq!(aligned.next(), DISPATCH_SPP);
+        // 10 rows at 0.2 ms per row and sample: 2 ms per spp of the image. A 50 ms budget
+        // wants 25 spp, 24 in whole dispatches.
+        let mut p = PassSizer::new(0.05, 1, 10);
+        assert_eq!(p.next(), Pass { spp: 1, rows: 8 });
+        let spp: Vec<u32> = drive(&mut p, 0.0002, 8).iter().map(|q| q.spp).collect();
+        // Work at most doubles per pass: all rows first, then powers of two below a dispatch.
+        assert_eq!(&spp[..6], &[1, 2, 4, 8, 16, 24]);
+        assert_eq!(p.next(), Pass { spp: 24, rows: 10 });
         // Very fast passes stop at the largest pass.
-        let mut fast = PassSizer::new(1.0, 1);
-        for _ in 0..20 {
-            let spp = fast.next();
-            fast.record(spp, spp as f64 * 1e-6);
-        }
-        assert_eq!(fast.next(), MAX_PASS_SPP);
+        drive(&mut p, 1e-9, 20);
+        assert_eq!(
+            p.next(),
+            Pass {
+                spp: MAX_PASS_SPP,
+                rows: 10
+            }
+        );
         // Nonsense timings are ignored.
-        fast.record(8, f64::NAN);
-        fast.record(0, 1.0);
-        assert_eq!(fast.next(), MAX_PASS_SPP);
+        p.record(Pass { spp: 8, rows: 10 }, f64::NAN);
+        p.record(Pass { spp: 0, rows: 10 }, 1.0);
+        assert_eq!(p.next().spp, MAX_PASS_SPP);
+    }
+
+    #[test]
+    fn pass_size_tiles_rows_when_one_sample_per_pixel_is_over_budget() {
+        // 100 rows at 10 ms per row and sample (1 s per spp of the image), 50 ms budget: 5 rows
+        // of 1 spp per frame.
+        let mut p = PassSizer::new(0.05, 1, 100);
+        let passes = drive(&mut p, 0.01, 10);
+        assert!(passes
+            .iter()
+            .all(|q| q.spp == 1 && q.rows >= 1 && q.rows <= 8));
+        assert_eq!(p.next(), Pass { spp: 1, rows: 5 });
+        // With whole dispatches required, a tile is 8 spp over fewer rows, at least one.
+        let mut aligned = PassSizer::new(0.05, DISPATCH_SPP, 100);
+        drive(&mut aligned, 0.01, 10);
+        assert_eq!(aligned.next(), Pass { spp: 8, rows: 1 });
+        // Slower still: never below one row.
+        drive(&mut p, 10.0, 10);
+        assert_eq!(p.next(), Pass { spp: 1, rows: 1 });
     }
 
     #[test]
     fn pass_size_follows_the_image_size() {
-        let mut p = PassSizer::new(0.05, 1);
-        p.record(1, 0.002); // 25 spp wanted, capped at 2
-        p.rescale(100, 400); // 8 ms per spp: 6.25 → 4
-        assert_eq!(p.next(), 4);
-        p.rescale(400, 100);
-        assert_eq!(p.next(), 24);
+        let mut p = PassSizer::new(0.05, 1, 10);
+        drive(&mut p, 0.0002, 10);
+        assert_eq!(p.next(), Pass { spp: 24, rows: 10 });
+        // Four times as wide, twice as high: 16 ms per spp of the image, 3 spp → 2.
+        p.rescale(100, 400, 20);
+        assert_eq!(p.next(), Pass { spp: 2, rows: 20 });
+        // 40 times as wide again: 0.64 s per spp, 50 ms → 1 spp over 1.5 rows → 1 row.
+        p.rescale(400, 16000, 20);
+        assert_eq!(p.next(), Pass { spp: 1, rows: 1 });
+        p.rescale(16000, 100, 10);
+        assert_eq!(p.next(), Pass { spp: 24, rows: 10 });
     }
 
     #[test]
@@ -668,10 +798,18 @@ mod tests {
             estimator: "path/mis-power".into(),
             sampler: "sobol".into(),
             pass_spp: 8,
+            pass_rows: 30,
             fps: 9.5,
             paused: false,
         });
-        for part in ["128 spp", "12.3 s", "0.190 M samples/s", "1.23%", "sobol", "pass 8 spp"] {
+        for part in [
+            "128 spp",
+            "12.3 s",
+            "0.190 M samples/s",
+            "1.23%",
+            "sobol",
+            "pass 8 spp × 30 rows",
+        ] {
             assert!(t.contains(part), "{t} lacks {part}");
         }
         let unknown = title(&Status {

@@ -4,6 +4,7 @@
 
 use crate::gpu::util::read_buffer;
 use crate::gpu::GpuContext;
+use crate::render::interactive::Sweep;
 use crate::render::Renderer;
 use anyhow::{bail, Result};
 use bytemuck::{Pod, Zeroable};
@@ -19,7 +20,8 @@ struct DisplayParams {
     view: [u32; 2],
     inv_n: f32,
     scale: f32,
-    _pad: [f32; 2],
+    split_row: u32,
+    inv_n_above: f32,
 }
 
 /// The display pipeline and what it reads of one renderer.
@@ -122,22 +124,19 @@ impl Display {
     }
 
     /// Uploads what changed since the last frame: the folded totals after a fold or restart, and
-    /// the sizes, sample count and exposure.
+    /// the sizes, sample counts (`sweep`: the pass in progress) and exposure.
     pub fn update(
         &mut self,
         ctx: &GpuContext,
         renderer: &Renderer,
         view: (u32, u32),
         exposure: f32,
+        sweep: Option<Sweep>,
     ) {
         let totals = renderer.folded();
         if let Some(folded) = &self.folded {
             if self.folded_n != Some(totals.n) {
-                let f32s: Vec<[f32; 4]> = totals
-                    .sum
-                    .iter()
-                    .map(|s| s.map(|x| x as f32))
-                    .collect();
+                let f32s: Vec<[f32; 4]> = totals.sum.iter().map(|s| s.map(|x| x as f32)).collect();
                 ctx.queue
                     .write_buffer(folded, 0, bytemuck::cast_slice(&f32s));
                 self.folded_n = Some(totals.n);
@@ -150,9 +149,11 @@ impl Display {
             view: [view.0.max(1), view.1.max(1)],
             inv_n: if n == 0 { 0.0 } else { 1.0 / n as f32 },
             scale: exposure.exp2(),
-            _pad: [0.0; 2],
+            split_row: sweep.map_or(0, |s| s.next_row),
+            inv_n_above: sweep.map_or(0.0, |s| 1.0 / (n + s.spp as u64) as f32),
         };
-        ctx.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
 
     /// Records the display pass into `target` (a view of a texture of this display's format).

@@ -2,7 +2,7 @@
 //! out on the renderer, one bounded pass and one displayed frame per turn of the event loop.
 
 use super::control::{
-    action_for_key, title, Effect, Input, OrbitCamera, PassSizer, PreviewState, Status,
+    action_for_key, title, Effect, Input, OrbitCamera, Pass, PassSizer, PreviewState, Status,
 };
 use super::display::{write_rgb8_png, Display};
 use super::PreviewArgs;
@@ -10,6 +10,7 @@ use crate::bvh::Bvh;
 use crate::gpu::surface::SurfaceContext;
 use crate::integrator::Estimator;
 use crate::output::{self, ImageMeta};
+use crate::render::interactive::Sweep;
 use crate::render::{RenderSettings, Renderer, DISPATCH_SPP};
 use crate::scene::{self, Camera, Scene};
 use anyhow::{anyhow, bail, Context as _, Result};
@@ -43,7 +44,10 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     }
     for p in args.save.iter().chain(&args.screenshot) {
         if output::OutputFormat::from_path(p)? != output::OutputFormat::Png {
-            bail!("{}: give a .png path (the .exr is written beside it)", p.display());
+            bail!(
+                "{}: give a .png path (the .exr is written beside it)",
+                p.display()
+            );
         }
     }
     let estimator = Estimator::new(args.integrator, args.strategy).map_err(anyhow::Error::msg)?;
@@ -57,13 +61,20 @@ pub fn run(args: PreviewArgs) -> Result<()> {
         ((args.width as f32 / aspect).round() as u32).max(1)
     });
     if args.width == 0 || height == 0 {
-        bail!("image size {}×{height}: both sides must be at least 1 pixel", args.width);
+        bail!(
+            "image size {}×{height}: both sides must be at least 1 pixel",
+            args.width
+        );
     }
     let bvh = Bvh::build(&scene.positions);
     let bounds = scene.bounds();
     let lights = crate::scene::SceneFeatures::of(&scene).area_lights;
     let state = PreviewState {
-        view: OrbitCamera::new(&camera, bounds.center(), 0.05 * bounds.extent().max_element()),
+        view: OrbitCamera::new(
+            &camera,
+            bounds.center(),
+            0.05 * bounds.extent().max_element(),
+        ),
         sampler: args.sampler,
         estimator,
         width: args.width,
@@ -108,11 +119,14 @@ struct App {
 #[derive(Default)]
 struct RunStats {
     frames: u64,
+    /// Completed passes (sweeps over every row) and the tiles they ran as.
     passes: u64,
-    pass_seconds: f64,
-    min_pass: u32,
-    max_pass: u32,
-    spp_total: u64,
+    tiles: u64,
+    tile_seconds: f64,
+    min_spp: u32,
+    max_spp: u32,
+    min_rows: u32,
+    max_rows: u32,
 }
 
 /// Everything that exists once the window does.
@@ -126,6 +140,8 @@ struct Live {
     renderer: Renderer<'static>,
     state: PreviewState,
     sizer: PassSizer,
+    /// The pass in progress, when it runs as tiles of rows.
+    sweep: Option<Sweep>,
     /// When the current accumulation started (restarts reset it).
     started: Instant,
     opened: Instant,
@@ -139,6 +155,32 @@ struct Live {
     pan_button: bool,
     shift: bool,
     stats: RunStats,
+}
+
+impl Live {
+    /// The run's measurements, one line.
+    fn summary(&self) -> String {
+        let s = &self.stats;
+        let wall = self.opened.elapsed().as_secs_f64();
+        format!(
+            "preview: {} spp at {}×{} in {} passes of {}..{} spp as {} tiles of {}..{} rows \
+             (mean {:.1} ms per tile), {} frames in {:.2} s ({:.1} fps) on {}",
+            self.renderer.samples_done(),
+            self.state.width,
+            self.state.height,
+            s.passes,
+            s.min_spp.min(s.max_spp),
+            s.max_spp,
+            s.tiles,
+            s.min_rows.min(s.max_rows),
+            s.max_rows,
+            1000.0 * s.tile_seconds / s.tiles.max(1) as f64,
+            s.frames,
+            wall,
+            s.frames as f64 / wall.max(1e-9),
+            self.gpu.gpu.info.name
+        )
+    }
 }
 
 impl App {
@@ -178,7 +220,8 @@ impl App {
             surface_size,
             display,
             renderer,
-            sizer: PassSizer::new(self.args.frame_ms / 1000.0, min),
+            sizer: PassSizer::new(self.args.frame_ms / 1000.0, min, state.height),
+            sweep: None,
             state,
             started: now,
             opened: now,
@@ -192,7 +235,8 @@ impl App {
             pan_button: false,
             shift: false,
             stats: RunStats {
-                min_pass: u32::MAX,
+                min_spp: u32::MAX,
+                min_rows: u32::MAX,
                 ..Default::default()
             },
         })
@@ -238,6 +282,7 @@ impl App {
                 Ok(())
             }
             Effect::Restart => {
+                live.sweep = None;
                 live.started = Instant::now();
                 live.relative_error = f64::INFINITY;
                 live.renderer.set_camera(&live.state.view.camera())
@@ -245,17 +290,14 @@ impl App {
             Effect::Rebuild | Effect::Resize { .. } => {
                 let state = live.state.clone();
                 let gpu = live.gpu;
-                let old_pixels = {
-                    let (w, h) = live.renderer.size();
-                    w as u64 * h as u64
-                };
+                let old_width = live.renderer.size().0;
                 match self.renderer(&gpu.gpu, &state) {
                     Ok(r) => {
                         let live = self.live.as_mut().expect("the window is open");
                         live.renderer = r;
+                        live.sweep = None;
                         live.display.bind(&gpu.gpu, &live.renderer);
-                        live.sizer
-                            .rescale(old_pixels, state.width as u64 * state.height as u64);
+                        live.sizer.rescale(old_width, state.width, state.height);
                         live.started = Instant::now();
                         live.relative_error = f64::INFINITY;
                         Ok(())
@@ -288,7 +330,12 @@ impl App {
     }
 
     /// Writes the current image as `render` does (PNG and EXR); returns the paths.
-    fn save(&self) -> Result<Vec<std::path::PathBuf>> {
+    fn save(&mut self) -> Result<Vec<std::path::PathBuf>> {
+        let live = self.live.as_mut().context("no image yet")?;
+        // A pass half done over the rows would save rows with different sample counts.
+        if let Some(mut sweep) = live.sweep.take() {
+            while !live.renderer.run_tile(&mut sweep, u32::MAX)? {}
+        }
         let live = self.live.as_ref().context("no image yet")?;
         let sums = live.renderer.peek_sums()?;
         let stats = sums.stats();
@@ -325,51 +372,59 @@ impl App {
                 &live.renderer,
                 (w, h),
                 live.state.exposure,
+                None,
             );
             let rgb = live.display.capture(&live.gpu.gpu, w, h)?;
             write_rgb8_png(path, w, h, &rgb)?;
             eprintln!("wrote {}", path.display());
         }
-        let s = &live.stats;
-        let wall = live.opened.elapsed().as_secs_f64();
-        eprintln!(
-            "preview: {} spp at {}×{} in {} passes of {}..{} spp (mean {:.1} ms per pass), {} \
-             frames in {:.2} s ({:.1} fps) on {}",
-            s.spp_total,
-            live.state.width,
-            live.state.height,
-            s.passes,
-            s.min_pass.min(s.max_pass),
-            s.max_pass,
-            1000.0 * s.pass_seconds / s.passes.max(1) as f64,
-            s.frames,
-            wall,
-            s.frames as f64 / wall.max(1e-9),
-            live.gpu.gpu.info.name
-        );
         event_loop.exit();
         Ok(())
     }
 
-    /// One bounded pass, when sampling runs.
+    /// One bounded piece of sampling (a tile of a pass), when sampling runs.
     fn sample(&mut self) -> Result<bool> {
         let live = self.live.as_mut().context("no window")?;
-        let done = live.renderer.samples_done();
-        if !live.state.sampling(done) {
+        if live.state.minimized {
             return Ok(false);
         }
+        let planned = live.state.planned_spp();
+        let mut sweep = match live.sweep.take() {
+            Some(s) => s,
+            None => {
+                if !live.state.sampling(live.renderer.samples_done()) {
+                    return Ok(false);
+                }
+                match live.renderer.begin_sweep(live.sizer.next().spp, planned) {
+                    Some(s) => s,
+                    None => return Ok(false),
+                }
+            }
+        };
+        let first = sweep.next_row;
         let t = Instant::now();
-        let spp = live
-            .renderer
-            .run_pass(live.sizer.next(), live.state.planned_spp())?;
+        let done = live.renderer.run_tile(&mut sweep, live.sizer.next().rows)?;
         let seconds = t.elapsed().as_secs_f64();
-        live.sizer.record(spp, seconds);
+        let rows = sweep.next_row - first;
+        live.sizer.record(
+            Pass {
+                spp: sweep.spp,
+                rows,
+            },
+            seconds,
+        );
         let s = &mut live.stats;
-        s.passes += 1;
-        s.pass_seconds += seconds;
-        s.min_pass = s.min_pass.min(spp);
-        s.max_pass = s.max_pass.max(spp);
-        s.spp_total = live.renderer.samples_done();
+        s.tiles += 1;
+        s.tile_seconds += seconds;
+        s.min_rows = s.min_rows.min(rows);
+        s.max_rows = s.max_rows.max(rows);
+        if done {
+            s.passes += 1;
+            s.min_spp = s.min_spp.min(sweep.spp);
+            s.max_spp = s.max_spp.max(sweep.spp);
+        } else {
+            live.sweep = Some(sweep);
+        }
         Ok(true)
     }
 
@@ -378,9 +433,8 @@ impl App {
         let live = self.live.as_mut().context("no window")?;
         let gpu = live.gpu;
         let frame = match gpu.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
-                f
-            }
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 let (w, h) = live.surface_size;
                 return gpu.configure(live.format, w, h);
@@ -394,6 +448,7 @@ impl App {
             &live.renderer,
             live.surface_size,
             live.state.exposure,
+            live.sweep,
         );
         let view = frame.texture.create_view(&Default::default());
         let mut enc = gpu
@@ -410,7 +465,8 @@ impl App {
         live.frames_since_title += 1;
 
         let now = Instant::now();
-        if live.last_error.is_none_or(|t| now - t >= ERROR_EVERY) {
+        // Between passes only: mid-pass, rows hold different sample counts.
+        if live.sweep.is_none() && live.last_error.is_none_or(|t| now - t >= ERROR_EVERY) {
             live.relative_error = live.renderer.peek_sums()?.stats().relative_std_error();
             live.last_error = Some(now);
         }
@@ -430,7 +486,8 @@ impl App {
                 relative_error: live.relative_error,
                 estimator: live.state.estimator.name(),
                 sampler: live.state.sampler.name().into(),
-                pass_spp: live.sizer.next(),
+                pass_spp: live.sizer.next().spp,
+                pass_rows: live.sizer.next().rows,
                 fps: live.fps,
                 paused: live.state.minimized,
             }));
@@ -547,6 +604,12 @@ impl ApplicationHandler for App {
                 }
             }
             _ => {}
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(live) = &self.live {
+            eprintln!("{}", live.summary());
         }
     }
 

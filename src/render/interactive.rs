@@ -1,37 +1,102 @@
 //! Driving a render one pass at a time, for the preview window: the caller chooses each pass's
 //! size, moves the camera, restarts, and looks at the running sums without disturbing them.
 //!
-//! A pass here is exactly one iteration of [`Renderer::render`]'s loop (same dispatches, same
-//! folds), so a preview that runs its passes in whole dispatches of [`super::DISPATCH_SPP`] samples
-//! adds the same f32 values in the same order as `render`, and ends with the same image, bit for
-//! bit.
+//! A pass (a [`Sweep`]) is one iteration of [`Renderer::render`]'s loop (same dispatches, same
+//! folds), run as tiles of rows so that one piece of work stays within a frame even where a
+//! single sample per pixel of the whole image does not (lavapipe). Tiles change when a pixel's
+//! samples are taken, not which or in what order they are summed, so a preview whose passes are
+//! whole dispatches of [`DISPATCH_SPP`] samples ends with `render`'s image, bit for bit.
 
-use super::{camera_params, Renderer, FOLD_SPP, MAX_PASS_SPP};
+use super::kernel::Params;
+use super::{camera_params, Renderer, DISPATCH_SPP, FOLD_SPP, MAX_PASS_SPP};
 use crate::gpu::util::read_pod;
 use crate::scene::Camera;
 use crate::stats::PixelSums;
-use anyhow::Result;
+use anyhow::{bail, Result};
+
+/// A pass of `spp` samples per pixel in progress: rows above `next_row` have them already.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sweep {
+    pub spp: u32,
+    pub next_row: u32,
+}
 
 impl Renderer<'_> {
-    /// Runs one pass of at most `spp` samples per pixel (1..=[`MAX_PASS_SPP`]), fewer where a
-    /// fold or the planned `total` comes first, and waits for it. Returns the samples per pixel
-    /// it ran (0 once `total` is reached). `total` is the planned sample count that samplers
-    /// placing a fixed number of samples need, as `render --spp` gives it.
-    pub fn run_pass(&mut self, spp: u32, total: Option<u64>) -> Result<u32> {
+    /// Starts a pass of at most `spp` samples per pixel (1..=[`MAX_PASS_SPP`]), fewer where a
+    /// fold or the planned `total` comes first; `None` once `total` is reached. `total` is the
+    /// planned sample count that samplers placing a fixed number of samples need, as
+    /// `render --spp` gives it. Run it with [`Renderer::run_tile`].
+    pub fn begin_sweep(&mut self, spp: u32, total: Option<u64>) -> Option<Sweep> {
         self.base_params.total_spp = total.map_or(0, |n| n.min(u32::MAX as u64) as u32);
         let remaining = total.map_or(u64::MAX, |n| n.saturating_sub(self.samples_done));
         let room = FOLD_SPP - self.unfolded;
         let k = (spp.clamp(1, MAX_PASS_SPP) as u64).min(room).min(remaining);
-        if k == 0 {
-            return Ok(0);
+        (k > 0).then_some(Sweep {
+            spp: k as u32,
+            next_row: 0,
+        })
+    }
+
+    /// Runs the next `rows` rows (at least one) of `sweep` and waits for them. Returns whether
+    /// the sweep is complete: then its samples count, and the sums are folded where due.
+    pub fn run_tile(&mut self, sweep: &mut Sweep, rows: u32) -> Result<bool> {
+        let height = self.base_params.height;
+        if sweep.next_row >= height {
+            bail!("internal: a finished sweep was run again");
         }
-        self.dispatch(k as u32)?;
-        self.unfolded += k;
+        let rows = rows.clamp(1, height - sweep.next_row);
+        self.dispatch_rows(sweep.spp, sweep.next_row, rows)?;
+        self.ctx.wait()?;
+        sweep.next_row += rows;
+        if sweep.next_row < height {
+            return Ok(false);
+        }
+        self.samples_done += sweep.spp as u64;
+        self.unfolded += sweep.spp as u64;
         if self.unfolded == FOLD_SPP {
             self.fold()?;
         }
-        self.ctx.wait()?;
-        Ok(k as u32)
+        Ok(true)
+    }
+
+    /// [`Renderer::dispatch`] for rows `first..first + rows` only: the same dispatches (one per
+    /// [`DISPATCH_SPP`] samples, the same parameters), each covering those rows.
+    fn dispatch_rows(&mut self, spp: u32, first: u32, rows: u32) -> Result<()> {
+        let Ok(base) = u32::try_from(self.samples_done) else {
+            bail!("more than 2^32 samples per pixel are not supported");
+        };
+        let n = spp.div_ceil(DISPATCH_SPP).max(1);
+        let all: Vec<Params> = (0..n)
+            .map(|i| Params {
+                spp: (spp - (i * DISPATCH_SPP).min(spp)).min(DISPATCH_SPP),
+                sample_base: base + i * DISPATCH_SPP,
+                row_offset: first,
+                ..self.base_params
+            })
+            .collect();
+        self.ctx
+            .queue
+            .write_buffer(&self.params_staging, 0, bytemuck::cast_slice(&all));
+        let size = std::mem::size_of::<Params>() as u64;
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("tile"),
+            });
+        for i in 0..n as u64 {
+            enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("render tile"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_groups[0], &[]);
+            pass.set_bind_group(1, &self.bind_groups[1], &[]);
+            pass.dispatch_workgroups(self.base_params.width.div_ceil(DISPATCH_SPP), rows, 1);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        Ok(())
     }
 
     /// Drops every sample so far: the next pass starts the accumulation again from sample 0.
@@ -107,4 +172,3 @@ impl Renderer<'_> {
         Ok(all)
     }
 }
-

@@ -26,6 +26,8 @@ pub struct Params {
     pub light_count: u32,
     pub scene_scale: f32,
     pub total_spp: u32,
+    pub row_offset: u32,
+    pub _pad: [u32; 3],
 }
 
 pub const COMMON: &str = include_str!("../../shaders/render/common.wgsl");

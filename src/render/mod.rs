@@ -9,7 +9,7 @@
 //! relative rounding error stays near 1e-6 however long the render runs, and the f64 totals
 //! carry the rest. The sample count is an integer (`u64`) on the host.
 
-mod interactive;
+pub mod interactive;
 pub mod kernel;
 pub mod scene_data;
 
