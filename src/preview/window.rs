@@ -146,6 +146,7 @@ struct Live {
     started: Instant,
     opened: Instant,
     last_title: Instant,
+    last_minimized_check: Instant,
     last_error: Option<Instant>,
     relative_error: f64,
     frames_since_title: u64,
@@ -226,6 +227,7 @@ impl App {
             started: now,
             opened: now,
             last_title: now,
+            last_minimized_check: now,
             last_error: None,
             relative_error: f64::INFINITY,
             frames_since_title: 0,
@@ -548,7 +550,12 @@ impl ApplicationHandler for App {
                     live.shift = m.state().shift_key();
                 }
             }
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+            // Presses only: not key repeat, nor the keys X11 reports held when focus arrives.
+            WindowEvent::KeyboardInput {
+                event,
+                is_synthetic: false,
+                ..
+            } if event.state == ElementState::Pressed && !event.repeat => {
                 let action = match &event.logical_key {
                     Key::Named(NamedKey::Escape) => action_for_key("Escape"),
                     Key::Character(s) => action_for_key(s.as_str()),
@@ -617,6 +624,20 @@ impl ApplicationHandler for App {
         if self.live.is_none() || event_loop.exiting() {
             return;
         }
+        // Minimising: X11 and others say so only when asked (no 0×0 resize, no occlusion event).
+        let now = Instant::now();
+        let minimized = self.live.as_mut().and_then(|live| {
+            if now - live.last_minimized_check < TITLE_EVERY {
+                return None;
+            }
+            live.last_minimized_check = now;
+            live.window
+                .is_minimized()
+                .filter(|&m| m != live.state.minimized)
+        });
+        if let Some(m) = minimized {
+            self.input(Input::Minimized(m), event_loop);
+        }
         let sampled = match self.sample() {
             Ok(s) => s,
             Err(e) => return self.fail(event_loop, e),
@@ -639,6 +660,8 @@ impl ApplicationHandler for App {
         }
         event_loop.set_control_flow(if sampled {
             ControlFlow::Poll
+        } else if live.state.minimized {
+            ControlFlow::WaitUntil(now + TITLE_EVERY)
         } else {
             ControlFlow::Wait
         });
