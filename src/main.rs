@@ -41,6 +41,10 @@ enum Command {
     Converge(ConvergeArgs),
     /// Regenerate the lecture's estimator and sampler comparisons: images, strips and a table.
     Figures(FiguresArgs),
+    /// Open a window that shows the render converging (orbit, pan, zoom; keys switch sampler,
+    /// integrator and strategy, save and reset).
+    #[cfg(feature = "preview")]
+    Preview(pathlab::preview::PreviewArgs),
 }
 
 #[derive(Args, Clone)]
@@ -219,6 +223,8 @@ fn main() {
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Converge(a)) => converge(a),
         Some(Command::Figures(a)) => figures(a),
+        #[cfg(feature = "preview")]
+        Some(Command::Preview(a)) => pathlab::preview::window::run(a),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);

@@ -41,6 +41,8 @@ struct Params {
     _rect_pad1: u32,
     rect_emission: vec3<f32>,
     _rect_pad2: u32,
+    // First image row of the dispatch: the preview runs a pass as tiles of rows; 0 otherwise.
+    row_offset: u32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

@@ -39,6 +39,8 @@ pub struct Params {
     pub _rect_pad1: u32,
     pub rect_emission: [f32; 3],
     pub _rect_pad2: u32,
+    pub row_offset: u32,
+    pub _pad: [u32; 3],
 }
 
 pub const COMMON: &str = include_str!("../../shaders/render/common.wgsl");
