@@ -15,4 +15,5 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod stress;
 pub mod timing;

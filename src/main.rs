@@ -39,6 +39,18 @@ enum Command {
     Bench(BenchArgs),
     /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
     Converge(ConvergeArgs),
+    /// Run the stress suite (numerical extremes) and print case, expected, measured, verdict.
+    Stress {
+        /// Smaller images and fewer samples.
+        #[arg(long)]
+        quick: bool,
+        /// Run only this case (1–10).
+        #[arg(long)]
+        case: Option<u32>,
+        /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+        #[arg(long)]
+        adapter: Option<String>,
+    },
 }
 
 #[derive(Args, Clone)]
@@ -190,6 +202,11 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Converge(a)) => converge(a),
+        Some(Command::Stress {
+            quick,
+            case,
+            adapter,
+        }) => stress(quick, case, adapter.as_deref()),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);
@@ -558,6 +575,42 @@ fn bench(args: BenchArgs) -> Result<()> {
                 samples / cpu.max(1e-9) / 1e6
             );
         }
+    }
+    Ok(())
+}
+
+/// `pathlab stress`: runs the cases of `pathlab::stress`, prints the table, fails if any check does.
+fn stress(quick: bool, case: Option<u32>, adapter: Option<&str>) -> Result<()> {
+    let ctx = GpuContext::new(adapter)?;
+    let env = pathlab::stress::Env { ctx: &ctx, quick };
+    let ids: Vec<u32> = match case {
+        Some(c) => vec![c],
+        None => pathlab::stress::CASES.iter().map(|c| c.id).collect(),
+    };
+    let mut rows = Vec::new();
+    for id in ids {
+        let t = std::time::Instant::now();
+        let title = pathlab::stress::CASES
+            .iter()
+            .find(|c| c.id == id)
+            .map_or("?", |c| c.title);
+        match pathlab::stress::run_case(&env, id) {
+            Ok(r) => rows.extend(r),
+            Err(e) => rows.push(pathlab::stress::Row {
+                case: id,
+                check: title.to_string(),
+                expected: "runs".into(),
+                measured: format!("error: {e:#}"),
+                pass: false,
+            }),
+        }
+        eprintln!("case {id} ({title}): {:.1} s", t.elapsed().as_secs_f64());
+    }
+    println!("{}", pathlab::stress::table(&rows));
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    println!("{} checks, {failed} failed ({})", rows.len(), ctx.info.name);
+    if failed > 0 {
+        anyhow::bail!("{failed} stress checks failed");
     }
     Ok(())
 }

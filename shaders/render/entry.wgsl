@@ -9,6 +9,9 @@
 
 // Whether to count rays (for `pathlab bench`); rendering leaves it off.
 override COUNT_RAYS: bool = false;
+// Tests only: when > 0, every sample whose index is a multiple of it is made NaN, so that the
+// catch below can be tested; 0 removes the code.
+override NAN_EVERY: u32 = 0u;
 
 const LANES: u32 = 8u;
 
@@ -21,16 +24,21 @@ fn render(
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    // lid.x: the sample lane, lid.y: the pixel within the run of eight.
+    // lid.x: the sample lane, lid.y: the pixel within the run of eight; wg.z: the slice, which
+    // takes samples 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image.
     let px = vec2<u32>(wg.x * LANES + lid.y, wg.y);
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
+    let k = wg.z * LANES + lid.x;
     var v = vec4<f32>(0.0);
-    if in_image && lid.x < params.spp {
+    if in_image && k < params.spp {
         var rays = 0u;
-        var s = sampler_start(pixel, params.sample_base + lid.x, params.seed, params.total_spp);
+        var s = sampler_start(pixel, params.sample_base + k, params.seed, params.total_spp);
         let l = estimate(px, &s, &rays);
         v = vec4<f32>(l, luminance(l));
+        if NAN_EVERY > 0u && (params.sample_base + k) % max(NAN_EVERY, 1u) == 0u {
+            v.x = bitcast<f32>(0x7fc00000u | (pixel & 1u));
+        }
         // NaN and Inf never reach the image: such a sample is dropped and counted.
         if !all_finite(v) {
             v = vec4<f32>(0.0);
@@ -50,6 +58,6 @@ fn render(
             sum += wg_sum[li + k];
             sq += wg_sq[li + k];
         }
-        accumulate(pixel, sum, sq);
+        accumulate(pixel + wg.z * params.width * params.height, sum, sq);
     }
 }

@@ -61,8 +61,11 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         throughput *= albedo;
 
         // Russian roulette: continue with probability q and divide by it, so E[estimate] holds.
+        // q = min(1, throughput) keeps the throughput at most 1, so every sample stays bounded;
+        // a cap below 1 (q ≤ 0.95) makes it grow as (albedo / 0.95)^depth when the albedo is
+        // above 0.95, and the variance grows without bound with depth (tests/stress.rs case 6).
         if params.rr_depth > 0u && depth >= params.rr_depth {
-            let q = min(max3(throughput), 0.95);
+            let q = min(max3(throughput), 1.0);
             if sampler_next_1d(s) >= q {
                 break;
             }

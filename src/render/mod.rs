@@ -9,8 +9,11 @@
 //! relative rounding error stays near 1e-6 however long the render runs, and the f64 totals
 //! carry the rest. The sample count is an integer (`u64`) on the host.
 
+mod extreme;
 pub mod kernel;
 pub mod scene_data;
+
+pub use extreme::{radiance_scale, TileRect};
 
 use crate::bvh::Bvh;
 use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
@@ -25,8 +28,23 @@ use scene_data::SceneData;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
-/// Samples per pixel between two folds of the GPU's f32 sums into the host's f64 totals.
-pub const FOLD_SPP: u64 = 4096;
+/// f32 additions an accumulator entry takes between two folds of the GPU's sums into the host's
+/// f64 totals: one per dispatch of [`DISPATCH_SPP`] samples, so a fold every
+/// `FOLD_ADDITIONS × DISPATCH_SPP × slices` samples per pixel (256 with one slice). 32 additions
+/// keep the rounding below 1e-6 relative even for a constant sample value, where rounding errors
+/// do not cancel (a fold every 4096 samples, 512 additions, gave 4e-6; tests/stress.rs case 7).
+pub const FOLD_ADDITIONS: u64 = 32;
+
+/// Samples per pixel between two folds with one slice (see [`FOLD_ADDITIONS`]).
+pub const FOLD_SPP: u64 = FOLD_ADDITIONS * DISPATCH_SPP as u64;
+
+/// Most sample slices: small images run up to this many workgroups per pixel in one dispatch
+/// (slice z takes samples 8z..8z+7 of the dispatch into its own accumulator rows, which the fold
+/// adds up in f64), so that millions of samples per pixel do not take millions of dispatches.
+pub const MAX_SLICES: u32 = 64;
+
+/// Images of at least this many pixels run one slice (one workgroup per 8 pixels).
+pub const SLICE_PIXELS: u64 = 1 << 16;
 
 /// Most samples per pixel in one pass: llvmpipe ends any shader loop after 65 535 iterations,
 /// and short passes keep `--time` responsive.
@@ -119,6 +137,11 @@ pub struct Renderer<'a> {
     pub compile_seconds: f64,
     rays: u64,
     dropped: u64,
+    /// Sample slices per dispatch (see [`MAX_SLICES`]); the accumulators hold one image each.
+    slices: u32,
+    /// Emission is uploaded divided by this power of two ([`radiance_scale`]) and the sums are
+    /// multiplied back in f64 when folded, so f32 samples and their squares stay in range.
+    radiance_scale: f64,
 }
 
 /// Checks an image size before any buffer is made.
@@ -181,6 +204,20 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<Self> {
+        Self::build(ctx, scene, bvh, camera, settings, estimator, 0)
+    }
+
+    /// [`Renderer::with_estimator`]; `nan_every` > 0 (tests only) makes the kernel replace every
+    /// sample whose index is a multiple of it with NaN, to test that such samples are caught.
+    fn build(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        bvh: &Bvh,
+        camera: &Camera,
+        settings: &RenderSettings,
+        estimator: Estimator,
+        nan_every: u32,
+    ) -> Result<Self> {
         crate::integrator::validate(estimator.integrator, estimator.strategy)
             .map_err(anyhow::Error::msg)?;
         if estimator.integrator != Integrator::Path
@@ -214,7 +251,10 @@ impl<'a> Renderer<'a> {
         }
         let source = kernel::kernel_source(&features, &estimator)
             .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
-        let constants = [("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 })];
+        let constants = [
+            ("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 }),
+            ("NAN_EVERY", nan_every as f64),
+        ];
         let pipeline = crate::gpu::util::compute_pipeline(
             ctx,
             &match estimator.integrator {
@@ -227,7 +267,13 @@ impl<'a> Renderer<'a> {
         )?;
 
         // Scene buffers: only those the kernel variant binds.
-        let data = SceneData::new(scene);
+        let mut data = SceneData::new(scene);
+        let radiance_scale = radiance_scale(scene);
+        for m in &mut data.materials {
+            for c in 0..3 {
+                m.emission[c] = (m.emission[c] as f64 / radiance_scale) as f32;
+            }
+        }
         let usage = wgpu::BufferUsages::empty();
         let shade = storage_buffer(
             ctx,
@@ -275,10 +321,23 @@ impl<'a> Renderer<'a> {
 
         // Accumulators, counters and parameters.
         let pixels = settings.width as u64 * settings.height as u64;
+        let slices = (SLICE_PIXELS / pixels)
+            .min(ctx.limits.max_storage_buffer_binding_size / (16 * pixels))
+            .clamp(1, MAX_SLICES as u64) as u32;
         let acc_usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
         let accum = [
-            storage_buffer_zeroed(ctx, "accumulated sums", pixels * 16, acc_usage)?,
-            storage_buffer_zeroed(ctx, "accumulated squares", pixels * 16, acc_usage)?,
+            storage_buffer_zeroed(
+                ctx,
+                "accumulated sums",
+                pixels * slices as u64 * 16,
+                acc_usage,
+            )?,
+            storage_buffer_zeroed(
+                ctx,
+                "accumulated squares",
+                pixels * slices as u64 * 16,
+                acc_usage,
+            )?,
         ];
         let counters = storage_buffer_zeroed(ctx, "counters", 16, acc_usage)?;
         let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -323,13 +382,14 @@ impl<'a> Renderer<'a> {
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
 
         // About a million samples per pass by default, in whole dispatches.
+        let max_pass = MAX_PASS_SPP * slices;
         let pass_spp = settings
             .pass_spp
             .unwrap_or_else(|| {
-                let k = (1u64 << 20).div_ceil(pixels).clamp(1, MAX_PASS_SPP as u64) as u32;
+                let k = (1u64 << 20).div_ceil(pixels).clamp(1, max_pass as u64) as u32;
                 k.div_ceil(DISPATCH_SPP) * DISPATCH_SPP
             })
-            .clamp(1, MAX_PASS_SPP);
+            .clamp(1, max_pass);
         let mut r = Renderer {
             ctx,
             pipeline,
@@ -349,6 +409,8 @@ impl<'a> Renderer<'a> {
             compile_seconds: 0.0,
             rays: 0,
             dropped: 0,
+            slices,
+            radiance_scale,
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -365,17 +427,26 @@ impl<'a> Renderer<'a> {
         self.pass_spp
     }
 
+    /// Samples per pixel between two folds.
+    fn fold_spp(&self) -> u64 {
+        FOLD_SPP * self.slices as u64
+    }
+
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
-    /// dispatch per [`DISPATCH_SPP`] samples, each after a copy of its own parameters.
+    /// dispatch per [`DISPATCH_SPP`] × slices samples, each after a copy of its own parameters.
     fn dispatch(&mut self, spp: u32) -> Result<()> {
-        let Ok(base) = u32::try_from(self.samples_done) else {
+        let Some(base) = u32::try_from(self.samples_done + spp as u64)
+            .ok()
+            .map(|_| self.samples_done as u32)
+        else {
             bail!("more than 2^32 samples per pixel are not supported");
         };
-        let n = spp.div_ceil(DISPATCH_SPP).max(1);
+        let per = DISPATCH_SPP * self.slices;
+        let n = spp.div_ceil(per).max(1);
         let all: Vec<Params> = (0..n)
             .map(|i| Params {
-                spp: (spp - (i * DISPATCH_SPP).min(spp)).min(DISPATCH_SPP),
-                sample_base: base + i * DISPATCH_SPP,
+                spp: (spp - (i * per).min(spp)).min(per),
+                sample_base: base + i * per,
                 ..self.base_params
             })
             .collect();
@@ -389,7 +460,8 @@ impl<'a> Renderer<'a> {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("pass"),
             });
-        for i in 0..n as u64 {
+        for (i, p) in all.iter().enumerate() {
+            let i = i as u64;
             enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("render dispatch"),
@@ -401,7 +473,7 @@ impl<'a> Renderer<'a> {
             pass.dispatch_workgroups(
                 self.base_params.width.div_ceil(DISPATCH_SPP),
                 self.base_params.height,
-                1,
+                p.spp.div_ceil(DISPATCH_SPP).max(1),
             );
         }
         self.ctx.queue.submit([enc.finish()]);
@@ -426,13 +498,13 @@ impl<'a> Renderer<'a> {
                     break;
                 }
             }
-            let room = FOLD_SPP - self.unfolded;
+            let room = self.fold_spp() - self.unfolded;
             let k = remaining
                 .map_or(self.pass_spp as u64, |r| r.min(self.pass_spp as u64))
                 .min(room);
             self.dispatch(k as u32)?;
             self.unfolded += k;
-            if self.unfolded == FOLD_SPP {
+            if self.unfolded == self.fold_spp() {
                 self.fold()?;
             }
             self.ctx.wait()?;
@@ -463,16 +535,25 @@ impl<'a> Renderer<'a> {
             return Ok(());
         }
         let n = self.totals.sum.len();
-        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], n)?;
-        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], n)?;
-        for (t, x) in self.totals.sum.iter_mut().zip(&s) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
+        let m = n * self.slices as usize;
+        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], m)?;
+        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], m)?;
+        let (k, k2) = (
+            self.radiance_scale,
+            self.radiance_scale * self.radiance_scale,
+        );
+        for (i, t) in self.totals.sum.iter_mut().enumerate() {
+            for z in 0..self.slices as usize {
+                for c in 0..4 {
+                    t[c] += s[z * n + i][c] as f64 * k;
+                }
             }
         }
-        for (t, x) in self.totals.sum_sq.iter_mut().zip(&q) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
+        for (i, t) in self.totals.sum_sq.iter_mut().enumerate() {
+            for z in 0..self.slices as usize {
+                for c in 0..4 {
+                    t[c] += q[z * n + i][c] as f64 * k2;
+                }
             }
         }
         self.totals.n += self.unfolded;

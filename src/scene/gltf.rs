@@ -42,7 +42,7 @@
 
 use super::{Camera, LoadError, Material, PunctualKind, PunctualLight, Scene, Texture, TextureRef};
 use crate::geometry::triangle_normal;
-use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
+use glam::{DMat4, DVec3, Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::json;
 use gltf::json::accessor::{ComponentType, Type as AccessorType};
 use gltf::json::mesh::{Mode, Semantic};
@@ -947,6 +947,16 @@ struct MeshInstances {
     nodes: Vec<(usize, Mat4)>,
 }
 
+/// The scene's origin (`Scene::origin`) is a multiple of this many units: f32 coordinates up to
+/// half of it have an ulp of at most 3e-5.
+const REBASE_GRID: f64 = 512.0;
+
+/// A camera or punctual light carried by a node, placed once the scene's origin is known.
+enum Attached {
+    Camera(usize),
+    Light(usize),
+}
+
 /// A triangle primitive whose accessors have been validated, ready to be read.
 struct PrimitivePlan<'a> {
     element: String,
@@ -1201,14 +1211,18 @@ impl<'a> Loader<'a> {
             }
         }
 
-        let mut instances: Vec<MeshInstances> = Vec::new();
+        // World matrices are composed in f64 and the scene is rebased to a local origin before
+        // anything is rounded to f32 (see `Scene::origin`): at 10⁶ units from the origin an f32
+        // ulp is 0.0625, so world-space f32 positions would lose the geometry.
+        let mut instances_d: Vec<(usize, Vec<(usize, DMat4)>)> = Vec::new();
+        let mut deferred: Vec<(Attached, usize, DMat4)> = Vec::new();
         let mut slot_of_mesh: Vec<Option<usize>> = vec![None; root.meshes.len()];
         // Depth-first, children in file order; an explicit stack copes with deep chains.
-        let mut stack: Vec<(usize, Mat4)> =
-            roots.iter().rev().map(|&r| (r, Mat4::IDENTITY)).collect();
+        let mut stack: Vec<(usize, DMat4)> =
+            roots.iter().rev().map(|&r| (r, DMat4::IDENTITY)).collect();
         while let Some((i, parent_world)) = stack.pop() {
-            let world = parent_world * self.local_matrix(i)?;
-            if !world.is_finite() {
+            let world = parent_world * self.local_matrix(i)?.as_dmat4();
+            if !world.is_finite() || !world.as_mat4().is_finite() {
                 return Err(self.ctx.err(
                     format!("nodes[{i}]"),
                     "its world transform overflows to non-finite values",
@@ -1217,13 +1231,10 @@ impl<'a> Loader<'a> {
             let node = &root.nodes[i];
             if let Some(m) = node.mesh.map(|m| m.value()) {
                 let slot = *slot_of_mesh[m].get_or_insert_with(|| {
-                    instances.push(MeshInstances {
-                        mesh: m,
-                        nodes: Vec::new(),
-                    });
-                    instances.len() - 1
+                    instances_d.push((m, Vec::new()));
+                    instances_d.len() - 1
                 });
-                instances[slot].nodes.push((i, world));
+                instances_d[slot].1.push((i, world));
                 if node.skin.is_some() {
                     warn(
                         &mut self.scene,
@@ -1232,7 +1243,7 @@ impl<'a> Loader<'a> {
                 }
             }
             if let Some(c) = node.camera.map(|c| c.value()) {
-                self.camera(c, i, &world)?;
+                deferred.push((Attached::Camera(c), i, world));
             }
             if let Some(l) = node
                 .extensions
@@ -1240,13 +1251,47 @@ impl<'a> Loader<'a> {
                 .and_then(|e| e.khr_lights_punctual.as_ref())
                 .map(|l| l.light.value())
             {
-                self.light(l, i, &world)?;
+                deferred.push((Attached::Light(l), i, world));
             }
             for c in node.children.iter().flatten().rev() {
                 stack.push((c.value(), world));
             }
         }
-        Ok(instances)
+        // The local origin: the centre of the mesh nodes' world translations, rounded to a
+        // multiple of REBASE_GRID, so that a scene within half of it from the world origin keeps
+        // its world coordinates and any other one is stored within half of it of its origin.
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for (_, nodes) in &instances_d {
+            for (_, w) in nodes {
+                lo = lo.min(w.w_axis.truncate());
+                hi = hi.max(w.w_axis.truncate());
+            }
+        }
+        let origin = if lo.x <= hi.x {
+            (0.5 * (lo + hi) / REBASE_GRID).round() * REBASE_GRID
+        } else {
+            DVec3::ZERO
+        };
+        self.scene.origin = origin;
+        let rebase = DMat4::from_translation(-origin);
+        for (what, i, world) in deferred {
+            let local = (rebase * world).as_mat4();
+            match what {
+                Attached::Camera(c) => self.camera(c, i, &local)?,
+                Attached::Light(l) => self.light(l, i, &local)?,
+            }
+        }
+        Ok(instances_d
+            .into_iter()
+            .map(|(mesh, nodes)| MeshInstances {
+                mesh,
+                nodes: nodes
+                    .into_iter()
+                    .map(|(i, w)| (i, (rebase * w).as_mat4()))
+                    .collect(),
+            })
+            .collect())
     }
 
     fn camera(&mut self, c: usize, node: usize, world: &Mat4) -> Result<(), LoadError> {

@@ -21,7 +21,7 @@ pub use error::LoadError;
 pub use features::SceneFeatures;
 
 use crate::geometry::{triangle_area, triangle_normal, Aabb};
-use glam::{Vec2, Vec3, Vec4};
+use glam::{DVec3, Vec2, Vec3, Vec4};
 
 // ---------------------------------------------------------------------------------------------
 // Materials
@@ -222,6 +222,12 @@ pub struct Scene {
     pub area_lights: Vec<AreaLight>,
     /// Non-fatal problems met while loading (skipped primitives, empty meshes, …).
     pub warnings: Vec<String>,
+    /// World-space position (f64) of the point every f32 position, camera and light here is
+    /// relative to: world = `origin` + stored. The glTF loader composes node transforms in f64
+    /// and picks the centre of the mesh nodes' translations rounded to a multiple of 512, so a
+    /// scene far from the world origin keeps its f32 precision (one within 256 units keeps its
+    /// world coordinates); built-in scenes use zero.
+    pub origin: DVec3,
 }
 
 /// Luminance of linear Rec.709 RGB.
@@ -271,6 +277,13 @@ impl Scene {
             }
             let area = triangle_area(p);
             if !(area > 0.0 && area.is_finite()) {
+                let w = format!(
+                    "triangle {i} is emissive but has zero area; it is not a light (skipped)"
+                );
+                if !self.warnings.contains(&w) {
+                    log::warn!("{}: {w}", self.name);
+                    self.warnings.push(w);
+                }
                 continue;
             }
             let sides = if mat.double_sided { 2.0 } else { 1.0 };
