@@ -199,7 +199,7 @@ fn kernel_without_lights_matches_general_kernel() {
 // ---------------------------------------------------------------------------------------------
 
 /// Max depth 1 in the furnace makes every sample exactly L_e. After 2^18 samples per pixel
-/// (64 folds of the GPU's f32 sums into the host's f64 totals) the mean must still be L_e to
+/// (many folds of the GPU's f32 sums into the host's f64 totals) the mean must still be L_e to
 /// 1e-5 relative, where a plain f32 running sum of the same samples is off by 2.5e-3.
 #[test]
 fn accumulator_keeps_precision_over_millions_of_samples() {

@@ -3,11 +3,10 @@
 //!
 //! ## Precision over millions of samples
 //! The sums are kept in two levels. The GPU holds f32 sums of the samples (and of their squares)
-//! taken since the last fold; every [`FOLD_SPP`] samples per pixel the host reads them, adds them
-//! to its f64 totals and clears them. Within a pass each invocation sums its own samples in
-//! registers, so an f32 entry receives at most `FOLD_SPP / pass_spp` additions before a fold: its
-//! relative rounding error stays near 1e-6 however long the render runs, and the f64 totals
-//! carry the rest. The sample count is an integer (`u64`) on the host.
+//! taken since the last fold; every [`FOLD_ADDITIONS`] additions to an entry (see there) the host
+//! reads them, adds them to its f64 totals and clears them. An entry's relative rounding error so
+//! stays below 1e-6 however long the render runs, and the f64 totals carry the rest. Emission is
+//! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The sample count is an integer (`u64`) on the host.
 
 mod extreme;
 pub mod kernel;
@@ -41,7 +40,7 @@ pub const FOLD_SPP: u64 = FOLD_ADDITIONS * DISPATCH_SPP as u64;
 /// Most sample slices: small images run up to this many workgroups per pixel in one dispatch
 /// (slice z takes samples 8z..8z+7 of the dispatch into its own accumulator rows, which the fold
 /// adds up in f64), so that millions of samples per pixel do not take millions of dispatches.
-pub const MAX_SLICES: u32 = 64;
+pub const MAX_SLICES: u32 = 1024;
 
 /// Images of at least this many pixels run one slice (one workgroup per 8 pixels).
 pub const SLICE_PIXELS: u64 = 1 << 16;

@@ -912,12 +912,40 @@ fn case_dynamic_range(env: &Env) -> Result<Vec<Row>> {
 // 10. Extreme images
 // ---------------------------------------------------------------------------------------------
 
+/// A two-sided emissive square (2 triangles) filling the view of a 90° camera: at depth 1 every
+/// sample is exactly `le`, at the least cost per sample.
+pub fn emitter_wall(le: f32) -> Scene {
+    let mut scene = Scene {
+        name: "emitter wall".into(),
+        ..Default::default()
+    };
+    scene
+        .materials
+        .push(Material::emitter(Vec3::ZERO, Vec3::splat(le), true));
+    let h = 4.0;
+    scene.push_quad(
+        Vec3::new(-h, -h, -1.0),
+        Vec3::new(h, -h, -1.0),
+        Vec3::new(h, h, -1.0),
+        Vec3::new(-h, h, -1.0),
+        0,
+    );
+    scene.cameras.push(Camera::look_at(
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        Vec3::Y,
+        90f32.to_radians(),
+    ));
+    scene.collect_area_lights();
+    scene
+}
+
 fn case_images(env: &Env) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
-    // Depth 1 in the furnace: every sample of every pixel is exactly L_e, so a missing, doubled
-    // or misplaced pixel shows.
+    // Depth 1 before a wall of light: every sample of every pixel is exactly L_e, so a missing,
+    // doubled or misplaced pixel shows.
     let le = 0.25f32;
-    let furnace = builtin::furnace_sphere(0.5, le, 0);
+    let furnace = emitter_wall(le);
     let bvh = Bvh::build(&furnace.positions);
     let cam = furnace.camera(None)?;
     let exact = |s: &PixelSums| {
