@@ -878,10 +878,11 @@ fn case_non_finite(env: &Env) -> Result<Vec<Row>> {
 
 fn case_dynamic_range(env: &Env) -> Result<Vec<Row>> {
     // Furnace, albedo 0.5, depth 2: expected 1.5 L_e per pixel, with a non-zero variance whose
-    // squares are 1e40 or 1e-40: outside f32's range unless the radiance is rescaled.
+    // squares are 1e40 (f32 overflows), 1e-40 (an f32 denormal, which llvmpipe may flush) or
+    // 1e-50 (below every f32): outside f32's normal range unless the radiance is rescaled.
     let (size, spp) = if env.quick { (8, 16) } else { (16, 32) };
     let mut rows = Vec::new();
-    for (k, le) in [(51u32, 1e20f32), (52, 1e-20)] {
+    for (k, le) in [(51u32, 1e20f32), (52, 1e-20), (53, 1e-25)] {
         let scene = builtin::furnace_sphere(0.5, le, 0);
         let (sums, report) = render_with(env, &scene, &settings(size, size, 2, None, k), spp)?;
         let want = 1.5 * le as f64;
