@@ -12,6 +12,10 @@ override COUNT_RAYS: bool = false;
 // Tests only: when > 0, every sample whose index is a multiple of it is made NaN, so that the
 // catch below can be tested; 0 removes the code.
 override NAN_EVERY: u32 = 0u;
+// Pixel-major layout, for passes of fewer samples per pixel than a workgroup has lanes (huge
+// images at 1 spp): the 64 invocations are 64 pixels of a row, wg.z is the sample (and the
+// slice), and each invocation adds its own sample, so no SIMD lane idles.
+override PIXEL_MAJOR: bool = false;
 
 const LANES: u32 = 8u;
 
@@ -26,10 +30,14 @@ fn render(
 ) {
     // lid.x: the sample lane, lid.y: the pixel within the run of eight; wg.z: the slice, which
     // takes samples 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image.
-    let px = vec2<u32>(wg.x * LANES + lid.y, wg.y);
+    var px = vec2<u32>(wg.x * LANES + lid.y, wg.y);
+    var k = wg.z * LANES + lid.x;
+    if PIXEL_MAJOR {
+        px = vec2<u32>(wg.x * LANES * LANES + li, wg.y);
+        k = wg.z;
+    }
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
-    let k = wg.z * LANES + lid.x;
     var v = vec4<f32>(0.0);
     if in_image && k < params.spp {
         var rays = 0u;
@@ -48,16 +56,23 @@ fn render(
             atomicAdd(&counters[0], rays);
         }
     }
-    wg_sum[li] = v;
-    wg_sq[li] = v * v;
-    workgroupBarrier();
-    if lid.x == 0u && in_image {
-        var sum = vec4<f32>(0.0);
-        var sq = vec4<f32>(0.0);
-        for (var k = 0u; k < LANES; k++) {
-            sum += wg_sum[li + k];
-            sq += wg_sq[li + k];
+    let entry = pixel + wg.z * params.width * params.height;
+    if PIXEL_MAJOR {
+        if in_image {
+            accumulate(entry, v, v * v);
         }
-        accumulate(pixel + wg.z * params.width * params.height, sum, sq);
+    } else {
+        wg_sum[li] = v;
+        wg_sq[li] = v * v;
+        workgroupBarrier();
+        if lid.x == 0u && in_image {
+            var sum = vec4<f32>(0.0);
+            var sq = vec4<f32>(0.0);
+            for (var j = 0u; j < LANES; j++) {
+                sum += wg_sum[li + j];
+                sq += wg_sq[li + j];
+            }
+            accumulate(entry, sum, sq);
+        }
     }
 }

@@ -79,6 +79,7 @@ impl<'a> Renderer<'a> {
             settings,
             Estimator::default(),
             every,
+            false,
         )
     }
 
@@ -128,7 +129,8 @@ impl<'a> Renderer<'a> {
         self.ctx.wait()
     }
 
-    /// Renders a `settings.width × settings.height` image tile by tile, one after the other,
+    /// Renders a `settings.width × settings.height` image tile by tile, one after the other
+    /// (with the pixel-major kernel layout when `spp` is under a workgroup's eight lanes),
     /// each with `spp` samples per pixel in its own accumulators of at most `max_tile_pixels`
     /// pixels (default [`DEFAULT_TILE_PIXELS`], and never more than one storage binding holds),
     /// and hands each finished tile's f64 sums to `on_tile`. Memory stays bounded by one tile
@@ -165,6 +167,7 @@ impl<'a> Renderer<'a> {
             &tile_settings,
             Estimator::default(),
             0,
+            spp < super::DISPATCH_SPP as u64,
         )?;
         let mut total = RenderReport {
             spp,

@@ -138,6 +138,8 @@ pub struct Renderer<'a> {
     dropped: u64,
     /// Sample slices per dispatch (see [`MAX_SLICES`]); the accumulators hold one image each.
     slices: u32,
+    /// One pixel per invocation, one sample per slice (see [`Renderer::build`]).
+    pixel_major: bool,
     /// Emission is uploaded divided by this power of two ([`radiance_scale`]) and the sums are
     /// multiplied back in f64 when folded, so f32 samples and their squares stay in range.
     radiance_scale: f64,
@@ -203,11 +205,14 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<Self> {
-        Self::build(ctx, scene, bvh, camera, settings, estimator, 0)
+        Self::build(ctx, scene, bvh, camera, settings, estimator, 0, false)
     }
 
     /// [`Renderer::with_estimator`]; `nan_every` > 0 (tests only) makes the kernel replace every
     /// sample whose index is a multiple of it with NaN, to test that such samples are caught.
+    /// `pixel_major` builds the kernel layout for passes of under [`DISPATCH_SPP`] samples per
+    /// pixel (one pixel per invocation; see shaders/render/entry.wgsl).
+    #[allow(clippy::too_many_arguments)]
     fn build(
         ctx: &'a GpuContext,
         scene: &Scene,
@@ -216,6 +221,7 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
         nan_every: u32,
+        pixel_major: bool,
     ) -> Result<Self> {
         crate::integrator::validate(estimator.integrator, estimator.strategy)
             .map_err(anyhow::Error::msg)?;
@@ -253,6 +259,7 @@ impl<'a> Renderer<'a> {
         let constants = [
             ("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 }),
             ("NAN_EVERY", nan_every as f64),
+            ("PIXEL_MAJOR", if pixel_major { 1.0 } else { 0.0 }),
         ];
         let pipeline = crate::gpu::util::compute_pipeline(
             ctx,
@@ -381,7 +388,8 @@ impl<'a> Renderer<'a> {
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
 
         // About a million samples per pass by default, in whole dispatches.
-        let max_pass = MAX_PASS_SPP * slices;
+        let per_dispatch = if pixel_major { 1 } else { DISPATCH_SPP } * slices;
+        let max_pass = MAX_PASS_SPP / DISPATCH_SPP * per_dispatch;
         let pass_spp = settings
             .pass_spp
             .unwrap_or_else(|| {
@@ -409,6 +417,7 @@ impl<'a> Renderer<'a> {
             rays: 0,
             dropped: 0,
             slices,
+            pixel_major,
             radiance_scale,
         };
         let t = Instant::now();
@@ -428,7 +437,16 @@ impl<'a> Renderer<'a> {
 
     /// Samples per pixel between two folds.
     fn fold_spp(&self) -> u64 {
-        FOLD_SPP * self.slices as u64
+        FOLD_ADDITIONS * self.per_dispatch() as u64
+    }
+
+    /// Samples per pixel one dispatch takes.
+    fn per_dispatch(&self) -> u32 {
+        if self.pixel_major {
+            self.slices
+        } else {
+            DISPATCH_SPP * self.slices
+        }
     }
 
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
@@ -440,7 +458,7 @@ impl<'a> Renderer<'a> {
         else {
             bail!("more than 2^32 samples per pixel are not supported");
         };
-        let per = DISPATCH_SPP * self.slices;
+        let per = self.per_dispatch();
         let n = spp.div_ceil(per).max(1);
         let all: Vec<Params> = (0..n)
             .map(|i| Params {
@@ -469,10 +487,15 @@ impl<'a> Renderer<'a> {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_groups[0], &[]);
             pass.set_bind_group(1, &self.bind_groups[1], &[]);
+            let (columns, slices) = if self.pixel_major {
+                (DISPATCH_SPP * DISPATCH_SPP, p.spp.max(1))
+            } else {
+                (DISPATCH_SPP, p.spp.div_ceil(DISPATCH_SPP).max(1))
+            };
             pass.dispatch_workgroups(
-                self.base_params.width.div_ceil(DISPATCH_SPP),
+                self.base_params.width.div_ceil(columns),
                 self.base_params.height,
-                p.spp.div_ceil(DISPATCH_SPP).max(1),
+                slices,
             );
         }
         self.ctx.queue.submit([enc.finish()]);

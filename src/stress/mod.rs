@@ -913,9 +913,9 @@ fn case_dynamic_range(env: &Env) -> Result<Vec<Row>> {
 // 10. Extreme images
 // ---------------------------------------------------------------------------------------------
 
-/// A two-sided emissive square (2 triangles) filling the view of a 90° camera: at depth 1 every
-/// sample is exactly `le`, at the least cost per sample.
-pub fn emitter_wall(le: f32) -> Scene {
+/// A two-sided emissive square (2 triangles) of half-size `h` at distance 1 before a 90° camera
+/// (h > 1 fills the view): at depth 1 every sample on it is exactly `le`, at the least cost.
+pub fn emitter_wall(le: f32, h: f32) -> Scene {
     let mut scene = Scene {
         name: "emitter wall".into(),
         ..Default::default()
@@ -923,7 +923,6 @@ pub fn emitter_wall(le: f32) -> Scene {
     scene
         .materials
         .push(Material::emitter(Vec3::ZERO, Vec3::splat(le), true));
-    let h = 4.0;
     scene.push_quad(
         Vec3::new(-h, -h, -1.0),
         Vec3::new(h, -h, -1.0),
@@ -946,7 +945,7 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     // Depth 1 before a wall of light: every sample of every pixel is exactly L_e, so a missing,
     // doubled or misplaced pixel shows.
     let le = 0.25f32;
-    let furnace = emitter_wall(le);
+    let furnace = emitter_wall(le, 4.0);
     let bvh = Bvh::build(&furnace.positions);
     let cam = furnace.camera(None)?;
     let exact = |s: &PixelSums| {
@@ -1067,6 +1066,48 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
         &format!("≤ {limit:.0} ({dof} pixels)"),
         format!("{chi2:.0}"),
         chi2 <= limit,
+    ));
+
+    // The pixel-major layout (under 8 spp) maps pixels too: a light covering the middle of the
+    // view at depth 1, where a pixel wholly on it (exactly L_e) or wholly off it (exactly 0) must
+    // be the same in both.
+    let wall = emitter_wall(le, 0.5);
+    let s = settings(36, 26, 1, None, 65);
+    let (whole, _) = render_with(env, &wall, &s, 4)?;
+    let mut tiled = PixelSums::zeros(36, 26);
+    let wbvh = Bvh::build(&wall.positions);
+    let wcam = wall.camera(None)?;
+    Renderer::render_tiled(env.ctx, &wall, &wbvh, &wcam, &s, 4, Some(100), |t, ts| {
+        for y in 0..t.height {
+            for x in 0..t.width {
+                let src = (y * t.width + x) as usize;
+                let dst = ((t.y + y) * 36 + t.x + x) as usize;
+                tiled.sum[dst] = ts.sum[src];
+                tiled.sum_sq[dst] = ts.sum_sq[src];
+            }
+        }
+        tiled.n = ts.n;
+        Ok(())
+    })?;
+    let (mut same, mut differ, mut lit) = (0, 0, 0);
+    for i in 0..whole.sum.len() {
+        let (ma, va) = pixel_moments(&whole, i, 3);
+        let (mb, vb) = pixel_moments(&tiled, i, 3);
+        if va == 0.0 && vb == 0.0 {
+            if ma == mb {
+                same += 1;
+                lit += (ma > 0.0) as usize;
+            } else {
+                differ += 1;
+            }
+        }
+    }
+    rows.push(bool_row(
+        10,
+        "36 × 26 depth 1, 4 spp: pixel-major tiles vs untiled",
+        "pixels wholly on or off the light identical",
+        format!("{same} identical ({lit} on the light), {differ} differ"),
+        differ == 0 && lit > 0 && same > 500,
     ));
     Ok(rows)
 }
