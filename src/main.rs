@@ -435,7 +435,8 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     if !args.quiet {
         eprintln!(
-            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%",
+            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
+             {} non-finite samples dropped",
             scene.name,
             report.spp,
             settings.width,
@@ -443,7 +444,8 @@ fn render(args: RenderArgs) -> Result<()> {
             report.seconds,
             report.spp as f64 * pixels / report.seconds.max(1e-9) / 1e6,
             ctx.info.name,
-            100.0 * stats.relative_std_error()
+            100.0 * stats.relative_std_error(),
+            report.dropped_samples
         );
         if let Some(o) = &outcome {
             eprintln!(

@@ -903,7 +903,7 @@ fn case_dynamic_range(env: &Env) -> Result<Vec<Row>> {
             format!("emission {le:e}: mean square / mean²"),
             "finite, ≥ 1 (squares neither overflow nor flush to zero)",
             sci(ratio),
-            ratio.is_finite() && ratio >= 1.0 - 1e-3 && ratio < 100.0,
+            (1.0 - 1e-3..100.0).contains(&ratio),
         ));
     }
     Ok(rows)
