@@ -79,3 +79,46 @@ fn case_09_dynamic_range() {
 fn case_10_extreme_images() {
     check(10);
 }
+
+/// Tiles never exceed their pixel budget and never exceed the image.
+#[test]
+fn tile_sizes_fit_the_limit() {
+    use pathlab::render::tile_size;
+    for (w, h, max) in [
+        (8192, 8192, 1 << 20),
+        (1, 4096, 100),
+        (36, 26, 100),
+        (5, 3, 1),
+    ] {
+        let (tw, th) = tile_size(w, h, max);
+        assert!(
+            tw >= 1 && th >= 1 && tw as u64 * th as u64 <= max,
+            "{w}×{h}: {tw}×{th}"
+        );
+        assert!(tw <= w && th <= h);
+    }
+    assert_eq!(tile_size(8192, 8192, 1 << 20), (1024, 1024));
+    assert_eq!(tile_size(36, 26, 100), (8, 12));
+}
+
+/// The radiance scale is the power of two nearest the largest emission, 1 without emitters.
+#[test]
+fn radiance_scale_is_a_power_of_two_near_the_largest_emission() {
+    use pathlab::render::radiance_scale;
+    use pathlab::scene::builtin;
+    // The Cornell box's light is (17, 12, 4): 2^4.09 → 16.
+    assert_eq!(radiance_scale(&builtin::cornell_box()), 16.0);
+    assert_eq!(
+        radiance_scale(&builtin::furnace_sphere(0.5, 1e20, 0)),
+        2f64.powi(66)
+    );
+    assert_eq!(
+        radiance_scale(&builtin::furnace_sphere(0.5, 1e-20, 0)),
+        2f64.powi(-66)
+    );
+    let mut dark = builtin::cornell_box();
+    for m in &mut dark.materials {
+        m.emission = glam::Vec3::ZERO;
+    }
+    assert_eq!(radiance_scale(&dark), 1.0);
+}

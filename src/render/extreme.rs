@@ -205,27 +205,3 @@ impl<'a> Renderer<'a> {
         Ok(total)
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::tile_size;
-
-    #[test]
-    fn tiles_cover_the_image_within_the_limit() {
-        for (w, h, max) in [
-            (8192, 8192, 1 << 20),
-            (1, 4096, 100),
-            (36, 26, 100),
-            (5, 3, 1),
-        ] {
-            let (tw, th) = tile_size(w, h, max);
-            assert!(
-                tw >= 1 && th >= 1 && tw as u64 * th as u64 <= max,
-                "{w}×{h}: {tw}×{th}"
-            );
-            assert!(tw <= w && th <= h);
-        }
-        assert_eq!(tile_size(8192, 8192, 1 << 20), (1024, 1024));
-        assert_eq!(tile_size(36, 26, 100), (8, 12));
-    }
-}

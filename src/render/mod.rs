@@ -12,7 +12,7 @@ mod extreme;
 pub mod kernel;
 pub mod scene_data;
 
-pub use extreme::{radiance_scale, TileRect};
+pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
 
 use crate::bvh::Bvh;
 use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
