@@ -45,6 +45,18 @@ enum Command {
     /// integrator and strategy, save and reset).
     #[cfg(feature = "preview")]
     Preview(pathlab::preview::PreviewArgs),
+    /// Run the stress suite (numerical extremes) and print case, expected, measured, verdict.
+    Stress {
+        /// Smaller images and fewer samples.
+        #[arg(long)]
+        quick: bool,
+        /// Run only this case (1–10).
+        #[arg(long)]
+        case: Option<u32>,
+        /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
+        #[arg(long)]
+        adapter: Option<String>,
+    },
 }
 
 #[derive(Args, Clone)]
@@ -225,6 +237,11 @@ fn main() {
         Some(Command::Figures(a)) => figures(a),
         #[cfg(feature = "preview")]
         Some(Command::Preview(a)) => pathlab::preview::window::run(a),
+        Some(Command::Stress {
+            quick,
+            case,
+            adapter,
+        }) => stress(quick, case, adapter.as_deref()),
     };
     if let Some(dir) = cold {
         let _ = std::fs::remove_dir_all(dir);
@@ -460,7 +477,8 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     if !args.quiet {
         eprintln!(
-            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%",
+            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
+             {} non-finite samples dropped",
             scene.name,
             report.spp,
             settings.width,
@@ -468,7 +486,8 @@ fn render(args: RenderArgs) -> Result<()> {
             report.seconds,
             report.spp as f64 * pixels / report.seconds.max(1e-9) / 1e6,
             ctx.info.name,
-            100.0 * stats.relative_std_error()
+            100.0 * stats.relative_std_error(),
+            report.dropped_samples
         );
         if let Some(g) = report.gpu_seconds {
             eprintln!(
@@ -645,6 +664,42 @@ fn bench(args: BenchArgs) -> Result<()> {
                 samples / gpu.max(1e-9) / 1e6
             );
         }
+    }
+    Ok(())
+}
+
+/// `pathlab stress`: runs the cases of `pathlab::stress`, prints the table, fails if any check does.
+fn stress(quick: bool, case: Option<u32>, adapter: Option<&str>) -> Result<()> {
+    let ctx = GpuContext::new(adapter)?;
+    let env = pathlab::stress::Env { ctx: &ctx, quick };
+    let ids: Vec<u32> = match case {
+        Some(c) => vec![c],
+        None => pathlab::stress::CASES.iter().map(|c| c.id).collect(),
+    };
+    let mut rows = Vec::new();
+    for id in ids {
+        let t = std::time::Instant::now();
+        let title = pathlab::stress::CASES
+            .iter()
+            .find(|c| c.id == id)
+            .map_or("?", |c| c.title);
+        match pathlab::stress::run_case(&env, id) {
+            Ok(r) => rows.extend(r),
+            Err(e) => rows.push(pathlab::stress::Row {
+                case: id,
+                check: title.to_string(),
+                expected: "runs".into(),
+                measured: format!("error: {e:#}"),
+                pass: false,
+            }),
+        }
+        eprintln!("case {id} ({title}): {:.1} s", t.elapsed().as_secs_f64());
+    }
+    println!("{}", pathlab::stress::table(&rows));
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    println!("{} checks, {failed} failed ({})", rows.len(), ctx.info.name);
+    if failed > 0 {
+        anyhow::bail!("{failed} stress checks failed");
     }
     Ok(())
 }

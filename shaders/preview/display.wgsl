@@ -20,6 +20,11 @@ struct Display {
     split_row: u32,
     // ... and 1 / their samples per pixel.
     inv_n_above: f32,
+    // The unfolded sums are this many copies of the image (the render kernel's sample slices),
+    // in units of the radiance scale emission was uploaded with.
+    slices: u32,
+    unfolded_scale: f32,
+    _pad: vec2<u32>,
 }
 
 @group(0) @binding(0) var<uniform> display: Display;
@@ -49,6 +54,10 @@ fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let px = min(vec2<u32>(pos.xy * image / vec2<f32>(display.view)), display.image - 1u);
     let i = px.y * display.image.x + px.x;
     let inv_n = select(display.inv_n, display.inv_n_above, px.y < display.split_row);
-    let mean = (unfolded[i].rgb + folded[i].rgb) * inv_n * display.scale;
+    var u = vec3<f32>(0.0);
+    for (var z = 0u; z < display.slices; z++) {
+        u += unfolded[i + z * display.image.x * display.image.y].rgb;
+    }
+    let mean = (u * display.unfolded_scale + folded[i].rgb) * inv_n * display.scale;
     return vec4<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b), 1.0);
 }

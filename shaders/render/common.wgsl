@@ -43,6 +43,9 @@ struct Params {
     _rect_pad2: u32,
     // First image row of the dispatch: the preview runs a pass as tiles of rows; 0 otherwise.
     row_offset: u32,
+    // Copies of the image in the accumulators: samples 8j..8j+7 (absolute index) go to copy
+    // j mod slices, so a pass split into tiles or smaller dispatches sums as a whole one does.
+    slices: u32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

@@ -22,6 +22,9 @@ struct DisplayParams {
     scale: f32,
     split_row: u32,
     inv_n_above: f32,
+    slices: u32,
+    unfolded_scale: f32,
+    _pad: [u32; 2],
 }
 
 /// The display pipeline and what it reads of one renderer.
@@ -151,6 +154,9 @@ impl Display {
             scale: exposure.exp2(),
             split_row: sweep.map_or(0, |s| s.next_row),
             inv_n_above: sweep.map_or(0.0, |s| 1.0 / (n + s.spp as u64) as f32),
+            slices: renderer.unfolded_layout().slices,
+            unfolded_scale: renderer.unfolded_layout().scale as f32,
+            _pad: [0; 2],
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&p));

@@ -5,14 +5,19 @@
 //! folds), run as tiles of rows so that one piece of work stays within a frame even where a
 //! single sample per pixel of the whole image does not (lavapipe). Tiles change when a pixel's
 //! samples are taken, not which or in what order they are summed, so a preview whose passes are
-//! whole dispatches of [`DISPATCH_SPP`] samples ends with `render`'s image, bit for bit.
+//! whole dispatches of [`super::DISPATCH_SPP`] samples ends with `render`'s image, bit for bit.
 
-use super::kernel::Params;
-use super::{camera_params, Renderer, DISPATCH_SPP, FOLD_SPP, MAX_PASS_SPP};
-use crate::gpu::util::read_pod;
+use super::{camera_params, Renderer, MAX_PASS_SPP};
 use crate::scene::Camera;
 use crate::stats::PixelSums;
 use anyhow::{bail, Result};
+
+/// See [`Renderer::unfolded_layout`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnfoldedLayout {
+    pub slices: u32,
+    pub scale: f64,
+}
 
 /// A pass of `spp` samples per pixel in progress: rows above `next_row` have them already.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,7 +34,7 @@ impl Renderer<'_> {
     pub fn begin_sweep(&mut self, spp: u32, total: Option<u64>) -> Option<Sweep> {
         self.base_params.total_spp = total.map_or(0, |n| n.min(u32::MAX as u64) as u32);
         let remaining = total.map_or(u64::MAX, |n| n.saturating_sub(self.samples_done));
-        let room = FOLD_SPP - self.unfolded;
+        let room = self.fold_spp() - self.unfolded;
         let k = (spp.clamp(1, MAX_PASS_SPP) as u64).min(room).min(remaining);
         (k > 0).then_some(Sweep {
             spp: k as u32,
@@ -53,50 +58,16 @@ impl Renderer<'_> {
         }
         self.samples_done += sweep.spp as u64;
         self.unfolded += sweep.spp as u64;
-        if self.unfolded == FOLD_SPP {
+        if self.unfolded == self.fold_spp() {
             self.fold()?;
         }
         Ok(true)
     }
 
-    /// [`Renderer::dispatch`] for rows `first..first + rows` only: the same dispatches (one per
-    /// [`DISPATCH_SPP`] samples, the same parameters), each covering those rows.
+    /// [`Renderer::dispatch`] for rows `first..first + rows` only: the same dispatches (the
+    /// same parameters, slices and summation order), each covering those rows.
     fn dispatch_rows(&mut self, spp: u32, first: u32, rows: u32) -> Result<()> {
-        let Ok(base) = u32::try_from(self.samples_done) else {
-            bail!("more than 2^32 samples per pixel are not supported");
-        };
-        let n = spp.div_ceil(DISPATCH_SPP).max(1);
-        let all: Vec<Params> = (0..n)
-            .map(|i| Params {
-                spp: (spp - (i * DISPATCH_SPP).min(spp)).min(DISPATCH_SPP),
-                sample_base: base + i * DISPATCH_SPP,
-                row_offset: first,
-                ..self.base_params
-            })
-            .collect();
-        self.ctx
-            .queue
-            .write_buffer(&self.params_staging, 0, bytemuck::cast_slice(&all));
-        let size = std::mem::size_of::<Params>() as u64;
-        let mut enc = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("tile"),
-            });
-        for i in 0..n as u64 {
-            enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("render tile"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_groups[0], &[]);
-            pass.set_bind_group(1, &self.bind_groups[1], &[]);
-            pass.dispatch_workgroups(self.base_params.width.div_ceil(DISPATCH_SPP), rows, 1);
-        }
-        self.ctx.queue.submit([enc.finish()]);
-        Ok(())
+        self.submit(spp, first, rows)
     }
 
     /// Drops every sample so far: the next pass starts the accumulation again from sample 0.
@@ -137,10 +108,20 @@ impl Renderer<'_> {
         (self.base_params.width, self.base_params.height)
     }
 
-    /// The GPU's f32 sums of the samples not yet folded (rgb + luminance per pixel): what the
-    /// display pass adds to [`Renderer::folded`].
+    /// The GPU's f32 sums of the samples not yet folded (rgb + luminance per pixel, in
+    /// [`Renderer::unfolded_layout`]): what the display pass adds to [`Renderer::folded`].
     pub fn unfolded_sums(&self) -> &wgpu::Buffer {
         &self.accum[0]
+    }
+
+    /// How to read [`Renderer::unfolded_sums`]: `slices` copies of the image, one after another,
+    /// each to be summed and multiplied by `scale` (the radiance scale emission was uploaded
+    /// with) to give the unfolded samples' sum.
+    pub fn unfolded_layout(&self) -> UnfoldedLayout {
+        UnfoldedLayout {
+            slices: self.slices,
+            scale: self.radiance_scale,
+        }
     }
 
     /// The host's f64 totals of everything folded so far (`n` samples per pixel).
@@ -152,23 +133,9 @@ impl Renderer<'_> {
     /// so the passes that follow add exactly what they would have added otherwise.
     pub fn peek_sums(&self) -> Result<PixelSums> {
         let mut all = self.totals.clone();
-        if self.unfolded == 0 {
-            return Ok(all);
+        if self.unfolded > 0 {
+            self.add_gpu_sums(&mut all)?;
         }
-        let n = all.sum.len();
-        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], n)?;
-        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], n)?;
-        for (t, x) in all.sum.iter_mut().zip(&s) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
-            }
-        }
-        for (t, x) in all.sum_sq.iter_mut().zip(&q) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
-            }
-        }
-        all.n += self.unfolded;
         Ok(all)
     }
 }

@@ -40,7 +40,9 @@ pub struct Params {
     pub rect_emission: [f32; 3],
     pub _rect_pad2: u32,
     pub row_offset: u32,
-    pub _pad: [u32; 3],
+    /// Sample slices of the accumulators (see `render::MAX_SLICES`).
+    pub slices: u32,
+    pub _pad: [u32; 2],
 }
 
 pub const COMMON: &str = include_str!("../../shaders/render/common.wgsl");

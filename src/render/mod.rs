@@ -3,16 +3,18 @@
 //!
 //! ## Precision over millions of samples
 //! The sums are kept in two levels. The GPU holds f32 sums of the samples (and of their squares)
-//! taken since the last fold; every [`FOLD_SPP`] samples per pixel the host reads them, adds them
-//! to its f64 totals and clears them. Within a pass each invocation sums its own samples in
-//! registers, so an f32 entry receives at most `FOLD_SPP / pass_spp` additions before a fold: its
-//! relative rounding error stays near 1e-6 however long the render runs, and the f64 totals
-//! carry the rest. The sample count is an integer (`u64`) on the host.
+//! taken since the last fold; every [`FOLD_ADDITIONS`] additions to an entry (see there) the host
+//! reads them, adds them to its f64 totals and clears them. An entry's relative rounding error so
+//! stays below 1e-6 however long the render runs, and the f64 totals carry the rest. Emission is
+//! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The sample count is an integer (`u64`) on the host.
 
+mod extreme;
 pub mod interactive;
 pub mod kernel;
 pub mod scene_data;
 mod timer;
+
+pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
 
 use crate::bvh::Bvh;
 use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
@@ -28,8 +30,23 @@ use std::time::{Duration, Instant};
 use timer::GpuTimer;
 use wgpu::util::DeviceExt;
 
-/// Samples per pixel between two folds of the GPU's f32 sums into the host's f64 totals.
-pub const FOLD_SPP: u64 = 4096;
+/// f32 additions an accumulator entry takes between two folds of the GPU's sums into the host's
+/// f64 totals: one per dispatch of [`DISPATCH_SPP`] samples, so a fold every
+/// `FOLD_ADDITIONS × DISPATCH_SPP × slices` samples per pixel (256 with one slice). 32 additions
+/// keep the rounding below 1e-6 relative even for a constant sample value, where rounding errors
+/// do not cancel (a fold every 4096 samples, 512 additions, gave 4e-6; tests/stress.rs case 7).
+pub const FOLD_ADDITIONS: u64 = 32;
+
+/// Samples per pixel between two folds with one slice (see [`FOLD_ADDITIONS`]).
+pub const FOLD_SPP: u64 = FOLD_ADDITIONS * DISPATCH_SPP as u64;
+
+/// Most sample slices: small images run up to this many workgroups per pixel in one dispatch
+/// (slice z takes samples 8z..8z+7 of the dispatch into its own accumulator rows, which the fold
+/// adds up in f64), so that millions of samples per pixel do not take millions of dispatches.
+pub const MAX_SLICES: u32 = 1024;
+
+/// Images of at least this many pixels run one slice (one workgroup per 8 pixels).
+pub const SLICE_PIXELS: u64 = 1 << 16;
 
 /// Most samples per pixel in one pass: llvmpipe ends any shader loop after 65 535 iterations,
 /// and short passes keep `--time` responsive.
@@ -126,6 +143,13 @@ pub struct Renderer<'a> {
     rays: u64,
     dropped: u64,
     timer: Option<GpuTimer>,
+    /// Sample slices per dispatch (see [`MAX_SLICES`]); the accumulators hold one image each.
+    slices: u32,
+    /// One pixel per invocation, one sample per slice (see [`Renderer::build`]).
+    pixel_major: bool,
+    /// Emission is uploaded divided by this power of two ([`radiance_scale`]) and the sums are
+    /// multiplied back in f64 when folded, so f32 samples and their squares stay in range.
+    radiance_scale: f64,
 }
 
 /// Checks an image size before any buffer is made.
@@ -188,6 +212,24 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<Self> {
+        Self::build(ctx, scene, bvh, camera, settings, estimator, 0, false)
+    }
+
+    /// [`Renderer::with_estimator`]; `nan_every` > 0 (tests only) makes the kernel replace every
+    /// sample whose index is a multiple of it with NaN, to test that such samples are caught.
+    /// `pixel_major` builds the kernel layout for passes of under [`DISPATCH_SPP`] samples per
+    /// pixel (one pixel per invocation; see shaders/render/entry.wgsl).
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        bvh: &Bvh,
+        camera: &Camera,
+        settings: &RenderSettings,
+        estimator: Estimator,
+        nan_every: u32,
+        pixel_major: bool,
+    ) -> Result<Self> {
         crate::integrator::validate(estimator.integrator, estimator.strategy)
             .map_err(anyhow::Error::msg)?;
         if estimator.integrator != Integrator::Path
@@ -237,7 +279,11 @@ impl<'a> Renderer<'a> {
         }
         let source = kernel::kernel_source(&features, &estimator)
             .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
-        let constants = [("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 })];
+        let constants = [
+            ("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 }),
+            ("NAN_EVERY", nan_every as f64),
+            ("PIXEL_MAJOR", if pixel_major { 1.0 } else { 0.0 }),
+        ];
         let pipeline = crate::gpu::util::compute_pipeline(
             ctx,
             &match estimator.integrator {
@@ -250,7 +296,13 @@ impl<'a> Renderer<'a> {
         )?;
 
         // Scene buffers: only those the kernel variant binds.
-        let data = SceneData::new(scene);
+        let mut data = SceneData::new(scene);
+        let radiance_scale = radiance_scale(scene);
+        for m in &mut data.materials {
+            for c in 0..3 {
+                m.emission[c] = (m.emission[c] as f64 / radiance_scale) as f32;
+            }
+        }
         let usage = wgpu::BufferUsages::empty();
         let shade = storage_buffer(
             ctx,
@@ -298,10 +350,23 @@ impl<'a> Renderer<'a> {
 
         // Accumulators, counters and parameters.
         let pixels = settings.width as u64 * settings.height as u64;
+        let slices = (SLICE_PIXELS / pixels)
+            .min(ctx.limits.max_storage_buffer_binding_size / (16 * pixels))
+            .clamp(1, MAX_SLICES as u64) as u32;
         let acc_usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
         let accum = [
-            storage_buffer_zeroed(ctx, "accumulated sums", pixels * 16, acc_usage)?,
-            storage_buffer_zeroed(ctx, "accumulated squares", pixels * 16, acc_usage)?,
+            storage_buffer_zeroed(
+                ctx,
+                "accumulated sums",
+                pixels * slices as u64 * 16,
+                acc_usage,
+            )?,
+            storage_buffer_zeroed(
+                ctx,
+                "accumulated squares",
+                pixels * slices as u64 * 16,
+                acc_usage,
+            )?,
         ];
         let counters = storage_buffer_zeroed(ctx, "counters", 16, acc_usage)?;
         let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -343,6 +408,7 @@ impl<'a> Renderer<'a> {
         base_params.rr_depth = settings.rr_depth.unwrap_or(0);
         base_params.seed = settings.seed;
         base_params.light_count = data.lights.len() as u32;
+        base_params.slices = slices;
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
         if let Some(r) = rect {
             base_params.rect_corner = r.corner.to_array();
@@ -355,13 +421,15 @@ impl<'a> Renderer<'a> {
         }
 
         // About a million samples per pass by default, in whole dispatches.
+        let per_dispatch = if pixel_major { 1 } else { DISPATCH_SPP } * slices;
+        let max_pass = MAX_PASS_SPP / DISPATCH_SPP * per_dispatch;
         let pass_spp = settings
             .pass_spp
             .unwrap_or_else(|| {
-                let k = (1u64 << 20).div_ceil(pixels).clamp(1, MAX_PASS_SPP as u64) as u32;
+                let k = (1u64 << 20).div_ceil(pixels).clamp(1, max_pass as u64) as u32;
                 k.div_ceil(DISPATCH_SPP) * DISPATCH_SPP
             })
-            .clamp(1, MAX_PASS_SPP);
+            .clamp(1, max_pass);
         let mut r = Renderer {
             ctx,
             pipeline,
@@ -382,6 +450,9 @@ impl<'a> Renderer<'a> {
             rays: 0,
             dropped: 0,
             timer: GpuTimer::new(ctx),
+            slices,
+            pixel_major,
+            radiance_scale,
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -403,17 +474,45 @@ impl<'a> Renderer<'a> {
         self.timer.as_ref().map(|t| t.seconds)
     }
 
+    /// Samples per pixel between two folds.
+    fn fold_spp(&self) -> u64 {
+        FOLD_ADDITIONS * self.per_dispatch() as u64
+    }
+
+    /// Samples per pixel one dispatch takes.
+    fn per_dispatch(&self) -> u32 {
+        if self.pixel_major {
+            self.slices
+        } else {
+            DISPATCH_SPP * self.slices
+        }
+    }
+
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
-    /// dispatch per [`DISPATCH_SPP`] samples, each after a copy of its own parameters.
+    /// dispatch per [`DISPATCH_SPP`] × slices samples, each after a copy of its own parameters.
     fn dispatch(&mut self, spp: u32) -> Result<()> {
-        let Ok(base) = u32::try_from(self.samples_done) else {
+        self.submit(spp, 0, self.base_params.height)?;
+        self.samples_done += spp as u64;
+        Ok(())
+    }
+
+    /// The dispatches of a pass of `spp` samples per pixel over rows `first..first + rows`
+    /// (the whole image for `render`; tiles of rows for the preview, which then sees the same
+    /// dispatches, parameters and summation order). Passes over the whole image are timed.
+    pub(crate) fn submit(&mut self, spp: u32, first: u32, rows: u32) -> Result<()> {
+        let Some(base) = u32::try_from(self.samples_done + spp as u64)
+            .ok()
+            .map(|_| self.samples_done as u32)
+        else {
             bail!("more than 2^32 samples per pixel are not supported");
         };
-        let n = spp.div_ceil(DISPATCH_SPP).max(1);
+        let per = self.per_dispatch();
+        let n = spp.div_ceil(per).max(1);
         let all: Vec<Params> = (0..n)
             .map(|i| Params {
-                spp: (spp - (i * DISPATCH_SPP).min(spp)).min(DISPATCH_SPP),
-                sample_base: base + i * DISPATCH_SPP,
+                spp: (spp - (i * per).min(spp)).min(per),
+                sample_base: base + i * per,
+                row_offset: first,
                 ..self.base_params
             })
             .collect();
@@ -427,9 +526,11 @@ impl<'a> Renderer<'a> {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("pass"),
             });
-        // The compile dispatch (spp 0) is not timed.
-        let timer = self.timer.as_mut().filter(|_| spp > 0);
-        for i in 0..n as u64 {
+        // The compile dispatch (spp 0) and tiles of rows are not timed.
+        let whole = first == 0 && rows == self.base_params.height;
+        let timer = self.timer.as_mut().filter(|_| spp > 0 && whole);
+        for (i, p) in all.iter().enumerate() {
+            let i = i as u64;
             enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("render dispatch"),
@@ -438,17 +539,17 @@ impl<'a> Renderer<'a> {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_groups[0], &[]);
             pass.set_bind_group(1, &self.bind_groups[1], &[]);
-            pass.dispatch_workgroups(
-                self.base_params.width.div_ceil(DISPATCH_SPP),
-                self.base_params.height,
-                1,
-            );
+            let (columns, slices) = if self.pixel_major {
+                (DISPATCH_SPP * DISPATCH_SPP, p.spp.max(1))
+            } else {
+                (DISPATCH_SPP, p.spp.div_ceil(DISPATCH_SPP).max(1))
+            };
+            pass.dispatch_workgroups(self.base_params.width.div_ceil(columns), rows, slices);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
         }
         self.ctx.queue.submit([enc.finish()]);
-        self.samples_done += spp as u64;
         Ok(())
     }
 
@@ -470,13 +571,13 @@ impl<'a> Renderer<'a> {
                     break;
                 }
             }
-            let room = FOLD_SPP - self.unfolded;
+            let room = self.fold_spp() - self.unfolded;
             let k = remaining
                 .map_or(self.pass_spp as u64, |r| r.min(self.pass_spp as u64))
                 .min(room);
             self.dispatch(k as u32)?;
             self.unfolded += k;
-            if self.unfolded == FOLD_SPP {
+            if self.unfolded == self.fold_spp() {
                 self.fold()?;
             }
             self.ctx.wait()?;
@@ -512,20 +613,9 @@ impl<'a> Renderer<'a> {
         if self.unfolded == 0 {
             return Ok(());
         }
-        let n = self.totals.sum.len();
-        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], n)?;
-        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], n)?;
-        for (t, x) in self.totals.sum.iter_mut().zip(&s) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
-            }
-        }
-        for (t, x) in self.totals.sum_sq.iter_mut().zip(&q) {
-            for c in 0..4 {
-                t[c] += x[c] as f64;
-            }
-        }
-        self.totals.n += self.unfolded;
+        let mut totals = std::mem::replace(&mut self.totals, PixelSums::zeros(0, 0));
+        self.add_gpu_sums(&mut totals)?;
+        self.totals = totals;
         self.unfolded = 0;
         let mut enc = self
             .ctx
@@ -538,6 +628,35 @@ impl<'a> Renderer<'a> {
         }
         self.ctx.queue.submit([enc.finish()]);
         self.ctx.wait()
+    }
+
+    /// Adds the GPU's f32 sums (every slice, times the radiance scale) to `totals` in f64,
+    /// leaving the GPU's buffers as they are.
+    pub(crate) fn add_gpu_sums(&self, totals: &mut PixelSums) -> Result<()> {
+        let n = totals.sum.len();
+        let m = n * self.slices as usize;
+        let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], m)?;
+        let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], m)?;
+        let (k, k2) = (
+            self.radiance_scale,
+            self.radiance_scale * self.radiance_scale,
+        );
+        for (i, t) in totals.sum.iter_mut().enumerate() {
+            for z in 0..self.slices as usize {
+                for c in 0..4 {
+                    t[c] += s[z * n + i][c] as f64 * k;
+                }
+            }
+        }
+        for (i, t) in totals.sum_sq.iter_mut().enumerate() {
+            for z in 0..self.slices as usize {
+                for c in 0..4 {
+                    t[c] += q[z * n + i][c] as f64 * k2;
+                }
+            }
+        }
+        totals.n += self.unfolded;
+        Ok(())
     }
 
     /// All samples so far as f64 sums (folding what the GPU holds).
