@@ -149,6 +149,10 @@ struct RenderArgs {
     /// the --spp / --time limit if that comes first. Independent sampler only.
     #[arg(long)]
     target_error: Option<String>,
+    /// Render in tiles of at most this many pixels, one after another (path integrator, --spp
+    /// only). Default: tiles only when the image is larger than one storage binding holds.
+    #[arg(long)]
+    tile_pixels: Option<u64>,
 }
 
 #[derive(Args, Clone)]
@@ -396,6 +400,19 @@ fn render(args: RenderArgs) -> Result<()> {
         general_kernel: false,
         sampler: args.sampler,
     };
+    // Images larger than one storage binding holds render in tiles.
+    if args.tile_pixels == Some(0) {
+        bail!("--tile-pixels must be at least 1");
+    }
+    if args.tile_pixels.is_some()
+        || height <= pathlab::render::MAX_HEIGHT
+            && args.width <= pathlab::render::MAX_WIDTH
+            && pathlab::render::check_size(&ctx, args.width, height).is_err()
+    {
+        return render_in_tiles(
+            &args, &ctx, &scene, &bvh, &camera, &settings, estimator, &paths,
+        );
+    }
     let mut renderer = Renderer::with_estimator(&ctx, &scene, &bvh, &camera, &settings, estimator)?;
     let stop = Stop {
         spp: args.spp.or(if args.time.is_none() && target.is_none() {
@@ -504,6 +521,112 @@ fn render(args: RenderArgs) -> Result<()> {
             );
         }
         for p in &paths {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `render` of an image larger than one storage binding holds: tile after tile
+/// ([`Renderer::render_tiled`]), each tile's statistics copied into the full image, then written
+/// as `render` writes. The path integrator and a sample count only (a tile is rendered to its
+/// end before the next starts, so `--time` and `--target-error` have no meaning here).
+#[allow(clippy::too_many_arguments)]
+fn render_in_tiles(
+    args: &RenderArgs,
+    ctx: &GpuContext,
+    scene: &Scene,
+    bvh: &Bvh,
+    camera: &pathlab::scene::Camera,
+    settings: &RenderSettings,
+    estimator: pathlab::integrator::Estimator,
+    paths: &[PathBuf],
+) -> Result<()> {
+    let (w, h) = (settings.width, settings.height);
+    if estimator != pathlab::integrator::Estimator::default() {
+        bail!(
+            "image size {w}×{h} renders in tiles (it is larger than one storage binding of {} \
+             holds, or --tile-pixels was given), which support the path integrator only (not {})",
+            ctx.info.name,
+            estimator.name()
+        );
+    }
+    if args.time.is_some() || args.target_error.is_some() {
+        bail!(
+            "image size {w}×{h} renders in tiles, one after another: give --spp only (not --time \
+             or --target-error)"
+        );
+    }
+    let spp = args.spp.unwrap_or(64);
+    let pixels = w as usize * h as usize;
+    let mut full = pathlab::stats::PixelStats {
+        width: w,
+        height: h,
+        n: spp,
+        mean: vec![[0.0; 3]; pixels],
+        variance: vec![[0.0; 3]; pixels],
+        std_error: vec![[0.0; 3]; pixels],
+        luminance_mean: vec![0.0; pixels],
+        luminance_variance: vec![0.0; pixels],
+    };
+    let mut tiles = 0u32;
+    let report = Renderer::render_tiled(
+        ctx,
+        scene,
+        bvh,
+        camera,
+        settings,
+        spp,
+        args.tile_pixels,
+        |tile, sums| {
+            let t = sums.stats();
+            for row in 0..tile.height as usize {
+                let src = row * tile.width as usize;
+                let dst = (tile.y as usize + row) * w as usize + tile.x as usize;
+                let n = tile.width as usize;
+                full.mean[dst..dst + n].copy_from_slice(&t.mean[src..src + n]);
+                full.variance[dst..dst + n].copy_from_slice(&t.variance[src..src + n]);
+                full.std_error[dst..dst + n].copy_from_slice(&t.std_error[src..src + n]);
+                full.luminance_mean[dst..dst + n].copy_from_slice(&t.luminance_mean[src..src + n]);
+                full.luminance_variance[dst..dst + n]
+                    .copy_from_slice(&t.luminance_variance[src..src + n]);
+            }
+            tiles += 1;
+            Ok(())
+        },
+    )?;
+    let meta = ImageMeta {
+        spp,
+        seconds: report.seconds,
+        seed: args.seed as u64,
+        adapter: ctx.info.name.clone(),
+        scene: scene.name.clone(),
+        extra: vec![
+            ("max_depth".into(), args.max_depth.to_string()),
+            ("integrator".into(), estimator.name()),
+            ("sampler".into(), args.sampler.name().into()),
+            ("tiles".into(), tiles.to_string()),
+        ],
+    };
+    output::write_outputs(paths, &full, &meta, args.exposure)
+        .with_context(|| "writing the output failed")?;
+    if report.dropped_samples > 0 {
+        log::warn!(
+            "{} samples were not finite and were dropped",
+            report.dropped_samples
+        );
+    }
+    if !args.quiet {
+        eprintln!(
+            "{}: {spp} spp at {w}×{h} in {tiles} tiles, {:.2} s ({:.2} M samples/s) on {}; \
+             relative standard error {:.3}%",
+            scene.name,
+            report.seconds,
+            spp as f64 * pixels as f64 / report.seconds.max(1e-9) / 1e6,
+            ctx.info.name,
+            100.0 * full.relative_std_error()
+        );
+        for p in paths {
             eprintln!("wrote {}", p.display());
         }
     }

@@ -158,3 +158,78 @@ fn grid_sampler_and_rectangle_strategies_are_checked_by_render() {
     );
     assert!(ok.exists());
 }
+
+/// `render --tile-pixels` (what images larger than one storage binding use automatically): the
+/// tiles make one image with the statistics of the untiled render. Expected: equal image means of
+/// the luminance, within 4 combined standard errors (fixed seeds; each image mean's standard
+/// error from its per-pixel standard errors, pixels independent).
+#[test]
+fn tiled_render_matches_the_untiled_image() {
+    let render = |name: &str, extra: &[&str]| -> (pathlab::output::ExrImage, String) {
+        let exr = tmp(name);
+        let out = pathlab()
+            .args([
+                "render", "--spp", "64", "--width", "40", "--height", "24", "--seed", "5", "-o",
+            ])
+            .arg(&exr)
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{err}");
+        (pathlab::output::read_exr(&exr).unwrap(), err)
+    };
+    let (whole, _) = render("whole.exr", &[]);
+    let (tiled, err) = render("tiled.exr", &["--tile-pixels", "100"]);
+    assert!(err.contains("in 12 tiles"), "{err}");
+    assert_eq!((tiled.width, tiled.height), (40, 24));
+    assert_eq!(
+        tiled.attributes.get("tiles").map(String::as_str),
+        Some("12")
+    );
+    let lum = |m: [f32; 3]| 0.2126 * m[0] as f64 + 0.7152 * m[1] as f64 + 0.0722 * m[2] as f64;
+    let stats = |img: &pathlab::output::ExrImage| {
+        let p = img.mean.len() as f64;
+        let mean = img.mean.iter().map(|&m| lum(m)).sum::<f64>() / p;
+        let se = img.std_error.as_ref().unwrap();
+        let var = se.iter().map(|&s| lum(s).powi(2)).sum::<f64>() / (p * p);
+        (mean, var)
+    };
+    let ((a, va), (b, vb)) = (stats(&whole), stats(&tiled));
+    let sigma = (va + vb).sqrt();
+    assert!(
+        (a - b).abs() <= 4.0 * sigma,
+        "untiled {a} vs tiled {b}: {} σ",
+        (a - b).abs() / sigma
+    );
+    // Every tile was rendered: no pixel of the tiled image is left at zero where the untiled
+    // one is lit.
+    for (i, (w, t)) in whole.mean.iter().zip(&tiled.mean).enumerate() {
+        assert!(
+            lum(*w) < 1e-3 || lum(*t) > 0.0,
+            "pixel {i} missing from the tiles"
+        );
+    }
+    // Tiles need the path integrator and a sample count.
+    for (bad, says) in [
+        (
+            &["--tile-pixels", "100", "--integrator", "direct"][..],
+            "path integrator only",
+        ),
+        (&["--tile-pixels", "100", "--time", "1"][..], "--spp only"),
+        (&["--tile-pixels", "0"][..], "at least 1"),
+    ] {
+        let out = pathlab()
+            .args(["render", "--width", "16", "--height", "16", "-o"])
+            .arg(tmp("bad-tiles.png"))
+            .args(bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains(says),
+            "{bad:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

@@ -6,7 +6,8 @@
 //! taken since the last fold; every [`FOLD_ADDITIONS`] additions to an entry (see there) the host
 //! reads them, adds them to its f64 totals and clears them. An entry's relative rounding error so
 //! stays below 1e-6 however long the render runs, and the f64 totals carry the rest. Emission is
-//! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The sample count is an integer (`u64`) on the host.
+//! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The
+//! sample count is an integer (`u64`) on the host.
 
 mod extreme;
 pub mod interactive;
@@ -416,7 +417,8 @@ impl<'a> Renderer<'a> {
             base_params.rect_edge_v = r.edge_v.to_array();
             base_params.rect_normal = r.normal.to_array();
             base_params.rect_area = r.area;
-            base_params.rect_emission = r.emission.to_array();
+            // In the same units as the uploaded materials (a power of two: exact).
+            base_params.rect_emission = (r.emission / radiance_scale as f32).to_array();
             base_params.rect_two_sided = r.two_sided as u32;
         }
 
