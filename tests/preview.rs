@@ -10,7 +10,9 @@
 //! the same order; the means, variances and PNG bytes are equal bit for bit, whatever pass sizes
 //! the frame budget picked. The screenshot (what the window displays) is tone mapped on the GPU
 //! in f32 from the f32 sums, the PNG on the host in f64 from the folded sums: they may round to
-//! neighbouring 8-bit levels, so it is allowed 1 level per channel.
+//! neighbouring 8-bit levels, so it is allowed 1 level per channel outside the statistics
+//! overlay's box at the top left; inside it, the screenshot must differ (the box darkens the frame
+//! and the text is white), and the saved images never show it.
 #![cfg(feature = "preview")]
 
 use std::path::{Path, PathBuf};
@@ -55,6 +57,21 @@ fn passes_and_tiles(log: &str) -> (u64, u64) {
         words[i - 1].parse().unwrap()
     };
     (number_before("passes"), number_before("tiles"))
+}
+
+/// The overlay's box from the preview's log ("wrote … (overlay W×H at the top left)").
+fn overlay_box(log: &str) -> (u32, u32) {
+    let line = log
+        .lines()
+        .find(|l| l.contains("(overlay "))
+        .unwrap_or_else(|| panic!("no overlay size in\n{log}"));
+    let size = line
+        .split("(overlay ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap();
+    let (w, h) = size.split_once('×').unwrap();
+    (w.parse().unwrap(), h.parse().unwrap())
 }
 
 /// Runs the preview (`preview_options` on top of `options`) and `render` with the same `options`
@@ -125,7 +142,7 @@ fn preview_matches_render(
     assert_eq!(a.attributes.get("spp"), b.attributes.get("spp"));
     assert_eq!(rgb8(&png), rgb8(&out_png), "{name}: the PNGs differ");
 
-    // The window's frame: the same picture, within one 8-bit level.
+    // The window's frame: the same picture, within one 8-bit level, outside the overlay's box.
     let s = rgb8(&shot);
     assert_eq!(
         s.dimensions(),
@@ -133,16 +150,47 @@ fn preview_matches_render(
         "{name}: the window is not the image's size"
     );
     let reference = rgb8(&out_png);
-    let worst = s
-        .as_raw()
-        .iter()
-        .zip(reference.as_raw())
-        .map(|(&x, &y)| x.abs_diff(y))
-        .max()
-        .unwrap();
+    let (bw, bh) = overlay_box(&log);
+    assert!(
+        bw > 0 && bh > 0 && bh < h,
+        "{name}: overlay box {bw}×{bh} in a {w}×{h} frame"
+    );
+    let (mut worst, mut inside, mut text, mut darker, mut brighter) = (0, 0, 0, 0, 0);
+    for (x, y, p) in s.enumerate_pixels() {
+        let r = reference.get_pixel(x, y);
+        if x < bw && y < bh {
+            // Inside the box: white text, the rest darker than the image (black stays black).
+            inside += 1;
+            if p.0 == [255; 3] {
+                text += 1;
+            } else if p.0.iter().zip(r.0).all(|(&a, b)| a <= b) {
+                darker += (p != r) as u32;
+            } else {
+                brighter += 1;
+            }
+        } else {
+            worst =
+                p.0.iter()
+                    .zip(r.0)
+                    .map(|(&a, b)| a.abs_diff(b))
+                    .fold(worst, u8::max);
+        }
+    }
+    eprintln!(
+        "{name}: overlay {bw}×{bh}: {inside} pixels, {text} text, {darker} darkened, {brighter} brighter"
+    );
     assert!(
         worst <= 1,
-        "{name}: the window shows a pixel {worst} levels off"
+        "{name}: the window shows a pixel {worst} levels off outside the overlay"
+    );
+    assert!(text > 0, "{name}: no text in the overlay's box");
+    assert_eq!(
+        brighter, 0,
+        "{name}: pixels of the overlay's box are brighter"
+    );
+    assert!(
+        2 * (text + darker) > inside,
+        "{name}: the overlay's box hardly differs from the saved image"
     );
     passes_and_tiles(&log)
 }

@@ -5,6 +5,10 @@
 // unfolded ones, over the samples per pixel; each target pixel shows the accumulator pixel under
 // it (nearest), so a window of the accumulator's size shows it one to one. While a pass runs as
 // tiles of rows, the rows it has reached have more samples than the others.
+//
+// Over the top-left corner of the target it composites the statistics overlay (see
+// src/preview/overlay.rs): a one-channel image, 0 for the box (the frame darkened there) and 1
+// for a lit font pixel (white), one texel per target pixel. Saved images never go through this.
 // ---------------------------------------------------------------------------------------------
 
 struct Display {
@@ -20,6 +24,9 @@ struct Display {
     split_row: u32,
     // ... and 1 / their samples per pixel.
     inv_n_above: f32,
+    // Overlay size in target pixels; 0×0 when it is hidden or empty.
+    overlay: vec2<u32>,
+    pad: vec2<u32>,
 }
 
 @group(0) @binding(0) var<uniform> display: Display;
@@ -27,6 +34,11 @@ struct Display {
 @group(0) @binding(1) var<storage, read> unfolded: array<vec4<f32>>;
 // The host's f64 totals of the folded samples, as f32.
 @group(0) @binding(2) var<storage, read> folded: array<vec4<f32>>;
+// The overlay image (R8Unorm), at least 1×1.
+@group(1) @binding(0) var overlay: texture_2d<f32>;
+
+// How much of the frame shows through the overlay's box.
+const BOX_SHOW: f32 = 0.35;
 
 @vertex
 fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -50,5 +62,11 @@ fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let i = px.y * display.image.x + px.x;
     let inv_n = select(display.inv_n, display.inv_n_above, px.y < display.split_row);
     let mean = (unfolded[i].rgb + folded[i].rgb) * inv_n * display.scale;
-    return vec4<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b), 1.0);
+    var rgb = vec3<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b));
+    let t = vec2<u32>(pos.xy);
+    if all(t < display.overlay) {
+        let ink = textureLoad(overlay, t, 0).r;
+        rgb = mix(rgb * BOX_SHOW, vec3<f32>(1.0), ink);
+    }
+    return vec4<f32>(rgb, 1.0);
 }

@@ -126,6 +126,8 @@ pub enum Action {
     ResetView,
     ExposureUp,
     ExposureDown,
+    /// Show or hide the statistics overlay.
+    ToggleOverlay,
     Quit,
 }
 
@@ -143,6 +145,11 @@ pub const KEYS: &[(&str, Action, &str)] = &[
     ("c", Action::ResetView, "back to the scene camera"),
     ("+", Action::ExposureUp, "exposure +½ stop"),
     ("-", Action::ExposureDown, "exposure −½ stop"),
+    (
+        "h",
+        Action::ToggleOverlay,
+        "show or hide the statistics overlay",
+    ),
     ("q", Action::Quit, "quit (also Escape)"),
 ];
 
@@ -223,6 +230,8 @@ pub struct PreviewState {
     pub spp: Option<u64>,
     /// The scene has area lights, so the direct and irradiance integrators apply.
     pub lights: bool,
+    /// Draw the statistics overlay into the displayed frame (not into saved images).
+    pub overlay: bool,
 }
 
 impl PreviewState {
@@ -329,6 +338,10 @@ impl PreviewState {
             }
             Action::ExposureDown => {
                 self.exposure -= 0.5;
+                Effect::Redraw
+            }
+            Action::ToggleOverlay => {
+                self.overlay = !self.overlay;
                 Effect::Redraw
             }
             Action::Quit => Effect::Quit,
@@ -515,6 +528,7 @@ mod tests {
             exposure: 0.0,
             spp: None,
             lights: true,
+            overlay: true,
         }
     }
 
@@ -594,12 +608,23 @@ mod tests {
         assert_eq!(action_for_key("r"), Some(Action::Reset));
         assert_eq!(action_for_key("Escape"), Some(Action::Quit));
         assert_eq!(action_for_key("="), Some(Action::ExposureUp));
+        assert_eq!(action_for_key("H"), Some(Action::ToggleOverlay));
         assert_eq!(action_for_key("x"), None);
         assert_eq!(action_for_key(""), None);
         // Every key is listed once.
         for (i, (k, _, _)) in KEYS.iter().enumerate() {
             assert!(KEYS[i + 1..].iter().all(|(o, _, _)| o != k), "{k} twice");
         }
+    }
+
+    #[test]
+    fn h_toggles_the_overlay_without_a_restart() {
+        let mut s = state();
+        assert!(s.overlay);
+        assert_eq!(s.handle(Input::Key(Action::ToggleOverlay)), Effect::Redraw);
+        assert!(!s.overlay);
+        assert_eq!(s.handle(Input::Key(Action::ToggleOverlay)), Effect::Redraw);
+        assert!(s.overlay);
     }
 
     #[test]

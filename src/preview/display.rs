@@ -1,7 +1,8 @@
 //! The display pass (`shaders/preview/display.wgsl`): draws the running mean, tone mapped, into
 //! the window's surface texture, or into an offscreen texture of the same format for a
-//! screenshot of exactly what the window shows.
+//! screenshot of exactly what the window shows, statistics overlay included.
 
+use super::overlay::{self, OverlayImage};
 use crate::gpu::util::read_buffer;
 use crate::gpu::GpuContext;
 use crate::render::interactive::Sweep;
@@ -22,6 +23,8 @@ struct DisplayParams {
     scale: f32,
     split_row: u32,
     inv_n_above: f32,
+    overlay: [u32; 2],
+    pad: [u32; 2],
 }
 
 /// The display pipeline and what it reads of one renderer.
@@ -34,6 +37,10 @@ pub struct Display {
     bind_group: Option<wgpu::BindGroup>,
     /// Samples per pixel in `folded` as last uploaded.
     folded_n: Option<u64>,
+    /// The overlay's texture (group 1), the lines and scale it was rasterised from, its size.
+    overlay_group: wgpu::BindGroup,
+    overlay_key: Option<(Vec<String>, u32)>,
+    overlay_size: (u32, u32),
 }
 
 impl Display {
@@ -82,6 +89,7 @@ impl Display {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let overlay_group = overlay_group(ctx, &pipeline, &OverlayImage::default());
         Ok(Display {
             format,
             pipeline,
@@ -89,7 +97,29 @@ impl Display {
             folded: None,
             bind_group: None,
             folded_n: None,
+            overlay_group,
+            overlay_key: None,
+            overlay_size: (0, 0),
         })
+    }
+
+    /// Shows `lines` as the overlay at `scale` from the next frame on (rasterised and uploaded
+    /// only when they or the scale changed).
+    pub fn set_overlay(&mut self, ctx: &GpuContext, lines: Vec<String>, scale: u32) {
+        let key = Some((lines, scale));
+        if self.overlay_key == key {
+            return;
+        }
+        let (lines, scale) = key.clone().expect("just made");
+        let image = overlay::rasterize(&lines, scale);
+        self.overlay_group = overlay_group(ctx, &self.pipeline, &image);
+        self.overlay_size = (image.width, image.height);
+        self.overlay_key = key;
+    }
+
+    /// The overlay's size in target pixels, as the last [`Display::set_overlay`] made it.
+    pub fn overlay_size(&self) -> (u32, u32) {
+        self.overlay_size
     }
 
     /// Reads from `renderer` from now on (after it was made, or re-made at another size).
@@ -132,6 +162,7 @@ impl Display {
         view: (u32, u32),
         exposure: f32,
         sweep: Option<Sweep>,
+        show_overlay: bool,
     ) {
         let totals = renderer.folded();
         if let Some(folded) = &self.folded {
@@ -151,6 +182,12 @@ impl Display {
             scale: exposure.exp2(),
             split_row: sweep.map_or(0, |s| s.next_row),
             inv_n_above: sweep.map_or(0.0, |s| 1.0 / (n + s.spp as u64) as f32),
+            overlay: if show_overlay {
+                [self.overlay_size.0, self.overlay_size.1]
+            } else {
+                [0, 0]
+            },
+            pad: [0, 0],
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
@@ -177,6 +214,7 @@ impl Display {
         if let Some(bg) = &self.bind_group {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, bg, &[]);
+            pass.set_bind_group(1, &self.overlay_group, &[]);
             pass.draw(0..3, 0..1);
         }
     }
@@ -254,6 +292,58 @@ impl Display {
         }
         Ok(rgb)
     }
+}
+
+/// A texture of `image` (1×1 when it is empty) and its bind group for group 1 of `pipeline`.
+fn overlay_group(
+    ctx: &GpuContext,
+    pipeline: &wgpu::RenderPipeline,
+    image: &OverlayImage,
+) -> wgpu::BindGroup {
+    let (w, h, texels) = if image.width == 0 || image.height == 0 {
+        (1, 1, &[overlay::BOX][..])
+    } else {
+        (image.width, image.height, &image.texels[..])
+    };
+    let size = wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: 1,
+    };
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("preview overlay"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R8Unorm,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    ctx.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        texels,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(w),
+            rows_per_image: Some(h),
+        },
+        size,
+    );
+    let view = texture.create_view(&Default::default());
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("preview overlay"),
+        layout: &pipeline.get_bind_group_layout(1),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(&view),
+        }],
+    })
 }
 
 /// Writes 8-bit RGB rows as a PNG (atomically, as every output file).

@@ -5,14 +5,16 @@
 //! responsive even on lavapipe; the display pass (`shaders/preview/display.wgsl`) tone maps the
 //! running mean into the window.
 //!
-//! The split: [`control`] is the windowless state machine (camera, keys, restart/resize/pause,
-//! pass sizes, title line), compiled and unit-tested in every build; [`display`] and [`window`]
-//! (wgpu surface and winit) exist only with the default-on `preview` cargo feature, so a
+//! The split: [`control`] (the state machine: camera, keys, restart/resize/pause, pass sizes,
+//! title line) and [`overlay`] (the statistics drawn into the frame, rasterised with the plots'
+//! bitmap font) are windowless, compiled and unit-tested in every build; [`display`] and
+//! [`window`] (wgpu surface and winit) exist only with the default-on `preview` cargo feature, so a
 //! `--no-default-features` build has no window dependencies at all.
 
 pub mod control;
 #[cfg(feature = "preview")]
 pub mod display;
+pub mod overlay;
 #[cfg(feature = "preview")]
 pub mod window;
 

@@ -5,6 +5,7 @@ use super::control::{
     action_for_key, title, Effect, Input, OrbitCamera, Pass, PassSizer, PreviewState, Status,
 };
 use super::display::{write_rgb8_png, Display};
+use super::overlay;
 use super::PreviewArgs;
 use crate::bvh::Bvh;
 use crate::gpu::surface::SurfaceContext;
@@ -84,6 +85,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
         exposure: args.exposure,
         spp: args.spp,
         lights,
+        overlay: true,
     };
     let event_loop = EventLoop::new().map_err(|e| {
         anyhow!("cannot open a window ({e}): preview needs a display (set DISPLAY, or run it under xvfb-run)")
@@ -159,6 +161,37 @@ struct Live {
 }
 
 impl Live {
+    /// What the title line and the overlay show.
+    fn status(&self, scene: &str) -> Status {
+        let spp = self.renderer.samples_done();
+        let seconds = self.started.elapsed().as_secs_f64();
+        let (w, h) = self.renderer.size();
+        Status {
+            scene: scene.to_string(),
+            spp,
+            seconds,
+            samples_per_second: spp as f64 * w as f64 * h as f64 / seconds.max(1e-9),
+            relative_error: self.relative_error,
+            estimator: self.state.estimator.name(),
+            sampler: self.state.sampler.name().into(),
+            pass_spp: self.sizer.next().spp,
+            pass_rows: self.sizer.next().rows,
+            fps: self.fps,
+            paused: self.state.minimized,
+        }
+    }
+
+    /// Refreshes the title line and the overlay's text.
+    fn show_status(&mut self, scene: &str) {
+        let status = self.status(scene);
+        self.window.set_title(&title(&status));
+        self.display.set_overlay(
+            &self.gpu.gpu,
+            overlay::lines(&status),
+            overlay::scale_for(self.surface_size.0),
+        );
+    }
+
     /// The run's measurements, one line.
     fn summary(&self) -> String {
         let s = &self.stats;
@@ -214,7 +247,7 @@ impl App {
         display.bind(&gpu.gpu, &renderer);
         let min = if state.spp.is_some() { DISPATCH_SPP } else { 1 };
         let now = Instant::now();
-        Ok(Live {
+        let mut live = Live {
             window,
             gpu,
             format,
@@ -241,7 +274,9 @@ impl App {
                 min_rows: u32::MAX,
                 ..Default::default()
             },
-        })
+        };
+        live.show_status(&self.scene.name);
+        Ok(live)
     }
 
     /// A renderer for `state`: `render`'s settings from the same options.
@@ -369,16 +404,30 @@ impl App {
         let live = self.live.as_mut().context("no window")?;
         if let Some(path) = &self.args.screenshot {
             let (w, h) = live.surface_size;
+            // The overlay as of the last sample.
+            live.relative_error = live.renderer.peek_sums()?.stats().relative_std_error();
+            live.show_status(&self.scene.name);
             live.display.update(
                 &live.gpu.gpu,
                 &live.renderer,
                 (w, h),
                 live.state.exposure,
                 None,
+                live.state.overlay,
             );
             let rgb = live.display.capture(&live.gpu.gpu, w, h)?;
             write_rgb8_png(path, w, h, &rgb)?;
-            eprintln!("wrote {}", path.display());
+            let (ow, oh) = live.display.overlay_size();
+            if live.state.overlay {
+                eprintln!(
+                    "wrote {} (overlay {}×{} at the top left)",
+                    path.display(),
+                    ow.min(w),
+                    oh.min(h)
+                );
+            } else {
+                eprintln!("wrote {}", path.display());
+            }
         }
         event_loop.exit();
         Ok(())
@@ -451,6 +500,7 @@ impl App {
             live.surface_size,
             live.state.exposure,
             live.sweep,
+            live.state.overlay,
         );
         let view = frame.texture.create_view(&Default::default());
         let mut enc = gpu
@@ -477,22 +527,7 @@ impl App {
             live.fps = live.frames_since_title as f64 / since.as_secs_f64();
             live.frames_since_title = 0;
             live.last_title = now;
-            let spp = live.renderer.samples_done();
-            let seconds = live.started.elapsed().as_secs_f64();
-            let (w, h) = live.renderer.size();
-            live.window.set_title(&title(&Status {
-                scene: self.scene.name.clone(),
-                spp,
-                seconds,
-                samples_per_second: spp as f64 * w as f64 * h as f64 / seconds.max(1e-9),
-                relative_error: live.relative_error,
-                estimator: live.state.estimator.name(),
-                sampler: live.state.sampler.name().into(),
-                pass_spp: live.sizer.next().spp,
-                pass_rows: live.sizer.next().rows,
-                fps: live.fps,
-                paused: live.state.minimized,
-            }));
+            live.show_status(&self.scene.name);
         }
         Ok(())
     }
