@@ -605,7 +605,7 @@ fn render_in_tiles(
             ("max_depth".into(), args.max_depth.to_string()),
             ("integrator".into(), estimator.name()),
             ("sampler".into(), args.sampler.name().into()),
-            ("tiles".into(), tiles.to_string()),
+            ("tile_count".into(), tiles.to_string()),
         ],
     };
     output::write_outputs(paths, &full, &meta, args.exposure)

@@ -181,11 +181,11 @@ fn tiled_render_matches_the_untiled_image() {
     };
     let (whole, _) = render("whole.exr", &[]);
     let (tiled, err) = render("tiled.exr", &["--tile-pixels", "100"]);
-    assert!(err.contains("in 12 tiles"), "{err}");
+    assert!(err.contains("in 10 tiles"), "{err}");
     assert_eq!((tiled.width, tiled.height), (40, 24));
     assert_eq!(
-        tiled.attributes.get("tiles").map(String::as_str),
-        Some("12")
+        tiled.attributes.get("tile_count").map(String::as_str),
+        Some("10")
     );
     let lum = |m: [f32; 3]| 0.2126 * m[0] as f64 + 0.7152 * m[1] as f64 + 0.0722 * m[2] as f64;
     let stats = |img: &pathlab::output::ExrImage| {
