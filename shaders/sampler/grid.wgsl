@@ -18,36 +18,6 @@ struct Sampler {
     centre_1d: f32,
 }
 
-// pcg4d (Jarzynski & Olano 2020) and u32_to_unit: the same as independent.wgsl's.
-fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
-    var v = v_in * 1664525u + 1013904223u;
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    v = v ^ (v >> vec4<u32>(16u));
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    return v;
-}
-
-fn u32_to_unit(x: u32) -> f32 {
-    return f32(x >> 8u) * 5.9604645e-8;
-}
-
-// ceil(a 2^24 / n) for a <= n <= 2^24: a float estimate corrected in exact wrapping integers
-// (the same as stratified.wgsl's strat_bound).
-fn grid_bound(a: u32, n: u32) -> u32 {
-    var b = u32(f32(a) * (16777216.0 / f32(n)));
-    let ni = i32(n);
-    var d = bitcast<i32>(b * n - (a << 24u));
-    while d < 0 { b += 1u; d += ni; }
-    while d >= ni { b -= 1u; d -= ni; }
-    return b;
-}
-
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
     var s = Sampler(pixel, index, seed, 0u, vec2<f32>(-1.0), -1.0);
     if index < total && total <= 8388608u {
@@ -65,10 +35,10 @@ fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
         let c = select(r, 0u, tall) + cc;
         let x0 = c * q + min(c, r);
         s.centre = vec2<f32>(
-            f32(grid_bound(2u * x0 + rows, 2u * total)) * 5.9604645e-8,
-            f32(grid_bound(2u * row + 1u, 2u * rows)) * 5.9604645e-8,
+            f32(unit_bound(2u * x0 + rows, 2u * total)) * 5.9604645e-8,
+            f32(unit_bound(2u * row + 1u, 2u * rows)) * 5.9604645e-8,
         );
-        s.centre_1d = f32(grid_bound(2u * index + 1u, 2u * total)) * 5.9604645e-8;
+        s.centre_1d = f32(unit_bound(2u * index + 1u, 2u * total)) * 5.9604645e-8;
     }
     return s;
 }

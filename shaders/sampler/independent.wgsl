@@ -17,25 +17,6 @@ struct Sampler {
     seed: u32,
 }
 
-fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
-    var v = v_in * 1664525u + 1013904223u;
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    v = v ^ (v >> vec4<u32>(16u));
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    return v;
-}
-
-// Top 24 bits to a float in [0, 1): exact, and never 1.0.
-fn u32_to_unit(x: u32) -> f32 {
-    return f32(x >> 8u) * 5.9604645e-8;
-}
-
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
     return Sampler(pixel, index, 0u, seed);
 }

@@ -17,39 +17,10 @@ struct Sampler {
     mask: u32,  // permutation domain 2^b - 1 >= n - 1
 }
 
-// pcg4d (Jarzynski & Olano 2020) and u32_to_unit: the same as independent.wgsl's.
-fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
-    var v = v_in * 1664525u + 1013904223u;
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    v = v ^ (v >> vec4<u32>(16u));
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    return v;
-}
-
-fn u32_to_unit(x: u32) -> f32 {
-    return f32(x >> 8u) * 5.9604645e-8;
-}
-
-// ceil(a 2^24 / n) for a <= n <= 2^24: a float estimate corrected in exact wrapping integers.
-fn lhs_bound(a: u32, n: u32) -> u32 {
-    var b = u32(f32(a) * (16777216.0 / f32(n)));
-    let ni = i32(n);
-    var d = bitcast<i32>(b * n - (a << 24u));
-    while d < 0 { b += 1u; d += ni; }
-    while d >= ni { b -= 1u; d -= ni; }
-    return b;
-}
-
 // A grid point of [a/n, b/n) picked by the top 24 bits of j.
 fn lhs_unit(a: u32, b: u32, n: u32, j: u32) -> f32 {
-    let lo = lhs_bound(a, n);
-    let w = lhs_bound(b, n) - lo;
+    let lo = unit_bound(a, n);
+    let w = unit_bound(b, n) - lo;
     let k = u32(f32(j >> 8u) * (f32(w) * 5.9604645e-8));
     return f32(lo + min(k, w - 1u)) * 5.9604645e-8;
 }

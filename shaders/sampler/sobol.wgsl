@@ -17,25 +17,6 @@ struct Sampler {
     dim: u32,
 }
 
-// pcg4d (Jarzynski & Olano 2020) and u32_to_unit: the same as independent.wgsl's.
-fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
-    var v = v_in * 1664525u + 1013904223u;
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    v = v ^ (v >> vec4<u32>(16u));
-    v.x += v.y * v.w;
-    v.y += v.z * v.x;
-    v.z += v.x * v.y;
-    v.w += v.y * v.z;
-    return v;
-}
-
-fn u32_to_unit(x: u32) -> f32 {
-    return f32(x >> 8u) * 5.9604645e-8;
-}
-
 // Laine-Karras-style hash of a bit-reversed value with Burley's constants: bits affect only
 // higher bits, so reverse(sobol_lk(reverse(v), s)) is an Owen scramble of the fraction v.
 fn sobol_lk(x_in: u32, seed: u32) -> u32 {

@@ -60,15 +60,25 @@ impl SamplerKind {
         }
     }
 
-    /// The WGSL fragment that implements this sampler.
+    /// The WGSL fragment that implements this sampler, after what all samplers share
+    /// (`shaders/sampler/hash.wgsl`: the hash, the float conversion, the stratum bounds).
     pub fn wgsl(self) -> &'static str {
+        macro_rules! fragment {
+            ($f:literal) => {
+                concat!(
+                    include_str!("../../shaders/sampler/hash.wgsl"),
+                    "\n",
+                    include_str!(concat!("../../shaders/sampler/", $f))
+                )
+            };
+        }
         match self {
-            SamplerKind::Independent => include_str!("../../shaders/sampler/independent.wgsl"),
-            SamplerKind::Stratified => include_str!("../../shaders/sampler/stratified.wgsl"),
-            SamplerKind::Lhs => include_str!("../../shaders/sampler/lhs.wgsl"),
-            SamplerKind::Sobol => include_str!("../../shaders/sampler/sobol.wgsl"),
-            SamplerKind::Fixed => include_str!("../../shaders/sampler/fixed.wgsl"),
-            SamplerKind::Grid => include_str!("../../shaders/sampler/grid.wgsl"),
+            SamplerKind::Independent => fragment!("independent.wgsl"),
+            SamplerKind::Stratified => fragment!("stratified.wgsl"),
+            SamplerKind::Lhs => fragment!("lhs.wgsl"),
+            SamplerKind::Sobol => fragment!("sobol.wgsl"),
+            SamplerKind::Fixed => fragment!("fixed.wgsl"),
+            SamplerKind::Grid => fragment!("grid.wgsl"),
         }
     }
 
