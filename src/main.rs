@@ -174,7 +174,8 @@ struct ConvergeArgs {
     sampler: Vec<SamplerKind>,
     /// Estimators to compare, comma-separated: `path`, or `direct/STRATEGY` and
     /// `irradiance/STRATEGY` (strategies: uniform, cosine, bsdf, light-area, light-solid-angle,
-    /// mis-balance, mis-power; `cv` for irradiance). Every sampler runs with each.
+    /// mis-balance, mis-power, light-rect; `cv` for irradiance; the biased light-centre is
+    /// refused). Every sampler runs with each.
     #[arg(long, value_delimiter = ',', default_value = "path")]
     estimator: Vec<String>,
     /// Wall-clock seconds for all configurations together (the reference not included).
@@ -286,9 +287,26 @@ fn info(path: Option<&Path>) -> Result<()> {
     println!("punctual:     {} lights", scene.punctual_lights.len());
     println!("cameras:      {}", scene.cameras.len());
     println!(
-        "bounds:       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
-        b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+        "bounds:       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]{}",
+        b.min.x,
+        b.min.y,
+        b.min.z,
+        b.max.x,
+        b.max.y,
+        b.max.z,
+        if scene.origin == glam::DVec3::ZERO {
+            String::new()
+        } else {
+            " (relative to the origin below)".into()
+        }
     );
+    if scene.origin != glam::DVec3::ZERO {
+        let o = scene.origin;
+        println!(
+            "origin:       [{}, {}, {}] (the scene is rebased there for f32 precision)",
+            o.x, o.y, o.z
+        );
+    }
     let bvh = Bvh::build(&scene.positions);
     let s = &bvh.stats;
     println!(
@@ -606,7 +624,14 @@ fn render_in_tiles(
             ("integrator".into(), estimator.name()),
             ("sampler".into(), args.sampler.name().into()),
             ("tile_count".into(), tiles.to_string()),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            report
+                .gpu_seconds
+                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
+        )
+        .collect(),
     };
     output::write_outputs(paths, &full, &meta, args.exposure)
         .with_context(|| "writing the output failed")?;
@@ -619,13 +644,17 @@ fn render_in_tiles(
     if !args.quiet {
         eprintln!(
             "{}: {spp} spp at {w}×{h} in {tiles} tiles, {:.2} s ({:.2} M samples/s) on {}; \
-             relative standard error {:.3}%",
+             relative standard error {:.3}%; {} non-finite samples dropped",
             scene.name,
             report.seconds,
             spp as f64 * pixels as f64 / report.seconds.max(1e-9) / 1e6,
             ctx.info.name,
-            100.0 * full.relative_std_error()
+            100.0 * full.relative_std_error(),
+            report.dropped_samples
         );
+        if let Some(g) = report.gpu_seconds {
+            eprintln!("GPU time {g:.2} s by timestamp queries");
+        }
         for p in paths {
             eprintln!("wrote {}", p.display());
         }

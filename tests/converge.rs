@@ -226,6 +226,37 @@ fn converge_compares_strategies_against_one_reference_per_integrator() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("one integrator"), "{err}");
+    // A reference of another integrator is refused (the EXR says which rendered it).
+    let out = pathlab()
+        .args([
+            "converge",
+            "--estimator",
+            "path",
+            "--width",
+            "16",
+            "--height",
+            "16",
+        ])
+        .arg("--reference")
+        .arg(dir.join("reference-direct.exr"))
+        .arg("-o")
+        .arg(tmp("wrong-integrator"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("rendered with the direct/mis-power estimator"),
+        "{err}"
+    );
+    // A biased strategy has no convergence rate to measure.
+    let out = pathlab()
+        .args(["converge", "--estimator", "direct/light-centre"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("biased"), "{err}");
     // A nonsense combination is refused with the integrator's own message.
     let out = pathlab()
         .args(["converge", "--estimator", "direct/cv"])

@@ -307,3 +307,38 @@ fn stiff_scene_stays_finite() {
         "the tiny light must light the floor ({lit} pixels lit)"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Folds are due by f32 additions per entry, not by samples: a pass of 1 spp still adds once
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn passes_smaller_than_a_dispatch_fold_every_32_additions() {
+    let scene = builtin::cornell_box();
+    let bvh = Bvh::build(&scene.positions);
+    let camera = scene.camera(None).unwrap();
+    // 256×256 has one sample slice, so every pass adds once to every entry.
+    let folds = |pass_spp: u32| {
+        let s = RenderSettings {
+            pass_spp: Some(pass_spp),
+            ..settings(256, 256, 1, false, 1)
+        };
+        let mut r = Renderer::new(ctx(), &scene, &bvh, &camera, &s).unwrap();
+        r.render(
+            Stop {
+                spp: Some(64),
+                time: None,
+            },
+            |_| {},
+        )
+        .unwrap();
+        let before = r.generation();
+        let sums = r.sums().unwrap();
+        assert_eq!(sums.n, 64);
+        (before, r.generation())
+    };
+    // 64 one-sample passes: 64 additions, folds at 32 and 64 (none left for `sums`).
+    assert_eq!(folds(1), (2, 2));
+    // 8 passes of 8 samples: 8 additions, the only fold is the one `sums` makes.
+    assert_eq!(folds(8), (0, 1));
+}

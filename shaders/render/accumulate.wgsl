@@ -1,9 +1,9 @@
 // ---------------------------------------------------------------------------------------------
 // Progressive accumulator, GPU half: per pixel, the f32 sums of the samples and of their squares
 // (rgb + luminance in w) since the host last folded them into its f64 totals. Each invocation
-// first sums its pass's samples in registers, so a buffer entry takes one addition per pass, and
-// the host folds (and clears) the buffers every `FOLD_SPP` samples per pixel: f32 never holds
-// more than a few thousand samples' worth, f64 holds the rest. (Compensated Kahan sums in f32 are
+// workgroup first sums its dispatch's samples, so a buffer entry takes one addition per dispatch,
+// and the host folds (and clears) the buffers every `FOLD_ADDITIONS` additions to an entry
+// (src/render/mod.rs): f32 never holds more than 32 additions' worth, f64 holds the rest. (Compensated Kahan sums in f32 are
 // not an option: lavapipe's LLVM reassociates the compensation away.)
 // ---------------------------------------------------------------------------------------------
 

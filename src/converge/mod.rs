@@ -434,9 +434,31 @@ pub(crate) fn reference_from_stats(stats: &PixelStats) -> Reference {
 
 /// Reads a reference EXR; its luminance standard error is taken as Σ w_c stderr_c (the channels
 /// of a render are close to fully correlated), 0 without `stderr` layers.
-fn reference_from_file(path: &Path, width: u32, height: u32) -> Result<(Reference, String)> {
+fn reference_from_file(
+    path: &Path,
+    width: u32,
+    height: u32,
+    integrator: Integrator,
+    say: &mut impl FnMut(&str),
+) -> Result<(Reference, String)> {
     let img = output::read_exr(path)
         .with_context(|| format!("cannot read the reference {}", path.display()))?;
+    // pathlab writes the estimator as `integrator/strategy`: a reference of another quantity
+    // would measure every wave against the wrong image.
+    match img.attributes.get("integrator") {
+        Some(e) if e.split('/').next() != Some(integrator.name()) => bail!(
+            "reference {} was rendered with the {e} estimator, but the study's estimators are of \
+             the {} integrator: give a reference of that integrator (or none, and one is rendered)",
+            path.display(),
+            integrator.name()
+        ),
+        Some(_) => {}
+        None => say(&format!(
+            "warning: reference {} does not say which integrator rendered it; assuming {}",
+            path.display(),
+            integrator.name()
+        )),
+    }
     if img.width != width || img.height != height {
         bail!(
             "reference {} is {}×{}, but the study renders {}×{} (give --width {} --height {})",
@@ -511,7 +533,9 @@ fn make_reference(
     say: &mut impl FnMut(&str),
 ) -> Result<(Reference, String)> {
     let spp = match &opts.reference {
-        ReferenceSource::File(path) => return reference_from_file(path, opts.width, opts.height),
+        ReferenceSource::File(path) => {
+            return reference_from_file(path, opts.width, opts.height, integrator, say)
+        }
         ReferenceSource::Render { spp } => *spp,
     };
     if spp < 2 {
@@ -585,7 +609,8 @@ pub fn run(
     }
     if let Some(s) = opts.samplers.iter().find(|s| s.deterministic()) {
         bail!(
-            "--sampler {}: it ignores the seed, so its replicas would be identical and its error              cannot be measured by replica spread (see `pathlab figures` for its comparison)",
+            "--sampler {}: it ignores the seed, so its replicas would be identical and its error \
+             cannot be measured by replica spread (see `pathlab figures` for its comparison)",
             s.name()
         );
     }
@@ -593,6 +618,13 @@ pub fn run(
         bail!(
             "--budget must be a positive number of seconds, not {}",
             opts.budget
+        );
+    }
+    if let Some(e) = opts.estimators.iter().find(|e| e.strategy.biased()) {
+        bail!(
+            "--estimator {}: the strategy is biased (its error levels off at the bias), so its \
+             convergence is not a rate to measure; compare it with `pathlab figures` instead",
+            e.label()
         );
     }
     let mut integrators: Vec<Integrator> = Vec::new();

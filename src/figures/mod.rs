@@ -434,20 +434,6 @@ fn strip(title: &str, tiles: &[(RgbImage, String, String)]) -> RgbImage {
     img
 }
 
-fn write_rgb_png(path: &Path, img: &RgbImage) -> Result<()> {
-    use image::codecs::png::PngEncoder;
-    use image::{ExtendedColorType, ImageEncoder};
-    output::write_atomically(path, |w| {
-        PngEncoder::new(w).write_image(
-            img.as_raw(),
-            img.width(),
-            img.height(),
-            ExtendedColorType::Rgb8,
-        )?;
-        Ok(())
-    })
-}
-
 fn write_text(path: &Path, text: &str) -> Result<()> {
     output::write_atomically(path, |w| {
         use std::io::Write;
@@ -601,7 +587,8 @@ pub fn run(
             format!("{} spp", opts.reference_spp),
         ));
         let path = dir.join(format!("{}.png", fig.name));
-        write_rgb_png(&path, &strip(fig.title, &tiles))?;
+        let img = strip(fig.title, &tiles);
+        output::write_rgb8_png(&path, img.width(), img.height(), img.as_raw())?;
         files.push(path);
     }
 

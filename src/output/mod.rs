@@ -12,7 +12,7 @@ mod exr;
 mod png;
 
 pub use self::exr::{read_exr, write_exr, ExrImage, EXR_META_KEYS};
-pub use self::png::{encode_srgb8, linear_to_srgb, write_png};
+pub use self::png::{encode_srgb8, linear_to_srgb, write_png, write_rgb8_png};
 
 use crate::stats::PixelStats;
 use anyhow::Context;

@@ -84,9 +84,14 @@ pub fn write_png(
         }
     }
     warn_non_finite(path, "pixel", non_finite);
+    write_rgb8_png(path, width, height, &bytes)
+}
 
+/// Writes 8-bit RGB bytes (already encoded: figure strips, window screenshots) as a PNG, through
+/// a temporary file like every output.
+pub fn write_rgb8_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> anyhow::Result<()> {
     write_atomically(path, |writer| {
-        PngEncoder::new(writer).write_image(&bytes, width, height, ExtendedColorType::Rgb8)?;
+        PngEncoder::new(writer).write_image(rgb, width, height, ExtendedColorType::Rgb8)?;
         Ok(())
     })
 }

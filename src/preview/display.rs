@@ -9,7 +9,6 @@ use crate::render::interactive::Sweep;
 use crate::render::Renderer;
 use anyhow::{bail, Result};
 use bytemuck::{Pod, Zeroable};
-use std::path::Path;
 
 pub const DISPLAY_WGSL: &str = include_str!("../../shaders/preview/display.wgsl");
 
@@ -36,8 +35,8 @@ pub struct Display {
     /// The host's folded totals as f32 (uploaded after each fold).
     folded: Option<wgpu::Buffer>,
     bind_group: Option<wgpu::BindGroup>,
-    /// Samples per pixel in `folded` as last uploaded.
-    folded_n: Option<u64>,
+    /// The renderer's [`Renderer::generation`] (folds and restarts) when `folded` was uploaded.
+    folded_generation: Option<u64>,
     /// The overlay's texture (group 1), the lines and scale it was rasterised from, its size.
     overlay_group: wgpu::BindGroup,
     overlay_key: Option<(Vec<String>, u32)>,
@@ -97,7 +96,7 @@ impl Display {
             params,
             folded: None,
             bind_group: None,
-            folded_n: None,
+            folded_generation: None,
             overlay_group,
             overlay_key: None,
             overlay_size: (0, 0),
@@ -151,7 +150,7 @@ impl Display {
             ],
         }));
         self.folded = Some(folded);
-        self.folded_n = None;
+        self.folded_generation = None;
     }
 
     /// Uploads what changed since the last frame: the folded totals after a fold or restart, and
@@ -167,11 +166,11 @@ impl Display {
     ) {
         let totals = renderer.folded();
         if let Some(folded) = &self.folded {
-            if self.folded_n != Some(totals.n) {
+            if self.folded_generation != Some(renderer.generation()) {
                 let f32s: Vec<[f32; 4]> = totals.sum.iter().map(|s| s.map(|x| x as f32)).collect();
                 ctx.queue
                     .write_buffer(folded, 0, bytemuck::cast_slice(&f32s));
-                self.folded_n = Some(totals.n);
+                self.folded_generation = Some(renderer.generation());
             }
         }
         let (w, h) = renderer.size();
@@ -345,20 +344,6 @@ fn overlay_group(
             binding: 0,
             resource: wgpu::BindingResource::TextureView(&view),
         }],
-    })
-}
-
-/// Writes 8-bit RGB rows as a PNG (atomically, as every output file).
-pub fn write_rgb8_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
-    use image::ImageEncoder;
-    crate::output::write_atomically(path, |w| {
-        image::codecs::png::PngEncoder::new(w).write_image(
-            rgb,
-            width,
-            height,
-            image::ExtendedColorType::Rgb8,
-        )?;
-        Ok(())
     })
 }
 

@@ -4,12 +4,13 @@
 use super::control::{
     action_for_key, title, Effect, Input, OrbitCamera, Pass, PassSizer, PreviewState, Status,
 };
-use super::display::{write_rgb8_png, Display};
+use super::display::Display;
 use super::overlay;
 use super::PreviewArgs;
 use crate::bvh::Bvh;
 use crate::gpu::surface::SurfaceContext;
 use crate::integrator::Estimator;
+use crate::output::write_rgb8_png;
 use crate::output::{self, ImageMeta};
 use crate::render::interactive::Sweep;
 use crate::render::{RenderSettings, Renderer, DISPATCH_SPP};

@@ -113,20 +113,7 @@ impl<'a> Renderer<'a> {
         p.tan_half_fov = tan * h / fh;
         p.cam_forward = forward.to_array();
         p.seed = seed;
-        self.totals = PixelSums::zeros(tile.width, tile.height);
-        self.unfolded = 0;
-        self.samples_done = 0;
-        let mut enc = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("new tile"),
-            });
-        for b in &self.accum {
-            enc.clear_buffer(b, 0, None);
-        }
-        self.ctx.queue.submit([enc.finish()]);
-        self.ctx.wait()
+        self.restart()
     }
 
     /// Renders a `settings.width × settings.height` image tile by tile, one after the other

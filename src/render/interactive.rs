@@ -50,7 +50,7 @@ impl Renderer<'_> {
             bail!("internal: a finished sweep was run again");
         }
         let rows = rows.clamp(1, height - sweep.next_row);
-        self.dispatch_rows(sweep.spp, sweep.next_row, rows)?;
+        self.submit(sweep.spp, sweep.next_row, rows, false)?;
         self.ctx.wait()?;
         sweep.next_row += rows;
         if sweep.next_row < height {
@@ -58,16 +58,10 @@ impl Renderer<'_> {
         }
         self.samples_done += sweep.spp as u64;
         self.unfolded += sweep.spp as u64;
-        if self.unfolded == self.fold_spp() {
+        if self.fold_due() {
             self.fold()?;
         }
         Ok(true)
-    }
-
-    /// [`Renderer::dispatch`] for rows `first..first + rows` only: the same dispatches (the
-    /// same parameters, slices and summation order), each covering those rows.
-    fn dispatch_rows(&mut self, spp: u32, first: u32, rows: u32) -> Result<()> {
-        self.submit(spp, first, rows)
     }
 
     /// Drops every sample so far: the next pass starts the accumulation again from sample 0.
@@ -85,6 +79,8 @@ impl Renderer<'_> {
         self.ctx.queue.submit([enc.finish()]);
         self.totals = PixelSums::zeros(self.base_params.width, self.base_params.height);
         self.unfolded = 0;
+        self.additions.fill(0);
+        self.generation += 1;
         self.samples_done = 0;
         self.rays = 0;
         self.dropped = 0;

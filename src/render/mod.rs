@@ -32,14 +32,12 @@ use timer::GpuTimer;
 use wgpu::util::DeviceExt;
 
 /// f32 additions an accumulator entry takes between two folds of the GPU's sums into the host's
-/// f64 totals: one per dispatch of [`DISPATCH_SPP`] samples, so a fold every
-/// `FOLD_ADDITIONS × DISPATCH_SPP × slices` samples per pixel (256 with one slice). 32 additions
+/// f64 totals: one per dispatch of up to [`DISPATCH_SPP`] samples, so a fold every
+/// `FOLD_ADDITIONS × DISPATCH_SPP × slices` samples per pixel (256 with one slice) with whole
+/// dispatches, and sooner with passes of fewer samples (the host counts additions). 32 additions
 /// keep the rounding below 1e-6 relative even for a constant sample value, where rounding errors
 /// do not cancel (a fold every 4096 samples, 512 additions, gave 4e-6; tests/stress.rs case 7).
 pub const FOLD_ADDITIONS: u64 = 32;
-
-/// Samples per pixel between two folds with one slice (see [`FOLD_ADDITIONS`]).
-pub const FOLD_SPP: u64 = FOLD_ADDITIONS * DISPATCH_SPP as u64;
 
 /// Most sample slices: small images run up to this many workgroups per pixel in one dispatch
 /// (slice z takes samples 8z..8z+7 of the dispatch into its own accumulator rows, which the fold
@@ -132,6 +130,11 @@ pub struct Renderer<'a> {
     totals: PixelSums,
     /// Samples per pixel in `accum` not yet folded into `totals`.
     unfolded: u64,
+    /// f32 additions each slice's entries received since the last fold: a pass smaller than a
+    /// workgroup's 8 samples still adds once, so samples alone do not bound the additions.
+    additions: Vec<u32>,
+    /// Folds and restarts so far: what the preview's display watches to re-upload the totals.
+    pub(crate) generation: u64,
     counters: wgpu::Buffer,
     base_params: Params,
     pass_spp: u32,
@@ -246,7 +249,9 @@ impl<'a> Renderer<'a> {
         }
         if settings.sampler == SamplerKind::Grid && estimator.integrator == Integrator::Path {
             bail!(
-                "--sampler grid puts every dimension of a sample at the same stratum centre, so a                  path's bounces would follow its pixel offset: use it with --integrator direct or                  irradiance (two dimensions: pixel and light point)"
+                "--sampler grid puts every dimension of a sample at the same stratum centre, so a \
+                 path's bounces would follow its pixel offset: use it with --integrator direct or \
+                 irradiance (two dimensions: pixel and light point)"
             );
         }
         let rect =
@@ -418,7 +423,10 @@ impl<'a> Renderer<'a> {
             base_params.rect_normal = r.normal.to_array();
             base_params.rect_area = r.area;
             // In the same units as the uploaded materials (a power of two: exact).
-            base_params.rect_emission = (r.emission / radiance_scale as f32).to_array();
+            base_params.rect_emission = r
+                .emission
+                .to_array()
+                .map(|e| (e as f64 / radiance_scale) as f32);
             base_params.rect_two_sided = r.two_sided as u32;
         }
 
@@ -441,6 +449,8 @@ impl<'a> Renderer<'a> {
             accum,
             totals: PixelSums::zeros(settings.width, settings.height),
             unfolded: 0,
+            additions: vec![0; slices as usize],
+            generation: 0,
             counters,
             base_params,
             pass_spp,
@@ -476,7 +486,19 @@ impl<'a> Renderer<'a> {
         self.timer.as_ref().map(|t| t.seconds)
     }
 
-    /// Samples per pixel between two folds.
+    /// Folds plus restarts so far (each changes the host's totals).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Whether a fold is due: `fold_spp` samples since the last, or an entry that received
+    /// [`FOLD_ADDITIONS`] additions (passes of under 8 samples per pixel).
+    pub(crate) fn fold_due(&self) -> bool {
+        self.unfolded == self.fold_spp()
+            || self.additions.iter().any(|&a| a as u64 >= FOLD_ADDITIONS)
+    }
+
+    /// Samples per pixel between two folds (whole dispatches).
     fn fold_spp(&self) -> u64 {
         FOLD_ADDITIONS * self.per_dispatch() as u64
     }
@@ -493,15 +515,15 @@ impl<'a> Renderer<'a> {
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
     /// dispatch per [`DISPATCH_SPP`] × slices samples, each after a copy of its own parameters.
     fn dispatch(&mut self, spp: u32) -> Result<()> {
-        self.submit(spp, 0, self.base_params.height)?;
+        self.submit(spp, 0, self.base_params.height, true)?;
         self.samples_done += spp as u64;
         Ok(())
     }
 
     /// The dispatches of a pass of `spp` samples per pixel over rows `first..first + rows`
     /// (the whole image for `render`; tiles of rows for the preview, which then sees the same
-    /// dispatches, parameters and summation order). Passes over the whole image are timed.
-    pub(crate) fn submit(&mut self, spp: u32, first: u32, rows: u32) -> Result<()> {
+    /// dispatches, parameters and summation order); `timed` writes timestamps for the pass.
+    pub(crate) fn submit(&mut self, spp: u32, first: u32, rows: u32, timed: bool) -> Result<()> {
         let Some(base) = u32::try_from(self.samples_done + spp as u64)
             .ok()
             .map(|_| self.samples_done as u32)
@@ -528,9 +550,28 @@ impl<'a> Renderer<'a> {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("pass"),
             });
-        // The compile dispatch (spp 0) and tiles of rows are not timed.
-        let whole = first == 0 && rows == self.base_params.height;
-        let timer = self.timer.as_mut().filter(|_| spp > 0 && whole);
+        // The additions each slice receives (the kernel's slice of sample j is (j / 8 + z) mod
+        // slices, or z in the pixel-major layout); the first tile of rows counts for all.
+        if first == 0 {
+            let slices = self.slices;
+            for p in &all {
+                let touched = if self.pixel_major {
+                    p.spp
+                } else {
+                    p.spp.div_ceil(DISPATCH_SPP)
+                };
+                for z in 0..touched {
+                    let slice = if self.pixel_major {
+                        z
+                    } else {
+                        (p.sample_base / DISPATCH_SPP + z) % slices
+                    };
+                    self.additions[slice as usize] += 1;
+                }
+            }
+        }
+        // The compile dispatch (spp 0) is not timed.
+        let timer = self.timer.as_mut().filter(|_| spp > 0 && timed);
         for (i, p) in all.iter().enumerate() {
             let i = i as u64;
             enc.copy_buffer_to_buffer(&self.params_staging, i * size, &self.params_buf, 0, size);
@@ -579,7 +620,7 @@ impl<'a> Renderer<'a> {
                 .min(room);
             self.dispatch(k as u32)?;
             self.unfolded += k;
-            if self.unfolded == self.fold_spp() {
+            if self.fold_due() {
                 self.fold()?;
             }
             self.ctx.wait()?;
@@ -619,6 +660,8 @@ impl<'a> Renderer<'a> {
         self.add_gpu_sums(&mut totals)?;
         self.totals = totals;
         self.unfolded = 0;
+        self.additions.fill(0);
+        self.generation += 1;
         let mut enc = self
             .ctx
             .device

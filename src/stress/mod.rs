@@ -978,7 +978,16 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
             Ok(()) => "fits one binding".into(),
             Err(e) => e.to_string(),
         },
-        true,
+        // Refused exactly when its accumulator exceeds the binding, naming the limit.
+        match &untiled {
+            Ok(()) => {
+                side as u64 * side as u64 * 16 <= env.ctx.limits.max_storage_buffer_binding_size
+            }
+            Err(e) => {
+                side as u64 * side as u64 * 16 > env.ctx.limits.max_storage_buffer_binding_size
+                    && e.to_string().contains("MiB per storage binding")
+            }
+        },
     ));
     let t = Instant::now();
     let (mut pixels, mut bad, mut tiles) = (0u64, 0usize, 0u32);
