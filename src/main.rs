@@ -483,33 +483,16 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     let sums = renderer.sums()?;
     let stats = sums.stats();
-    let meta = ImageMeta {
-        spp: report.spp,
-        seconds: report.seconds,
-        seed: args.seed as u64,
-        adapter: ctx.info.name.clone(),
-        scene: scene.name.clone(),
-        extra: vec![
-            ("max_depth".into(), args.max_depth.to_string()),
-            ("integrator".into(), estimator.name()),
-            ("sampler".into(), args.sampler.name().into()),
-        ]
-        .into_iter()
-        .chain(
-            report
-                .gpu_seconds
-                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
-        )
-        .collect(),
-    };
-    output::write_outputs(&paths, &stats, &meta, args.exposure)
-        .with_context(|| "writing the output failed")?;
-    if report.dropped_samples > 0 {
-        log::warn!(
-            "{} samples were not finite and were dropped",
-            report.dropped_samples
-        );
-    }
+    write_render(
+        &args,
+        &ctx,
+        &scene,
+        estimator,
+        &report,
+        &stats,
+        &paths,
+        vec![],
+    )?;
     if !args.quiet {
         eprintln!(
             "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
@@ -541,6 +524,50 @@ fn render(args: RenderArgs) -> Result<()> {
         for p in &paths {
             eprintln!("wrote {}", p.display());
         }
+    }
+    Ok(())
+}
+
+/// Writes a render's outputs with its metadata (plus `extra` attributes) and warns about
+/// dropped samples: what `render` does after sampling, tiled or not.
+#[allow(clippy::too_many_arguments)]
+fn write_render(
+    args: &RenderArgs,
+    ctx: &GpuContext,
+    scene: &Scene,
+    estimator: pathlab::integrator::Estimator,
+    report: &pathlab::render::RenderReport,
+    stats: &pathlab::stats::PixelStats,
+    paths: &[PathBuf],
+    extra: Vec<(String, String)>,
+) -> Result<()> {
+    let meta = ImageMeta {
+        spp: report.spp,
+        seconds: report.seconds,
+        seed: args.seed as u64,
+        adapter: ctx.info.name.clone(),
+        scene: scene.name.clone(),
+        extra: [
+            ("max_depth".to_string(), args.max_depth.to_string()),
+            ("integrator".to_string(), estimator.name()),
+            ("sampler".to_string(), args.sampler.name().to_string()),
+        ]
+        .into_iter()
+        .chain(extra)
+        .chain(
+            report
+                .gpu_seconds
+                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
+        )
+        .collect(),
+    };
+    output::write_outputs(paths, stats, &meta, args.exposure)
+        .with_context(|| "writing the output failed")?;
+    if report.dropped_samples > 0 {
+        log::warn!(
+            "{} samples were not finite and were dropped",
+            report.dropped_samples
+        );
     }
     Ok(())
 }
@@ -613,34 +640,8 @@ fn render_in_tiles(
             Ok(())
         },
     )?;
-    let meta = ImageMeta {
-        spp,
-        seconds: report.seconds,
-        seed: args.seed as u64,
-        adapter: ctx.info.name.clone(),
-        scene: scene.name.clone(),
-        extra: vec![
-            ("max_depth".into(), args.max_depth.to_string()),
-            ("integrator".into(), estimator.name()),
-            ("sampler".into(), args.sampler.name().into()),
-            ("tile_count".into(), tiles.to_string()),
-        ]
-        .into_iter()
-        .chain(
-            report
-                .gpu_seconds
-                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
-        )
-        .collect(),
-    };
-    output::write_outputs(paths, &full, &meta, args.exposure)
-        .with_context(|| "writing the output failed")?;
-    if report.dropped_samples > 0 {
-        log::warn!(
-            "{} samples were not finite and were dropped",
-            report.dropped_samples
-        );
-    }
+    let extra = vec![("tile_count".to_string(), tiles.to_string())];
+    write_render(args, ctx, scene, estimator, &report, &full, paths, extra)?;
     if !args.quiet {
         eprintln!(
             "{}: {spp} spp at {w}×{h} in {tiles} tiles, {:.2} s ({:.2} M samples/s) on {}; \
