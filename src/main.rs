@@ -777,13 +777,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         };
         let mut r = Renderer::new(&ctx, &scene, &bvh, &camera, &settings)?;
         let clock = Stopwatch::start();
-        let report = r.render(
-            Stop {
-                spp: Some(args.spp),
-                time: None,
-            },
-            |_| {},
-        )?;
+        let report = r.render_spp(args.spp)?;
         let wall = clock.wall();
         let samples = report.spp as f64 * args.width as f64 * args.height as f64;
         let label = format!(

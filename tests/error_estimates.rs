@@ -4,7 +4,7 @@
 
 use pathlab::bvh::Bvh;
 use pathlab::gpu::GpuContext;
-use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::render::{RenderSettings, Renderer};
 use pathlab::sampler::SamplerKind;
 use pathlab::stats::{PixelStats, PixelSums};
 
@@ -108,14 +108,7 @@ fn render(
         ..Default::default()
     };
     let mut r = Renderer::new(ctx, scene, bvh, &camera, &settings).unwrap();
-    r.render(
-        Stop {
-            spp: Some(spp),
-            time: None,
-        },
-        |_| {},
-    )
-    .unwrap();
+    r.render_spp(spp).unwrap();
     r.sums().unwrap().stats()
 }
 

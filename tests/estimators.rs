@@ -12,7 +12,7 @@ use pathlab::bvh::Bvh;
 use pathlab::gpu::GpuContext;
 use pathlab::integrator::{Estimator, Integrator, Strategy};
 use pathlab::render::kernel::{kernel_source, path_kernel_source, KernelFeatures};
-use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::render::{RenderSettings, Renderer};
 use pathlab::sampler::SamplerKind;
 use pathlab::scene::builtin::{self, RectLightSetup};
 use pathlab::scene::Scene;
@@ -44,15 +44,7 @@ fn render(scene: &Scene, s: &RenderSettings, estimator: Estimator, spp: u64) -> 
     let camera = scene.camera(None).unwrap();
     let mut r = Renderer::with_estimator(ctx(), scene, &bvh, &camera, s, estimator)
         .unwrap_or_else(|e| panic!("{}: {e:#}", estimator.name()));
-    let report = r
-        .render(
-            Stop {
-                spp: Some(spp),
-                time: None,
-            },
-            |_| {},
-        )
-        .unwrap();
+    let report = r.render_spp(spp).unwrap();
     assert_eq!(report.spp, spp);
     assert_eq!(
         report.dropped_samples,

@@ -4,7 +4,7 @@
 
 use pathlab::bvh::Bvh;
 use pathlab::gpu::GpuContext;
-use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::render::{RenderSettings, Renderer};
 use pathlab::scene::builtin;
 use pathlab::stats::PixelSums;
 
@@ -47,14 +47,7 @@ fn tiled_passes_give_render_sums_bit_for_bit() {
     let total = 28; // three whole dispatches and a partial one
     let reference: PixelSums = {
         let mut r = Renderer::new(&ctx, &scene, &bvh, &camera, &s).unwrap();
-        r.render(
-            Stop {
-                spp: Some(total),
-                time: None,
-            },
-            |_| {},
-        )
-        .unwrap();
+        r.render_spp(total).unwrap();
         r.sums().unwrap()
     };
     assert!(reference.sum.iter().any(|p| p[3] > 0.0), "a black image");

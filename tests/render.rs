@@ -5,7 +5,7 @@
 
 use pathlab::bvh::Bvh;
 use pathlab::gpu::GpuContext;
-use pathlab::render::{RenderSettings, Renderer, Stop};
+use pathlab::render::{RenderSettings, Renderer};
 use pathlab::scene::{builtin, Scene};
 use pathlab::stats::{PixelStats, PixelSums};
 use std::sync::OnceLock;
@@ -24,15 +24,7 @@ fn render(scene: &Scene, settings: &RenderSettings, spp: u64) -> PixelSums {
     let bvh = Bvh::build(&scene.positions);
     let camera = scene.camera(None).unwrap();
     let mut r = Renderer::new(ctx(), scene, &bvh, &camera, settings).unwrap();
-    let report = r
-        .render(
-            Stop {
-                spp: Some(spp),
-                time: None,
-            },
-            |_| {},
-        )
-        .unwrap();
+    let report = r.render_spp(spp).unwrap();
     assert_eq!(report.spp, spp);
     assert_eq!(report.dropped_samples, 0, "no sample may be NaN or Inf");
     // Device seconds by timestamp queries: present where the adapter has them, and within the
@@ -324,14 +316,7 @@ fn passes_smaller_than_a_dispatch_fold_every_32_additions() {
             ..settings(256, 256, 1, false, 1)
         };
         let mut r = Renderer::new(ctx(), &scene, &bvh, &camera, &s).unwrap();
-        r.render(
-            Stop {
-                spp: Some(64),
-                time: None,
-            },
-            |_| {},
-        )
-        .unwrap();
+        r.render_spp(64).unwrap();
         let before = r.generation();
         let sums = r.sums().unwrap();
         assert_eq!(sums.n, 64);

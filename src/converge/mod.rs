@@ -552,13 +552,7 @@ fn make_reference(
     ));
     let s = settings(opts, SamplerKind::Independent, REFERENCE_SEED);
     let mut r = Renderer::with_estimator(ctx, scene, bvh, camera, &s, estimator)?;
-    let report = r.render(
-        Stop {
-            spp: Some(spp),
-            time: None,
-        },
-        |_| {},
-    )?;
+    let report = r.render_spp(spp)?;
     let stats = r.sums()?.stats();
     let meta = ImageMeta {
         spp: report.spp,
@@ -693,13 +687,7 @@ pub fn run(
         };
         // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
         // out of the measured seconds and the budget.
-        new_renderer(0)?.render(
-            Stop {
-                spp: Some(1),
-                time: None,
-            },
-            |_| {},
-        )?;
+        new_renderer(0)?.render_spp(1)?;
         let clock = Instant::now();
         let fresh = sampler.needs_total();
         let seeds: Vec<u32> = (1..=opts.replicas).collect();
@@ -730,13 +718,7 @@ pub fn run(
                     &mut renderers[i]
                 };
                 let watch = Stopwatch::start();
-                let report = r.render(
-                    Stop {
-                        spp: Some(spp),
-                        time: None,
-                    },
-                    |_| {},
-                )?;
+                let report = r.render_spp(spp)?;
                 cpu[i] += watch.cpu().unwrap_or(f64::NAN);
                 wall[i] += report.seconds;
                 gpu[i] += report.gpu_seconds.unwrap_or(f64::NAN);

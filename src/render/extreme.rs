@@ -2,7 +2,7 @@
 //! in range whatever the scene's emission, tiled rendering for images larger than one storage
 //! binding, and a test hook that makes the kernel produce NaNs.
 
-use super::{camera_params, RenderReport, RenderSettings, Renderer, Stop};
+use super::{camera_params, RenderReport, RenderSettings, Renderer};
 use crate::bvh::Bvh;
 use crate::gpu::GpuContext;
 use crate::integrator::Estimator;
@@ -176,13 +176,7 @@ impl<'a> Renderer<'a> {
                 let seed = settings.seed ^ index.wrapping_mul(0x9E37_79B9);
                 r.set_tile(camera, width, height, tile, seed)?;
                 let before = (r.rays, r.dropped);
-                let rep = r.render(
-                    Stop {
-                        spp: Some(spp),
-                        time: None,
-                    },
-                    |_| {},
-                )?;
+                let rep = r.render_spp(spp)?;
                 total.seconds += rep.seconds;
                 total.rays += rep.rays - before.0;
                 total.dropped_samples += rep.dropped_samples - before.1;

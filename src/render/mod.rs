@@ -596,6 +596,17 @@ impl<'a> Renderer<'a> {
         Ok(())
     }
 
+    /// Renders until `spp` samples per pixel, without progress reports.
+    pub fn render_spp(&mut self, spp: u64) -> Result<RenderReport> {
+        self.render(
+            Stop {
+                spp: Some(spp),
+                time: None,
+            },
+            |_| {},
+        )
+    }
+
     /// Renders until `stop`, calling `progress(samples_done)` after each pass.
     pub fn render(&mut self, stop: Stop, mut progress: impl FnMut(u64)) -> Result<RenderReport> {
         if stop.spp.is_none() && stop.time.is_none() {

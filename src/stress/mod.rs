@@ -11,7 +11,7 @@
 
 use crate::bvh::Bvh;
 use crate::gpu::GpuContext;
-use crate::render::{RenderReport, RenderSettings, Renderer, Stop};
+use crate::render::{RenderReport, RenderSettings, Renderer};
 use crate::scene::{builtin, Camera, Material, Scene};
 use crate::stats::PixelSums;
 use anyhow::{anyhow, Result};
@@ -137,13 +137,7 @@ fn render_with(
     let bvh = Bvh::build(&scene.positions);
     let camera = scene.camera(None)?;
     let mut r = Renderer::new(env.ctx, scene, &bvh, &camera, settings)?;
-    let report = r.render(
-        Stop {
-            spp: Some(spp),
-            time: None,
-        },
-        |_| {},
-    )?;
+    let report = r.render_spp(spp)?;
     Ok((r.sums()?, report))
 }
 
@@ -837,13 +831,7 @@ fn case_non_finite(env: &Env) -> Result<Vec<Row>> {
     let s = settings(w, h, 1, None, 3);
     let mut r =
         Renderer::with_injected_nans(env.ctx, &scene, &bvh, &scene.camera(None)?, &s, every)?;
-    let report = r.render(
-        Stop {
-            spp: Some(spp),
-            time: None,
-        },
-        |_| {},
-    )?;
+    let report = r.render_spp(spp)?;
     let sums = r.sums()?;
     let expected_dropped = (w * h) as u64 * spp.div_ceil(every as u64);
     let kept = (spp - spp.div_ceil(every as u64)) as f64 / spp as f64;
