@@ -1,10 +1,11 @@
 //! pathlab: a Monte Carlo renderer and estimator laboratory.
 //!
 //! The host (this crate) loads a scene, builds a BVH and drives WGSL compute kernels through
-//! wgpu on Vulkan. Each module here has its kernels beside it under `shaders/` with the same
-//! name.
+//! wgpu on Vulkan. Each module here has its kernels beside it under `shaders/` at the mirrored
+//! path (`src/sampler/sobol.rs` ↔ `shaders/sampler/sobol.wgsl`); `shader` composes them.
 
 pub mod bvh;
+pub mod cli;
 pub mod converge;
 pub mod figures;
 pub mod geometry;
@@ -12,10 +13,12 @@ pub mod gpu;
 pub mod integrator;
 pub mod output;
 pub mod preview;
+pub mod registry;
 pub mod render;
 pub mod sampler;
-pub mod sampling;
 pub mod scene;
+pub mod shader;
 pub mod stats;
 pub mod stress;
 pub mod timing;
+pub mod warp;

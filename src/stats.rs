@@ -78,6 +78,18 @@ pub struct PixelStats {
 // Sums: construction and pass merging
 
 impl PixelSums {
+    /// Copies `tile`'s sums into these with its top-left pixel at (`x`, `y`); the tile must fit.
+    pub fn paste(&mut self, x: u32, y: u32, tile: &PixelSums) {
+        let w = self.width as usize;
+        let n = tile.width as usize;
+        for row in 0..tile.height as usize {
+            let src = row * n;
+            let dst = (y as usize + row) * w + x as usize;
+            self.sum[dst..dst + n].copy_from_slice(&tile.sum[src..src + n]);
+            self.sum_sq[dst..dst + n].copy_from_slice(&tile.sum_sq[src..src + n]);
+        }
+    }
+
     /// All-zero sums for a `width × height` image (n = 0).
     pub fn zeros(width: u32, height: u32) -> Self {
         let count = width as usize * height as usize;
@@ -223,6 +235,37 @@ fn moments(n: u64, sum: f64, sum_sq: f64) -> (f64, f64) {
 // Image-wide figures
 
 impl PixelStats {
+    /// An all-zero image of `n` samples per pixel, to paste tiles into.
+    pub fn zeros(width: u32, height: u32, n: u64) -> Self {
+        let pixels = width as usize * height as usize;
+        PixelStats {
+            width,
+            height,
+            n,
+            mean: vec![[0.0; 3]; pixels],
+            variance: vec![[0.0; 3]; pixels],
+            std_error: vec![[0.0; 3]; pixels],
+            luminance_mean: vec![0.0; pixels],
+            luminance_variance: vec![0.0; pixels],
+        }
+    }
+
+    /// Copies `tile` into this image with its top-left pixel at (`x`, `y`); the tile must fit.
+    pub fn paste(&mut self, x: u32, y: u32, tile: &PixelStats) {
+        let w = self.width as usize;
+        let n = tile.width as usize;
+        for row in 0..tile.height as usize {
+            let src = row * n;
+            let dst = (y as usize + row) * w + x as usize;
+            self.mean[dst..dst + n].copy_from_slice(&tile.mean[src..src + n]);
+            self.variance[dst..dst + n].copy_from_slice(&tile.variance[src..src + n]);
+            self.std_error[dst..dst + n].copy_from_slice(&tile.std_error[src..src + n]);
+            self.luminance_mean[dst..dst + n].copy_from_slice(&tile.luminance_mean[src..src + n]);
+            self.luminance_variance[dst..dst + n]
+                .copy_from_slice(&tile.luminance_variance[src..src + n]);
+        }
+    }
+
     /// Mean over pixels of channel `c` (0–2 = R, G, B; 3 = luminance) and the standard error of
     /// that mean. Pixels are independent estimates, so the variance of the image mean is
     /// Σ_i var_i / (n P²) with var_i the per-sample variance of pixel i.

@@ -11,10 +11,10 @@
 //! changed estimator is not). The test prints which configurations were not bit-identical.
 //! Configurations refused then must be refused now, and the other way round.
 
-use pathlab::bvh::Bvh;
-use pathlab::gpu::GpuContext;
+mod common;
+
 use pathlab::integrator::Estimator;
-use pathlab::render::{RenderSettings, Renderer};
+use pathlab::render::{PreparedScene, RenderSettings, Renderer};
 use pathlab::sampler::SamplerKind;
 use pathlab::stats::PixelSums;
 use serde::{Deserialize, Serialize};
@@ -85,10 +85,8 @@ fn fnv(sums: &PixelSums) -> String {
     format!("{h:016x}")
 }
 
-fn render(ctx: &GpuContext, c: &Config) -> Golden {
-    let scene = pathlab::scene::builtin::cornell_box();
-    let bvh = Bvh::build(&scene.positions);
-    let camera = scene.camera(None).unwrap();
+fn render(prepared: &PreparedScene, c: &Config) -> Golden {
+    let camera = prepared.scene.camera(None).unwrap();
     let settings = RenderSettings {
         width: SIZE,
         height: SIZE,
@@ -107,8 +105,7 @@ fn render(ctx: &GpuContext, c: &Config) -> Golden {
         luminance_mean: vec![],
         luminance_std_error: vec![],
     };
-    let mut r = match Renderer::with_estimator(ctx, &scene, &bvh, &camera, &settings, c.estimator)
-    {
+    let mut r = match Renderer::with_estimator(prepared, &camera, &settings, c.estimator) {
         Ok(r) => r,
         Err(e) => {
             golden.refused = Some(format!("{e:#}"));
@@ -134,10 +131,8 @@ fn golden_path() -> PathBuf {
 
 #[test]
 fn every_sampler_and_estimator_renders_as_before_the_refactor() {
-    let ctx = GpuContext::new(None).expect(
-        "this test needs a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-    );
-    let now: Vec<Golden> = configs().iter().map(|c| render(&ctx, c)).collect();
+    let prepared = common::prepare(pathlab::scene::builtin::cornell_box());
+    let now: Vec<Golden> = configs().iter().map(|c| render(prepared, c)).collect();
     if std::env::var_os("PATHLAB_WRITE_GOLDEN").is_some() {
         std::fs::create_dir_all(golden_path().parent().unwrap()).unwrap();
         std::fs::write(golden_path(), serde_json::to_string(&now).unwrap()).unwrap();

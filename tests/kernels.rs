@@ -1,12 +1,16 @@
-//! Every kernel variant the host can assemble is valid WGSL, checked by naga without a GPU.
+//! Every kernel variant the host can compose is valid (naga, no GPU), and the composition leaves
+//! out what a scene does not need.
 
-use pathlab::render::kernel::{path_kernel_source, KernelFeatures};
+use pathlab::integrator::Estimator;
+use pathlab::render::kernel::{kernel, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
 
-fn validate(name: &str, src: &str) {
-    if let Err(e) = pathlab::render::kernel::validate_wgsl(name, src) {
-        panic!("{e}");
+fn compose(f: &KernelFeatures, e: &Estimator, o: &KernelOptions) -> pathlab::shader::Kernel {
+    let k = kernel(f, e, o).unwrap_or_else(|e| panic!("{}: {e:#}", f.name()));
+    if let Err(e) = k.validate() {
+        panic!("{e:#}");
     }
+    k
 }
 
 #[test]
@@ -14,12 +18,19 @@ fn every_path_kernel_variant_validates() {
     for area_lights in [false, true] {
         for &sampler in SamplerKind::ALL {
             for brute_force in [None, Some(1), Some(32), Some(256)] {
-                let f = KernelFeatures {
-                    area_lights,
-                    sampler,
-                    brute_force,
-                };
-                validate(&f.name(), &path_kernel_source(&f));
+                for pixel_major in [false, true] {
+                    let f = KernelFeatures {
+                        area_lights,
+                        sampler,
+                        brute_force,
+                    };
+                    let o = KernelOptions {
+                        count_rays: brute_force == Some(32),
+                        nan_every: if pixel_major { 4 } else { 0 },
+                        pixel_major,
+                    };
+                    compose(&f, &Estimator::default(), &o);
+                }
             }
         }
     }
@@ -27,13 +38,49 @@ fn every_path_kernel_variant_validates() {
 
 #[test]
 fn light_sampling_code_is_left_out_without_area_lights() {
-    let with = path_kernel_source(&KernelFeatures::ALL);
-    let without = path_kernel_source(&KernelFeatures {
-        area_lights: false,
-        ..KernelFeatures::ALL
-    });
-    assert!(with.contains("var<storage, read> lights"));
-    assert!(!without.contains("var<storage, read> lights"));
-    assert!(!without.contains("alias"));
-    assert!(without.len() < with.len());
+    let e = Estimator::default();
+    let o = KernelOptions::default();
+    let with = compose(&KernelFeatures::ALL, &e, &o);
+    let without = compose(
+        &KernelFeatures {
+            area_lights: false,
+            ..KernelFeatures::ALL
+        },
+        &e,
+        &o,
+    );
+    assert!(with.has_global("lights") && with.has_function("pick_light"));
+    assert!(!without.has_global("lights"));
+    assert!(!without.has_function("pick_light"));
+    assert!(without.wgsl().unwrap().len() < with.wgsl().unwrap().len());
+}
+
+#[test]
+fn options_are_compiled_in_only_when_asked_for() {
+    let e = Estimator::default();
+    let f = KernelFeatures::ALL;
+    let plain = compose(&f, &e, &KernelOptions::default()).wgsl().unwrap();
+    let counting = compose(
+        &f,
+        &e,
+        &KernelOptions {
+            count_rays: true,
+            ..Default::default()
+        },
+    )
+    .wgsl()
+    .unwrap();
+    assert!(!plain.contains("atomicAdd(&counters") || plain.matches("atomicAdd").count() == 1);
+    assert!(counting.matches("atomicAdd").count() > plain.matches("atomicAdd").count());
+    // The brute-force kernel of a small scene binds no BVH and walks no tree.
+    let brute = compose(
+        &KernelFeatures {
+            brute_force: Some(12),
+            ..f
+        },
+        &e,
+        &KernelOptions::default(),
+    );
+    assert!(brute.has_global("brute_tris") && !brute.has_global("bvh_nodes"));
+    assert!(!brute.has_function("bvh_traverse"));
 }

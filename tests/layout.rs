@@ -2,26 +2,18 @@
 //! field, with its WGSL twin as naga lays it out.
 
 use pathlab::render::kernel::{self, KernelFeatures, Params};
+use pathlab::shader::Kernel;
 use pathlab::render::scene_data::{GpuLight, GpuMaterial, ShadeTri};
 use std::mem::{offset_of, size_of};
 
-/// (member name, offset) of the WGSL struct `name`, and its size.
-fn wgsl_layout(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
-    for (_, ty) in module.types.iter() {
-        if ty.name.as_deref() == Some(name) {
-            if let naga::TypeInner::Struct { members, span } = &ty.inner {
-                let m = members
-                    .iter()
-                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-                    .collect();
-                return (m, *span);
-            }
-        }
-    }
-    panic!("struct {name} not found in the kernel source");
+/// (member name, offset) of the WGSL struct `name` in the composed kernel, and its size.
+fn wgsl_layout(kernel: &Kernel, name: &str) -> (Vec<(String, u32)>, u32) {
+    kernel
+        .struct_layout(name)
+        .unwrap_or_else(|| panic!("struct {name} not found in the kernel"))
 }
 
-fn check(module: &naga::Module, name: &str, size: usize, rust: &[(&str, usize)]) {
+fn check(module: &Kernel, name: &str, size: usize, rust: &[(&str, usize)]) {
     let (members, span) = wgsl_layout(module, name);
     assert_eq!(
         span as usize, size,
@@ -41,23 +33,27 @@ macro_rules! fields {
 
 #[test]
 fn render_structs_match_their_wgsl_twins() {
-    let src = kernel::path_kernel_source(&KernelFeatures::ALL);
-    let module = naga::front::wgsl::parse_str(&src).expect("kernel parses");
+    let module = kernel::kernel(
+        &KernelFeatures::ALL,
+        &Default::default(),
+        &Default::default(),
+    )
+    .expect("the general kernel composes");
     check(
         &module,
         "Params",
         size_of::<Params>(),
         fields!(Params: cam_pos, tan_half_fov, cam_forward, aspect, cam_right, max_depth, cam_up,
             rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp,
-            rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, _rect_pad0,
-            rect_normal, _rect_pad1, rect_emission, _rect_pad2, row_offset,
+            rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, rect_pad_a,
+            rect_normal, rect_pad_b, rect_emission, rect_pad_c, row_offset,
             slices),
     );
     check(
         &module,
         "ShadeTri",
         size_of::<ShadeTri>(),
-        fields!(ShadeTri: n0, material, n1, light_pmf, n2, area, ng, _pad),
+        fields!(ShadeTri: normal_a, material, normal_b, light_pmf, normal_c, area, ng, _pad),
     );
     check(
         &module,
@@ -69,7 +65,7 @@ fn render_structs_match_their_wgsl_twins() {
         &module,
         "Light",
         size_of::<GpuLight>(),
-        fields!(GpuLight: p0, tri, e1, threshold, e2, alias_index),
+        fields!(GpuLight: corner, tri, edge_a, threshold, edge_b, alias_index),
     );
 }
 
@@ -78,8 +74,7 @@ fn render_structs_match_their_wgsl_twins() {
 /// tests/bvh.rs.
 #[test]
 fn bvh_structs_match_their_wgsl_twins_in_size() {
-    let module = naga::front::wgsl::parse_str(pathlab::render::kernel::BVH_TRAVERSE)
-        .expect("traversal parses");
+    let module = pathlab::bvh::gpu::raycast_kernel().expect("the ray-cast kernel composes");
     let (_, node) = wgsl_layout(&module, "bvh_Node");
     let (_, tri) = wgsl_layout(&module, "bvh_Tri");
     assert_eq!(node as usize, size_of::<pathlab::bvh::GpuNode>());

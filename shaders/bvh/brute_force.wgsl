@@ -4,13 +4,18 @@
 // On llvmpipe a storage-buffer load is a per-lane gather, while a uniform-buffer load at an index
 // that is the same in every lane is one scalar load: with the loop index uniform, testing all of
 // a small scene's triangles beats walking a BVH whose nodes diverge across lanes. The host picks
-// this fragment instead of traverse.wgsl when the scene has at most `BRUTE_FORCE_MAX_TRIANGLES`
-// triangles, and writes `BRUTE_TRIS` into the source. Same interface as traverse.wgsl.
+// this implementation of pathlab::trace instead of traverse.wgsl when the scene has at most
+// `BRUTE_FORCE_MAX_TRIANGLES` triangles, and sets the shader def BRUTE_TRIS to their number.
 //
 // Möller–Trumbore on precomputed edges, with the barycentric bounds widened by 1e-6 so that no
 // ray slips between two triangles that share an edge (a double hit there is harmless: the nearest
 // is kept, ties to the lower index, as in the BVH traversal).
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::trace
+
+const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
+// Three vec4 per triangle, and at least one triangle's worth (a binding may not be empty).
+const BRUTE_VEC4S: u32 = 3u * max(BRUTE_TRIS, 1u);
 
 // Per triangle: (p0, index as bits), (p1 − p0, 0), (p2 − p0, 0).
 @group(0) @binding(0) var<uniform> brute_tris: array<vec4<f32>, BRUTE_VEC4S>;

@@ -1,5 +1,7 @@
-// Ray-cast test kernel: one ray per invocation, closest and any hit. Appended to traverse.wgsl
-// by src/bvh/gpu.rs.
+// Ray-cast test kernel: one ray per invocation, closest and any hit, through the BVH traversal
+// (src/bvh/gpu.rs binds pathlab::trace to traverse.wgsl).
+
+#import pathlab::trace::{bvh_traverse, bvh_MISS, trace_closest, trace_any}
 
 struct cast_Ray {
     origin: vec3<f32>,

@@ -1,9 +1,10 @@
 // BVH traversal: closest and any hit against the scene's triangles.
 //
-// A fragment for concatenation into kernels. It owns bindings 0 and 1 of group 0 and the
-// identifiers `Hit`, `trace_closest`, `trace_any`; everything else is prefixed `bvh_`.
+// One of the two implementations of the ray-casting interface pathlab::trace (the other is
+// brute_force.wgsl): `Hit`, `trace_closest`, `trace_any`. It owns bindings 0 and 1 of group 0.
 // It mirrors src/bvh/intersect.rs and Bvh::traverse operation for operation, so that the GPU
 // and the CPU reference agree (layout: src/bvh/mod.rs).
+#define_import_path pathlab::trace
 
 // GpuNode (56 bytes): left box min, max, right box min, max, then the two child references.
 // Declared as vec2 pairs (alignment 8, no padding) because lavapipe fetches a struct member per
@@ -34,7 +35,7 @@ struct bvh_Tri {
 // u, v: barycentric weights of p1 and p2.
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
-const bvh_STACK_SIZE: u32 = 32u;           // = MAX_DEPTH in src/bvh/mod.rs
+const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;  // bvh::MAX_DEPTH (a shared def)
 const bvh_LEAF_BIT: u32 = 0x80000000u;
 const bvh_FAR_SCALE: f32 = 1.0000019073486328;  // 1 + 2^-19: Ize 2013, widened (intersect.rs)
 const bvh_ZERO_AXIS_MARGIN: f32 = 3.814697265625e-6;  // 2^-18

@@ -6,6 +6,7 @@
 // (src/render/mod.rs): f32 never holds more than 32 additions' worth, f64 holds the rest. (Compensated Kahan sums in f32 are
 // not an option: lavapipe's LLVM reassociates the compensation away.)
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::render::accumulate
 
 @group(1) @binding(1) var<storage, read_write> acc_sum: array<vec4<f32>>;
 @group(1) @binding(2) var<storage, read_write> acc_sq: array<vec4<f32>>;

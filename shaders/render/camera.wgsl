@@ -1,6 +1,9 @@
 // ---------------------------------------------------------------------------------------------
 // Pinhole camera: a ray through a uniformly jittered point of the pixel's area.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::render::camera
+
+#import pathlab::render::common::params
 
 fn camera_ray_dir(px: vec2<u32>, jitter: vec2<f32>) -> vec3<f32> {
     let ndc = (vec2<f32>(px) + jitter) / vec2<f32>(f32(params.width), f32(params.height)) * 2.0 - 1.0;

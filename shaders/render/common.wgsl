@@ -2,6 +2,7 @@
 // Shared declarations of the render kernels: per-pass parameters and small math helpers.
 // The Rust twin of `Params` is `render::kernel::Params`; tests/layout.rs checks they agree.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::render::common
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
@@ -36,11 +37,11 @@ struct Params {
     rect_edge_u: vec3<f32>,
     rect_two_sided: u32,
     rect_edge_v: vec3<f32>,
-    _rect_pad0: u32,
+    rect_pad_a: u32,
     rect_normal: vec3<f32>,
-    _rect_pad1: u32,
+    rect_pad_b: u32,
     rect_emission: vec3<f32>,
-    _rect_pad2: u32,
+    rect_pad_c: u32,
     // First image row of the dispatch: the preview runs a pass as tiles of rows; 0 otherwise.
     row_offset: u32,
     // Copies of the image in the accumulators: samples 8j..8j+7 (absolute index) go to copy

@@ -1,15 +1,26 @@
 // ---------------------------------------------------------------------------------------------
 // Next-event estimation on triangle area lights: pick a light by power (alias table, O(1)),
 // then a point uniformly by area. Rust twin of `Light`: render::scene_data::GpuLight.
+//
+// Without the shader def AREA_LIGHTS (a scene with no emissive triangles) no light buffer is
+// bound and no light sampling is compiled: `light_pdf` and `direct_light` are then 0, and paths
+// still pick up the emission they hit (there is none to hit).
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::render::lights
 
+#import pathlab::render::common::{params, offset_ray, power_heuristic, INV_PI}
+#import pathlab::render::scene::{ShadeTri, shade_tris, materials}
+#import pathlab::trace::trace_any
+
+#ifdef AREA_LIGHTS
 struct Light {
-    p0: vec3<f32>,
+    // The triangle's first corner and its two edges from it.
+    corner: vec3<f32>,
     tri: u32,
-    e1: vec3<f32>,
+    edge_a: vec3<f32>,
     // Alias method: keep this light when the second uniform is below `threshold`.
     threshold: f32,
-    e2: vec3<f32>,
+    edge_b: vec3<f32>,
     alias_index: u32,
 }
 
@@ -21,18 +32,23 @@ fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
     return st.light_pmf * dist * dist / (cos_l * st.area);
 }
 
-// Direct light at `x` (already offset) with shading normal `ns` and geometric normal `ng`, both
-// on the side the path arrived from. Returns Le · (cos/π) · w / pdf: the caller multiplies by
-// the albedo. `u` holds four uniforms. Counts its shadow ray in `rays`.
-fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+// A light by power from two uniforms (the alias method).
+fn pick_light(u: vec2<f32>) -> u32 {
     let n = params.light_count;
     var li = min(u32(u.x * f32(n)), n - 1u);
     if u.y >= lights[li].threshold {
         li = lights[li].alias_index;
     }
-    let light = lights[li];
+    return li;
+}
+
+// Direct light at `x` (already offset) with shading normal `ns` and geometric normal `ng`, both
+// on the side the path arrived from. Returns Le · (cos/π) · w / pdf: the caller multiplies by
+// the albedo. `u` holds four uniforms. Counts its shadow ray in `rays`.
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+    let light = lights[pick_light(u.xy)];
     let su = sqrt(u.z);
-    let y = light.p0 + light.e1 * (su * (1.0 - u.w)) + light.e2 * (su * u.w);
+    let y = light.corner + light.edge_a * (su * (1.0 - u.w)) + light.edge_b * (su * u.w);
     let st = shade_tris[light.tri];
     let d = y - x;
     let dist2 = dot(d, d);
@@ -61,3 +77,12 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
     let w = power_heuristic(pdf_l, pdf_b);
     return mat.emission.xyz * (cos_x * INV_PI * w / pdf_l);
 }
+#else
+fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
+    return 0.0;
+}
+
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+    return vec3<f32>(0.0);
+}
+#endif

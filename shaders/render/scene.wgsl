@@ -2,14 +2,18 @@
 // Scene data the integrators shade with (the BVH's own buffers are in shaders/bvh/).
 // Rust twins: render::scene_data::{ShadeTri, GpuMaterial}.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::render::scene
+
+#import pathlab::trace::Hit
 
 struct ShadeTri {
-    n0: vec3<f32>,
+    // Shading normals at the three corners.
+    normal_a: vec3<f32>,
     material: u32,
-    n1: vec3<f32>,
+    normal_b: vec3<f32>,
     // Probability that light sampling picks this triangle (0 for non-emitters).
     light_pmf: f32,
-    n2: vec3<f32>,
+    normal_c: vec3<f32>,
     area: f32,
     // Unit geometric normal; its side is the front face.
     ng: vec3<f32>,
@@ -36,7 +40,7 @@ struct Frame {
 fn surface_frame(st: ShadeTri, hit: Hit, wo: vec3<f32>) -> Frame {
     let front = dot(st.ng, wo) > 0.0;
     let ng = select(-st.ng, st.ng, front);
-    var ns = normalize((1.0 - hit.u - hit.v) * st.n0 + hit.u * st.n1 + hit.v * st.n2);
+    var ns = normalize((1.0 - hit.u - hit.v) * st.normal_a + hit.u * st.normal_b + hit.v * st.normal_c);
     if dot(ns, ng) < 0.0 {
         ns = -ns;
     }

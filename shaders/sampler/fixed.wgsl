@@ -4,6 +4,9 @@
 // every pixel sees the stream `independent` gives pixel 0. Errors are then perfectly correlated
 // across pixels and show as structure instead of noise. Rust twin: src/sampler/fixed.rs.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::sampler
+
+#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
 
 struct Sampler {
     index: u32,

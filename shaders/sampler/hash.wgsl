@@ -1,9 +1,10 @@
 // ---------------------------------------------------------------------------------------------
-// What every sampler fragment shares, placed before it in the kernel (`SamplerKind::wgsl`).
+// What every sampler shares: the hash, the float conversion, the stratum bounds.
 //
 // pcg4d (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"): the counter-based hash all
 // samplers draw their random bits from; its Rust twin is `sampler::independent::pcg4d`.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::sampler::hash
 
 fn pcg4d(v_in: vec4<u32>) -> vec4<u32> {
     var v = v_in * 1664525u + 1013904223u;

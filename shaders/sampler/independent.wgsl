@@ -5,10 +5,14 @@
 // pcg4d (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"). The Rust twin in
 // src/sampler/independent.rs computes the same bits.
 //
-// Sampler interface (every file in shaders/sampler/ provides it):
+// Sampler interface (every sampler file in shaders/sampler/ provides it, under the import path
+// pathlab::sampler):
 //   sampler_start(pixel, index, seed, total) -> Sampler   (total: planned samples per pixel)
 //   sampler_next_1d(&s) -> f32,  sampler_next_2d(&s) -> vec2<f32>   (each call: a new dimension)
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::sampler
+
+#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
 
 struct Sampler {
     pixel: u32,

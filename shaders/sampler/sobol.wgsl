@@ -9,6 +9,9 @@
 // Progressive: every prefix of 2^k samples is a (0,k,2)-net; `total` is unused. The Rust twin
 // is src/sampler/sobol.rs.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::sampler
+
+#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
 
 struct Sampler {
     pixel: u32,

@@ -4,18 +4,19 @@
 use super::{Bvh, Hit};
 use crate::geometry::Ray;
 use crate::gpu::{util, GpuContext};
+use crate::shader::{Composition, Kernel};
 use anyhow::{Context as _, Result};
 use bytemuck::{Pod, Zeroable};
 use std::time::Instant;
 
-/// The traversal fragment (bindings 0 and 1 of group 0, `Hit`, `trace_closest`, `trace_any`).
-pub const TRAVERSE_WGSL: &str = include_str!("../../shaders/bvh/traverse.wgsl");
-
-/// The ray-cast kernel: the traversal fragment followed by `shaders/bvh/raycast.wgsl`.
-pub const RAYCAST_WGSL: &str = concat!(
-    include_str!("../../shaders/bvh/traverse.wgsl"),
-    include_str!("../../shaders/bvh/raycast.wgsl")
-);
+/// The ray-cast kernel: `shaders/bvh/raycast.wgsl` with the interface `pathlab::trace` bound to
+/// the BVH traversal (`shaders/bvh/traverse.wgsl`: bindings 0 and 1 of group 0, `Hit`,
+/// `trace_closest`, `trace_any`).
+pub fn raycast_kernel() -> Result<Kernel> {
+    Composition::new("bvh/raycast.wgsl")
+        .bind("pathlab::trace", "bvh/traverse.wgsl")
+        .compose()
+}
 
 /// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.
 const CHUNK: usize = 1 << 20;
@@ -72,13 +73,18 @@ impl<'a> RayCaster<'a> {
             CastEntry::ClosestOnly => "cast_closest",
             CastEntry::AnyOnly => "cast_any",
         };
-        Self::from_wgsl(ctx, bvh, RAYCAST_WGSL, name)
+        Self::from_kernel(ctx, bvh, &raycast_kernel()?, name)
     }
 
-    /// A caster running entry point `entry` of `wgsl`, a kernel with the ray-cast kernel's
+    /// A caster running entry point `entry` of `kernel`, a kernel with the ray-cast kernel's
     /// bindings (`shaders/bvh/raycast.wgsl`): for trying variants of the traversal.
-    pub fn from_wgsl(ctx: &'a GpuContext, bvh: &Bvh, wgsl: &str, entry: &str) -> Result<Self> {
-        let pipeline = util::compute_pipeline(ctx, "bvh raycast", wgsl, entry, &[])?;
+    pub fn from_kernel(
+        ctx: &'a GpuContext,
+        bvh: &Bvh,
+        kernel: &Kernel,
+        entry: &str,
+    ) -> Result<Self> {
+        let pipeline = util::compute_pipeline(ctx, "bvh raycast", kernel, entry)?;
         let none = wgpu::BufferUsages::empty();
         let nodes = util::storage_buffer(ctx, "bvh nodes", bvh.node_bytes(), none)?;
         let triangles = util::storage_buffer(ctx, "bvh triangles", bvh.triangle_bytes(), none)?;

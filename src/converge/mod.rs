@@ -1,14 +1,6 @@
 //! Error against run time: every render measures its own error, and `pathlab converge` measures
-//! the true error against a reference to check the prediction.
-//!
-//! # Rendering to a target error (`pathlab render --target-error 1%`)
-//! [`render_to_target`] renders in chunks of doubling samples per pixel (4, 8, 16, …), reads the
-//! f64 sums after each chunk and stops as soon as the image's estimated relative standard error
-//! ([`PixelStats::relative_std_error`]) is at or below the target, or when the spp or time limit
-//! is hit first. The estimate is the per-sample variance divided by n, which is the variance of the
-//! mean only for independent samples: samplers whose samples are not independent
-//! ([`SamplerKind::independent_samples`] false: stratified, lhs, sobol, fixed) are refused, since
-//! their per-sample variance overstates (or, for `fixed`, misrepresents) the error of the mean.
+//! the true error against a reference to check the prediction (the stopping rule of
+//! `pathlab render --target-error` is in `crate::render::target`).
 //!
 //! # The convergence study (`pathlab converge`)
 //! Each configuration (a sampler with an estimator: `path`, or a direct-lighting or irradiance
@@ -59,14 +51,13 @@
 //! over the resolved rows; −1/2 for plain Monte Carlo. The plots show `rel_rmse` (so that
 //! estimators of different quantities share axes) for every row with a positive `rmse`.
 
+pub mod cli;
 pub mod font;
 pub mod plot;
 
-use crate::bvh::Bvh;
-use crate::gpu::GpuContext;
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, ImageMeta};
-use crate::render::{RenderReport, RenderSettings, Renderer, Stop};
+use crate::render::{PreparedScene, RenderSettings, Renderer};
 use crate::sampler::SamplerKind;
 use crate::scene::{Camera, Scene};
 use crate::stats::{luminance, PixelStats, LUMINANCE_WEIGHTS};
@@ -74,7 +65,7 @@ use crate::timing::Stopwatch;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// ε in the relative MSE's denominator ref² + ε, so that black pixels do not dominate.
 pub const REL_MSE_EPSILON: f64 = 1e-4;
@@ -105,122 +96,6 @@ pub const COLUMNS: [&str; 20] = [
     "efficiency",
     "resolved",
 ];
-
-// Target error for `render`
-
-/// Parses `1%` (a percentage) or `0.01` (a fraction) into a fraction in (0, 1).
-pub fn parse_target_error(s: &str) -> Result<f64> {
-    let t = s.trim();
-    let value = match t.strip_suffix('%') {
-        Some(p) => p.trim().parse::<f64>().map(|v| v / 100.0),
-        None => t.parse::<f64>(),
-    }
-    .map_err(|_| {
-        anyhow::anyhow!("--target-error `{s}`: expected a percentage (1%) or a fraction (0.01)")
-    })?;
-    if !(value > 0.0 && value < 1.0) {
-        bail!("--target-error `{s}`: must be above 0 and below 100%");
-    }
-    Ok(value)
-}
-
-/// Which rule ended a [`render_to_target`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StoppedBy {
-    Target,
-    SppLimit,
-    TimeLimit,
-}
-
-impl StoppedBy {
-    pub fn describe(self) -> &'static str {
-        match self {
-            StoppedBy::Target => "the target error",
-            StoppedBy::SppLimit => "the --spp limit",
-            StoppedBy::TimeLimit => "the --time limit",
-        }
-    }
-}
-
-/// What a render to a target error did.
-#[derive(Clone, Debug)]
-pub struct TargetOutcome {
-    pub report: RenderReport,
-    pub target: f64,
-    pub reached: f64,
-    pub stopped_by: StoppedBy,
-}
-
-/// Without --spp or --time a target render stops here at the latest.
-pub const TARGET_DEFAULT_MAX_SPP: u64 = 1 << 16;
-
-/// Refuses samplers whose per-sample variance does not predict the error of the mean.
-pub fn check_target_sampler(sampler: SamplerKind) -> Result<()> {
-    if !sampler.independent_samples() {
-        bail!(
-            "--target-error needs independent samples: with --sampler {} the per-sample variance \
-             does not estimate the error of the mean (use --sampler independent, or measure this \
-             sampler's error with `pathlab converge`, which uses independent replicas)",
-            sampler.name()
-        );
-    }
-    Ok(())
-}
-
-/// Renders in doubling chunks until the relative standard error is at most `target` or `limit`
-/// (spp, time; [`TARGET_DEFAULT_MAX_SPP`] when neither is set) ends it.
-pub fn render_to_target(
-    renderer: &mut Renderer,
-    sampler: SamplerKind,
-    target: f64,
-    limit: Stop,
-    mut progress: impl FnMut(u64),
-) -> Result<TargetOutcome> {
-    check_target_sampler(sampler)?;
-    let max_spp = match (limit.spp, limit.time) {
-        (Some(n), _) => n,
-        (None, Some(_)) => u64::MAX,
-        (None, None) => TARGET_DEFAULT_MAX_SPP,
-    };
-    let start = Instant::now();
-    let mut seconds = 0.0;
-    loop {
-        let done = renderer.samples_done();
-        let next = (2 * done).max(4).min(max_spp);
-        let time = limit.time.map(|t| {
-            t.saturating_sub(start.elapsed())
-                .max(Duration::from_millis(1))
-        });
-        let mut report = renderer.render(
-            Stop {
-                spp: Some(next),
-                time,
-            },
-            &mut progress,
-        )?;
-        seconds += report.seconds;
-        let reached = renderer.sums()?.stats().relative_std_error();
-        let stopped_by = if reached <= target {
-            Some(StoppedBy::Target)
-        } else if renderer.samples_done() >= max_spp {
-            Some(StoppedBy::SppLimit)
-        } else if limit.time.is_some_and(|t| start.elapsed() >= t) {
-            Some(StoppedBy::TimeLimit)
-        } else {
-            None
-        };
-        if let Some(stopped_by) = stopped_by {
-            report.seconds = seconds;
-            report.gpu_seconds = renderer.gpu_seconds();
-            return Ok(TargetOutcome {
-                report,
-                target,
-                reached,
-                stopped_by,
-            });
-        }
-    }
-}
 
 // The convergence study
 
@@ -524,9 +399,7 @@ pub fn reference_path(dir: &Path, integrator: Integrator) -> PathBuf {
 
 /// Renders (or reads) the reference of one integrator.
 fn make_reference(
-    ctx: &GpuContext,
-    scene: &Scene,
-    bvh: &Bvh,
+    prepared: &PreparedScene,
     camera: &Camera,
     opts: &ConvergeOptions,
     integrator: Integrator,
@@ -551,15 +424,15 @@ fn make_reference(
         path.display()
     ));
     let s = settings(opts, SamplerKind::Independent, REFERENCE_SEED);
-    let mut r = Renderer::with_estimator(ctx, scene, bvh, camera, &s, estimator)?;
+    let mut r = Renderer::with_estimator(prepared, camera, &s, estimator)?;
     let report = r.render_spp(spp)?;
     let stats = r.sums()?.stats();
     let meta = ImageMeta {
         spp: report.spp,
         seconds: report.seconds,
         seed: REFERENCE_SEED as u64,
-        adapter: ctx.info.name.clone(),
-        scene: scene.name.clone(),
+        adapter: prepared.ctx.info.name.clone(),
+        scene: prepared.scene.name.clone(),
         extra: vec![
             ("max_depth".into(), opts.max_depth.to_string()),
             ("integrator".into(), estimator.name()),
@@ -585,13 +458,12 @@ fn make_reference(
 /// Runs the study and writes `converge.csv`, `converge.json` and the plots into `out_dir`;
 /// `say` receives the lines meant for stdout.
 pub fn run(
-    ctx: &GpuContext,
-    scene: &Scene,
-    bvh: &Bvh,
+    prepared: &PreparedScene,
     camera: &Camera,
     opts: &ConvergeOptions,
     mut say: impl FnMut(&str),
 ) -> Result<ConvergeResult> {
+    let scene = &prepared.scene;
     if opts.samplers.is_empty() {
         bail!("--sampler: give at least one sampler");
     }
@@ -647,7 +519,7 @@ pub fn run(
     let mut descriptions = Vec::new();
     for &integrator in &integrators {
         let (reference, description) =
-            make_reference(ctx, scene, bvh, camera, opts, integrator, &mut say)?;
+            make_reference(prepared, camera, opts, integrator, &mut say)?;
         let mean = reference.luminance.iter().sum::<f64>() / reference.luminance.len() as f64;
         if mean.is_nan() || mean <= 0.0 {
             bail!(
@@ -676,14 +548,7 @@ pub fn run(
             .find(|(i, _, _)| *i == estimator.integrator)
             .context("internal: no reference for an estimator's integrator")?;
         let new_renderer = |seed: u32| {
-            Renderer::with_estimator(
-                ctx,
-                scene,
-                bvh,
-                camera,
-                &settings(opts, sampler, seed),
-                estimator,
-            )
+            Renderer::with_estimator(prepared, camera, &settings(opts, sampler, seed), estimator)
         };
         // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
         // out of the measured seconds and the budget.

@@ -40,15 +40,16 @@
 //! reference side by side, labelled), `reference-<group>.png`, `figures.csv` and `figures.md`.
 //! Every file is written to a temporary name and renamed.
 
-use crate::bvh::Bvh;
+pub mod cli;
+
 use crate::converge::plot::draw_text;
 use crate::converge::{image_error, reference_from_stats, Reference};
 use crate::gpu::GpuContext;
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, encode_srgb8};
-use crate::render::{RenderSettings, Renderer, Stop};
+use crate::render::{PreparedScene, RenderSettings, Renderer, Stop};
 use crate::sampler::SamplerKind;
-use crate::scene::{builtin, Scene};
+use crate::scene::builtin;
 use crate::stats::PixelStats;
 use crate::timing::Stopwatch;
 use anyhow::{bail, Context, Result};
@@ -288,18 +289,6 @@ fn slug(label: &str) -> String {
 // Rendering and measuring
 // ---------------------------------------------------------------------------------------------
 
-struct Prepared {
-    scene: Scene,
-    bvh: Bvh,
-}
-
-impl Prepared {
-    fn new(scene: Scene) -> Self {
-        let bvh = Bvh::build(&scene.positions);
-        Prepared { scene, bvh }
-    }
-}
-
 struct Rendered {
     stats: PixelStats,
     wall: f64,
@@ -307,8 +296,7 @@ struct Rendered {
 }
 
 fn render(
-    ctx: &GpuContext,
-    p: &Prepared,
+    p: &PreparedScene,
     group: Group,
     c: &Config,
     size: u32,
@@ -330,9 +318,9 @@ fn render(
     };
     // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that out of
     // the measured seconds.
-    Renderer::with_estimator(ctx, &p.scene, &p.bvh, &camera, &settings, estimator)?
+    Renderer::with_estimator(p, &camera, &settings, estimator)?
         .render(stop(1), |_| {})?;
-    let mut r = Renderer::with_estimator(ctx, &p.scene, &p.bvh, &camera, &settings, estimator)?;
+    let mut r = Renderer::with_estimator(p, &camera, &settings, estimator)?;
     let clock = Stopwatch::start();
     r.render(stop(spp), |_| {})?;
     let wall = clock.wall();
@@ -488,8 +476,8 @@ pub fn run(
         bail!("{} exists and is not a directory", dir.display());
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let shadow = Prepared::new(builtin::soft_shadow());
-    let cornell = Prepared::new(builtin::cornell_box());
+    let shadow = PreparedScene::new(ctx, builtin::soft_shadow())?;
+    let cornell = PreparedScene::new(ctx, builtin::cornell_box())?;
     let scene_of = |g: Group| match g {
         Group::Path => &cornell,
         _ => &shadow,
@@ -514,7 +502,7 @@ pub fn run(
                 g.name()
             ));
             let c = config("reference", e, SamplerKind::Independent, opts.reference_spp);
-            let r = render(ctx, scene_of(g), g, &c, size, ref_seed)?;
+            let r = render(scene_of(g), g, &c, size, ref_seed)?;
             let path = dir.join(format!("reference-{}.png", g.name()));
             output::write_png(&path, size, size, &r.stats.mean, g.exposure())?;
             files.push(path);
@@ -539,7 +527,7 @@ pub fn run(
             .expect("the group's reference was rendered above");
         let mut tiles = Vec::new();
         for c in &fig.configs {
-            let r = render(ctx, scene_of(fig.group), fig.group, c, size, opts.seed)?;
+            let r = render(scene_of(fig.group), fig.group, c, size, opts.seed)?;
             let err = image_error(&r.stats, reference);
             let row = Row {
                 figure: fig.name.to_string(),

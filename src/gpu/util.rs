@@ -106,19 +106,18 @@ pub fn read_pod<T: bytemuck::Pod>(
     Ok(bytemuck::pod_collect_to_vec(&bytes))
 }
 
-/// Builds a compute pipeline from WGSL source (with the layout deduced from the shader), and
-/// returns validation errors as an `Err` naming `label`.
+/// Builds a compute pipeline from a composed kernel (with the layout deduced from the shader),
+/// and returns validation errors as an `Err` naming `label`.
 pub fn compute_pipeline(
     ctx: &GpuContext,
     label: &str,
-    wgsl: &str,
+    kernel: &crate::shader::Kernel,
     entry: &str,
-    constants: &[(&str, f64)],
 ) -> Result<wgpu::ComputePipeline> {
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let desc = wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+        source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(kernel.module.clone())),
     };
     let module = ctx.device.create_shader_module(desc);
     let pipeline = ctx
@@ -129,7 +128,7 @@ pub fn compute_pipeline(
             module: &module,
             entry_point: Some(entry),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants,
+                constants: &[],
                 zero_initialize_workgroup_memory: false,
             },
             cache: ctx.pipeline_cache.as_ref().map(|c| &c.cache),

@@ -1,190 +1,81 @@
 //! The estimator laboratory's choice of integrator and sampling strategy.
 //!
-//! `path` is the full path tracer (shaders/render/path.wgsl, next-event estimation and BSDF
-//! sampling combined by the power heuristic). `direct` estimates direct lighting only: emission
-//! seen directly plus one bounce of light arriving straight from the emitters. `irradiance`
-//! writes the irradiance E(x) = ∫ L cos θ dω at the first hit instead of reflected radiance.
-//! The last two take a [`Strategy`] for the integral over incident directions; their kernels
-//! are in `shaders/integrators/`.
+//! An integrator is two files at mirrored paths, `src/integrator/NAME.rs` (its descriptor
+//! `INTEGRATOR`) and `shaders/integrator/NAME.wgsl` (the module implementing the interface
+//! `pathlab::integrator`: `estimate(px, &sampler, &rays)`), plus one line in the registry below.
+//! `path` is the full path tracer (next-event estimation and BSDF sampling combined by the power
+//! heuristic). `direct` estimates direct lighting only: emission seen directly plus one bounce of
+//! light arriving straight from the emitters. `irradiance` writes the irradiance
+//! E(x) = ∫ L cos θ dω at the first hit instead of reflected radiance. The last two take a
+//! [`Strategy`] for the integral over incident directions (`strategy/`, the same two-files-and-a-
+//! line pattern).
 
-use std::fmt;
-use std::str::FromStr;
+pub mod direct;
+pub mod irradiance;
+pub mod path;
+pub mod strategy;
 
-/// Which quantity the kernel estimates per pixel.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Integrator {
-    /// The unidirectional path tracer (today's kernel).
-    #[default]
-    Path,
-    /// Emission seen directly plus direct lighting at the first hit.
-    Direct,
-    /// Irradiance at the first hit.
-    Irradiance,
+pub use strategy::{Strategy, StrategyInfo};
+
+/// What an integrator is: its descriptor, defined in its own file (`INTEGRATOR`).
+pub struct IntegratorInfo {
+    pub name: &'static str,
+    pub help: &'static str,
+    /// Its WGSL module under `shaders/`: implements the interface `pathlab::integrator`.
+    pub wgsl: &'static str,
+    /// `Some(why)`: it has one fixed strategy (the default, mis-power) and refuses the others
+    /// with this reason; `None`: it takes any strategy that serves it.
+    pub fixed_strategy: Option<&'static str>,
+    /// Whether it estimates light arriving straight from emissive triangles (it samples the
+    /// light table, so the scene needs area lights).
+    pub needs_area_lights: bool,
 }
 
-impl Integrator {
-    pub const ALL: &'static [Integrator] =
-        &[Integrator::Path, Integrator::Direct, Integrator::Irradiance];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Integrator::Path => "path",
-            Integrator::Direct => "direct",
-            Integrator::Irradiance => "irradiance",
-        }
-    }
-}
-
-impl FromStr for Integrator {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Integrator::ALL
-            .iter()
-            .copied()
-            .find(|i| i.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown integrator '{s}': expected one of {}",
-                    names(Integrator::ALL.iter().map(|i| i.name()))
-                )
-            })
+crate::registry! {
+    /// Which quantity the kernel estimates per pixel (`--integrator`): the integrator registry.
+    pub enum Integrator: IntegratorInfo, "integrator" {
+        Path => path::INTEGRATOR,
+        Direct => direct::INTEGRATOR,
+        Irradiance => irradiance::INTEGRATOR,
     }
 }
 
-impl fmt::Display for Integrator {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator::Path
     }
-}
-
-/// How the integral over incident directions is sampled.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Strategy {
-    /// Uniform directions on the hemisphere, pdf 1 / 2π.
-    Uniform,
-    /// Cosine-weighted directions, pdf cos θ / π.
-    Cosine,
-    /// Directions from the BSDF's own sampling routine (cosine for Lambertian surfaces).
-    Bsdf,
-    /// A light triangle chosen by power, then a point uniform by its area.
-    LightArea,
-    /// A light triangle chosen by power, then a direction uniform by its solid angle (Arvo).
-    LightSolidAngle,
-    /// Light-area and BSDF sampling combined by the balance heuristic.
-    MisBalance,
-    /// Light-area and BSDF sampling combined by the power heuristic (β = 2).
-    #[default]
-    MisPower,
-    /// Control variate: the closed-form unoccluded irradiance of every light triangle (Lambert's
-    /// formula) plus a light-area estimate of the visible minus the unoccluded part.
-    Cv,
-    /// A point uniform by area on the scene's one rectangular light (a parallelogram of two
-    /// emissive triangles), from a single 2D sample: stratifying that sample stratifies the
-    /// rectangle itself (light-area picks a triangle first, so its strata are not the
-    /// rectangle's).
-    LightRect,
-    /// Biased: one shadow ray to the centre of the scene's rectangular light, as if all its
-    /// power came from that point (L_e A cos θ_x cos θ_y / d²). Deterministic; exact only as the
-    /// light shrinks.
-    LightCentre,
-}
-
-impl Strategy {
-    pub const ALL: &'static [Strategy] = &[
-        Strategy::Uniform,
-        Strategy::Cosine,
-        Strategy::Bsdf,
-        Strategy::LightArea,
-        Strategy::LightSolidAngle,
-        Strategy::MisBalance,
-        Strategy::MisPower,
-        Strategy::Cv,
-        Strategy::LightRect,
-        Strategy::LightCentre,
-    ];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Strategy::Uniform => "uniform",
-            Strategy::Cosine => "cosine",
-            Strategy::Bsdf => "bsdf",
-            Strategy::LightArea => "light-area",
-            Strategy::LightSolidAngle => "light-solid-angle",
-            Strategy::MisBalance => "mis-balance",
-            Strategy::MisPower => "mis-power",
-            Strategy::Cv => "cv",
-            Strategy::LightRect => "light-rect",
-            Strategy::LightCentre => "light-centre",
-        }
-    }
-
-    /// Whether the strategy samples the scene's one rectangular light (see
-    /// [`crate::scene::RectLight`]) rather than the light table.
-    pub fn needs_rect_light(&self) -> bool {
-        matches!(self, Strategy::LightRect | Strategy::LightCentre)
-    }
-
-    /// Whether the strategy's expectation differs from the integral it estimates.
-    pub fn biased(&self) -> bool {
-        matches!(self, Strategy::LightCentre)
-    }
-
-    /// The value of the kernels' `STRATEGY` constant (shaders/integrators/incident.wgsl).
-    pub fn wgsl_id(&self) -> u32 {
-        Strategy::ALL.iter().position(|s| s == self).unwrap_or(0) as u32
-    }
-
-    /// Whether the strategy samples the light table (and so needs emissive triangles).
-    pub fn samples_lights(&self) -> bool {
-        !matches!(self, Strategy::Uniform | Strategy::Cosine | Strategy::Bsdf)
-    }
-}
-
-impl FromStr for Strategy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Strategy::ALL
-            .iter()
-            .copied()
-            .find(|x| x.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown strategy '{s}': expected one of {}",
-                    names(Strategy::ALL.iter().map(|x| x.name()))
-                )
-            })
-    }
-}
-
-impl fmt::Display for Strategy {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
-    it.collect::<Vec<_>>().join(", ")
 }
 
 /// Most light triangles the control-variate strategy sums Lambert's formula over per sample.
 pub const CV_MAX_LIGHTS: usize = 64;
 
-/// Refuses combinations that make no sense, with a message saying what would.
+/// Refuses combinations that make no sense, with a message saying what would (from the
+/// integrator's and the strategy's descriptors).
 pub fn validate(integrator: Integrator, strategy: Strategy) -> Result<(), String> {
-    match (integrator, strategy) {
-        (Integrator::Path, Strategy::MisPower) => Ok(()),
-        (Integrator::Path, s) => Err(format!(
-            "integrator 'path' always combines light and BSDF sampling with the power heuristic; \
-             strategy '{s}' needs --integrator direct or irradiance (or leave the strategy at \
-             mis-power)"
-        )),
-        (Integrator::Direct, Strategy::Cv) => Err(
-            "strategy 'cv' (control variate by Lambert's formula) estimates irradiance: use it \
-             with --integrator irradiance"
-                .to_string(),
-        ),
-        _ => Ok(()),
+    if let Some(why) = integrator.info().fixed_strategy {
+        if strategy != Strategy::default() {
+            let others: Vec<&str> = Integrator::ALL
+                .iter()
+                .filter(|i| i.info().fixed_strategy.is_none())
+                .map(|i| i.name())
+                .collect();
+            return Err(format!(
+                "integrator '{integrator}' {why}; strategy '{strategy}' needs --integrator {} \
+                 (or leave the strategy at {})",
+                others.join(" or "),
+                Strategy::default()
+            ));
+        }
+        return Ok(());
     }
+    if let Some((only, why)) = strategy.info().only_for {
+        if only != integrator {
+            return Err(format!(
+                "strategy '{strategy}' {why}: use it with --integrator {only}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// An integrator with its strategy; the default is today's path tracer.
@@ -230,7 +121,7 @@ impl Estimator {
 
 /// `path`, `direct/light-area`, `irradiance/cv`, …; a bare integrator takes the default
 /// strategy (mis-power).
-impl FromStr for Estimator {
+impl std::str::FromStr for Estimator {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let (i, st) = match s.split_once('/') {

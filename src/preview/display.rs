@@ -10,7 +10,10 @@ use crate::render::Renderer;
 use anyhow::{bail, Result};
 use bytemuck::{Pod, Zeroable};
 
-pub const DISPLAY_WGSL: &str = include_str!("../../shaders/preview/display.wgsl");
+/// The display pass's shader, `shaders/preview/display.wgsl`.
+pub fn display_kernel() -> Result<crate::shader::Kernel> {
+    crate::shader::Composition::new("preview/display.wgsl").compose()
+}
 
 /// Twin of `Display` in `shaders/preview/display.wgsl`.
 #[repr(C)]
@@ -46,12 +49,13 @@ pub struct Display {
 impl Display {
     /// Builds the pipeline for targets of `format`.
     pub fn new(ctx: &GpuContext, format: wgpu::TextureFormat) -> Result<Self> {
+        let kernel = display_kernel()?;
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = ctx
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("preview display"),
-                source: wgpu::ShaderSource::Wgsl(DISPLAY_WGSL.into()),
+                source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(kernel.module)),
             });
         let pipeline = ctx
             .device
@@ -351,7 +355,7 @@ fn overlay_group(
 mod tests {
     #[test]
     fn display_shader_validates() {
-        crate::render::kernel::validate_wgsl("display.wgsl", super::DISPLAY_WGSL).unwrap();
+        super::display_kernel().unwrap().validate().unwrap();
     }
 }
 
@@ -363,20 +367,13 @@ mod layout_tests {
     /// `DisplayParams` and the shader's `Display` must not drift: same members, same offsets.
     #[test]
     fn display_params_match_their_wgsl_twin() {
-        let module = naga::front::wgsl::parse_str(DISPLAY_WGSL).expect("display shader parses");
-        let (members, span) = module
-            .types
-            .iter()
-            .find_map(|(_, t)| match (&t.name, &t.inner) {
-                (Some(n), naga::TypeInner::Struct { members, span }) if n == "Display" => {
-                    Some((members.clone(), *span))
-                }
-                _ => None,
-            })
+        let (members, span) = display_kernel()
+            .unwrap()
+            .struct_layout("Display")
             .expect("struct Display");
         let wgsl: Vec<(String, usize)> = members
             .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+            .map(|(n, o)| (n.clone(), *o as usize))
             .collect();
         let rust: Vec<(String, usize)> = [
             ("image", offset_of!(DisplayParams, image)),

@@ -7,13 +7,12 @@ use super::control::{
 use super::display::Display;
 use super::overlay;
 use super::PreviewArgs;
-use crate::bvh::Bvh;
 use crate::gpu::surface::SurfaceContext;
 use crate::integrator::Estimator;
 use crate::output::write_rgb8_png;
 use crate::output::{self, ImageMeta};
 use crate::render::interactive::Sweep;
-use crate::render::{RenderSettings, Renderer, DISPATCH_SPP};
+use crate::render::{PreparedScene, RenderSettings, Renderer, DISPATCH_SPP};
 use crate::scene::{self, Camera, Scene};
 use anyhow::{anyhow, bail, Context as _, Result};
 use std::sync::Arc;
@@ -68,7 +67,6 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             args.width
         );
     }
-    let bvh = Bvh::build(&scene.positions);
     let bounds = scene.bounds();
     let lights = crate::scene::SceneFeatures::of(&scene).area_lights;
     let state = PreviewState {
@@ -93,8 +91,9 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     })?;
     let mut app = App {
         args,
-        scene,
-        bvh,
+        name: scene.name.clone(),
+        scene: Some(scene),
+        prepared: None,
         initial: Some(state),
         live: None,
         error: None,
@@ -110,8 +109,10 @@ pub fn run(args: PreviewArgs) -> Result<()> {
 
 struct App {
     args: PreviewArgs,
-    scene: Scene,
-    bvh: Bvh,
+    /// The scene's name, and the scene until the window's GPU context exists to prepare it on.
+    name: String,
+    scene: Option<Scene>,
+    prepared: Option<&'static PreparedScene<'static>>,
     /// The state until the window exists.
     initial: Option<PreviewState>,
     live: Option<Live>,
@@ -243,6 +244,11 @@ impl App {
         let size = window.inner_size();
         let surface_size = (size.width.max(1), size.height.max(1));
         gpu.configure(format, surface_size.0, surface_size.1)?;
+        if let Some(scene) = self.scene.take() {
+            let prepared: &'static PreparedScene<'static> =
+                Box::leak(Box::new(PreparedScene::new(&gpu.gpu, scene)?));
+            self.prepared = Some(prepared);
+        }
         let renderer = self.renderer(&gpu.gpu, &state)?;
         let mut display = Display::new(&gpu.gpu, format)?;
         display.bind(&gpu.gpu, &renderer);
@@ -276,7 +282,7 @@ impl App {
                 ..Default::default()
             },
         };
-        live.show_status(&self.scene.name);
+        live.show_status(&self.name);
         Ok(live)
     }
 
@@ -298,14 +304,11 @@ impl App {
             sampler: state.sampler,
         };
         let camera: Camera = state.view.camera();
-        Renderer::with_estimator(
-            ctx,
-            &self.scene,
-            &self.bvh,
-            &camera,
-            &settings,
-            state.estimator,
-        )
+        let prepared = self
+            .prepared
+            .filter(|p| std::ptr::eq(p.ctx, ctx))
+            .ok_or_else(|| anyhow!("internal: the scene is not prepared on this GPU context"))?;
+        Renderer::with_estimator(prepared, &camera, &settings, state.estimator)
     }
 
     /// Carries out what the state machine asked for.
@@ -382,14 +385,14 @@ impl App {
             seconds: live.started.elapsed().as_secs_f64(),
             seed: self.args.seed as u64,
             adapter: live.gpu.gpu.info.name.clone(),
-            scene: self.scene.name.clone(),
+            scene: self.name.clone(),
             extra: vec![
                 ("max_depth".into(), self.args.max_depth.to_string()),
                 ("integrator".into(), live.state.estimator.name()),
                 ("sampler".into(), live.state.sampler.name().into()),
             ],
         };
-        let paths = self.args.save_paths(&self.scene.name).to_vec();
+        let paths = self.args.save_paths(&self.name).to_vec();
         output::write_outputs(&paths, &stats, &meta, live.state.exposure)
             .context("saving the preview image failed")?;
         Ok(paths)
@@ -407,7 +410,7 @@ impl App {
             let (w, h) = live.surface_size;
             // The overlay as of the last sample.
             live.relative_error = live.renderer.peek_sums()?.stats().relative_std_error();
-            live.show_status(&self.scene.name);
+            live.show_status(&self.name);
             live.display.update(
                 &live.gpu.gpu,
                 &live.renderer,
@@ -528,7 +531,7 @@ impl App {
             live.fps = live.frames_since_title as f64 / since.as_secs_f64();
             live.frames_since_title = 0;
             live.last_title = now;
-            live.show_status(&self.scene.name);
+            live.show_status(&self.name);
         }
         Ok(())
     }

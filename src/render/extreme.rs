@@ -2,12 +2,11 @@
 //! in range whatever the scene's emission, tiled rendering for images larger than one storage
 //! binding, and a test hook that makes the kernel produce NaNs.
 
-use super::{camera_params, RenderReport, RenderSettings, Renderer};
-use crate::bvh::Bvh;
-use crate::gpu::GpuContext;
+use super::kernel::KernelOptions;
+use super::{camera_params, PreparedScene, RenderReport, RenderSettings, Renderer};
 use crate::integrator::Estimator;
 use crate::scene::{Camera, Scene};
-use crate::stats::PixelSums;
+use crate::stats::{PixelStats, PixelSums};
 use anyhow::{bail, Result};
 use glam::Vec3;
 
@@ -64,23 +63,16 @@ impl<'a> Renderer<'a> {
     /// [`Renderer::new`] whose kernel turns every sample with index ≡ 0 mod `every` into NaN
     /// (tests only): the samples must be dropped and counted in `dropped_samples`.
     pub fn with_injected_nans(
-        ctx: &'a GpuContext,
-        scene: &Scene,
-        bvh: &Bvh,
+        prepared: &'a PreparedScene<'a>,
         camera: &Camera,
         settings: &RenderSettings,
         every: u32,
     ) -> Result<Self> {
-        Self::build(
-            ctx,
-            scene,
-            bvh,
-            camera,
-            settings,
-            Estimator::default(),
-            every,
-            false,
-        )
+        let options = KernelOptions {
+            nan_every: every,
+            ..Default::default()
+        };
+        Self::build(prepared, camera, settings, Estimator::default(), options)
     }
 
     /// Points the renderer (built for at least `tile`'s size) at `tile` of a
@@ -123,17 +115,15 @@ impl<'a> Renderer<'a> {
     /// and hands each finished tile's f64 sums to `on_tile`. Memory stays bounded by one tile
     /// whatever the image size. Returns the totals over all tiles (seconds, rays, dropped
     /// samples).
-    #[allow(clippy::too_many_arguments)]
     pub fn render_tiled(
-        ctx: &'a GpuContext,
-        scene: &Scene,
-        bvh: &Bvh,
+        prepared: &'a PreparedScene<'a>,
         camera: &Camera,
         settings: &RenderSettings,
         spp: u64,
         max_tile_pixels: Option<u64>,
         mut on_tile: impl FnMut(TileRect, &PixelSums) -> Result<()>,
     ) -> Result<RenderReport> {
+        let ctx = prepared.ctx;
         let (width, height) = (settings.width, settings.height);
         if width == 0 || height == 0 {
             bail!("image size {width}×{height}: both sides must be at least 1 pixel");
@@ -146,15 +136,16 @@ impl<'a> Renderer<'a> {
             height: th,
             ..settings.clone()
         };
+        let options = KernelOptions {
+            pixel_major: spp < super::DISPATCH_SPP as u64,
+            ..Default::default()
+        };
         let mut r = Self::build(
-            ctx,
-            scene,
-            bvh,
+            prepared,
             camera,
             &tile_settings,
             Estimator::default(),
-            0,
-            spp < super::DISPATCH_SPP as u64,
+            options,
         )?;
         let mut total = RenderReport {
             spp,
@@ -186,5 +177,26 @@ impl<'a> Renderer<'a> {
         }
         total.gpu_seconds = r.gpu_seconds();
         Ok(total)
+    }
+
+    /// [`Renderer::render_tiled`] stitched into one image: each finished tile's statistics are
+    /// pasted into the full image's (44 bytes per pixel on the host). Returns the image, the
+    /// totals and the number of tiles.
+    pub fn render_tiled_stats(
+        prepared: &'a PreparedScene<'a>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        spp: u64,
+        max_tile_pixels: Option<u64>,
+    ) -> Result<(PixelStats, RenderReport, u32)> {
+        let mut full = PixelStats::zeros(settings.width, settings.height, spp);
+        let mut tiles = 0u32;
+        let report =
+            Self::render_tiled(prepared, camera, settings, spp, max_tile_pixels, |tile, sums| {
+                full.paste(tile.x, tile.y, &sums.stats());
+                tiles += 1;
+                Ok(())
+            })?;
+        Ok((full, report, tiles))
     }
 }

@@ -1,9 +1,11 @@
-//! Kernel assembly: the render kernel is composed from WGSL fragments chosen by the scene's
-//! features, so that code a scene does not need is never compiled (on lavapipe the JIT cost
-//! grows much faster than the shader). Each fragment lives beside its concept under `shaders/`.
+//! The render kernel: composed (`crate::shader`) from the entry point
+//! `shaders/render/entry.wgsl`, the integrator, strategy, sampler and ray caster chosen for the
+//! render, and shader defs for the scene's features, so that code a scene does not need is never
+//! compiled (on lavapipe the JIT cost grows much faster than the shader).
 
-use crate::integrator::{Estimator, Integrator};
+use crate::integrator::Estimator;
 use crate::sampler::SamplerKind;
+use crate::shader::{Composition, Def, Kernel};
 use bytemuck::{Pod, Zeroable};
 
 /// Per-pass parameters: twin of `Params` in `shaders/render/common.wgsl`.
@@ -34,31 +36,16 @@ pub struct Params {
     /// 1 when the light emits from both faces.
     pub rect_two_sided: u32,
     pub rect_edge_v: [f32; 3],
-    pub _rect_pad0: u32,
+    pub rect_pad_a: u32,
     pub rect_normal: [f32; 3],
-    pub _rect_pad1: u32,
+    pub rect_pad_b: u32,
     pub rect_emission: [f32; 3],
-    pub _rect_pad2: u32,
+    pub rect_pad_c: u32,
     pub row_offset: u32,
     /// Sample slices of the accumulators (see `render::MAX_SLICES`).
     pub slices: u32,
     pub _pad: [u32; 2],
 }
-
-pub const COMMON: &str = include_str!("../../shaders/render/common.wgsl");
-pub const SCENE: &str = include_str!("../../shaders/render/scene.wgsl");
-pub const LIGHTS: &str = include_str!("../../shaders/render/lights.wgsl");
-pub const LIGHTS_NONE: &str = include_str!("../../shaders/render/lights_none.wgsl");
-pub const CAMERA: &str = include_str!("../../shaders/render/camera.wgsl");
-pub const ACCUMULATE: &str = include_str!("../../shaders/render/accumulate.wgsl");
-pub const PATH: &str = include_str!("../../shaders/render/path.wgsl");
-pub const ENTRY: &str = include_str!("../../shaders/render/entry.wgsl");
-pub const BVH_TRAVERSE: &str = include_str!("../../shaders/bvh/traverse.wgsl");
-pub const BRUTE_FORCE: &str = include_str!("../../shaders/bvh/brute_force.wgsl");
-pub const WARP: &str = crate::sampling::WARP_WGSL;
-pub const INCIDENT: &str = include_str!("../../shaders/integrators/incident.wgsl");
-pub const DIRECT: &str = include_str!("../../shaders/integrators/direct.wgsl");
-pub const IRRADIANCE: &str = include_str!("../../shaders/integrators/irradiance.wgsl");
 
 /// Scenes with at most this many triangles are traced by brute force from a uniform buffer
 /// (`shaders/bvh/brute_force.wgsl`; 48 bytes each, within a 64 KiB uniform binding). Measured on
@@ -112,91 +99,67 @@ impl KernelFeatures {
     }
 }
 
-/// The ray-casting fragment for `features`: brute force over a uniform buffer, or BVH traversal.
-fn traversal_source(features: &KernelFeatures) -> String {
-    match features.brute_force {
-        Some(n) => format!(
-            "const BRUTE_TRIS: u32 = {n}u;\nconst BRUTE_VEC4S: u32 = {}u;\n{BRUTE_FORCE}",
-            3 * n.max(1)
-        ),
-        None => BVH_TRAVERSE.to_string(),
-    }
+/// Kernel options that are not scene features: each is a shader def of
+/// `shaders/render/entry.wgsl`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct KernelOptions {
+    /// Count rays on the GPU (for `bench`).
+    pub count_rays: bool,
+    /// Tests only: every sample whose index is a multiple of this (> 0) is made NaN.
+    pub nan_every: u32,
+    /// One pixel per invocation, one sample per slice (passes under 8 spp).
+    pub pixel_major: bool,
 }
 
-/// The WGSL source of the path-tracing kernel for `features` (entry point `render`).
-pub fn path_kernel_source(features: &KernelFeatures) -> String {
-    let lights = if features.area_lights {
-        LIGHTS
-    } else {
-        LIGHTS_NONE
-    };
-    let traversal = traversal_source(features);
-    [
-        COMMON,
-        features.sampler.wgsl(),
-        &traversal,
-        SCENE,
-        lights,
-        CAMERA,
-        ACCUMULATE,
-        PATH,
-        ENTRY,
-    ]
-    .join("\n")
-}
+/// The root of every render kernel.
+pub const ENTRY: &str = "render/entry.wgsl";
 
-/// The WGSL source of the kernel for `features` estimating with `estimator` (entry point
-/// `render`). The path tracer is exactly [`path_kernel_source`]; the direct-lighting and
-/// irradiance integrators (shaders/integrators/) share the entry point and accumulator, and take
-/// their strategy as the constant `STRATEGY`. They sample the light table, so they need
-/// `features.area_lights`; the estimator must pass [`crate::integrator::validate`].
-pub fn kernel_source(features: &KernelFeatures, estimator: &Estimator) -> Result<String, String> {
+/// What the render kernel for `features` estimating with `estimator` is made of: the entry
+/// point with the integrator, the strategy (direct and irradiance), the sampler and the ray
+/// caster bound, and the shader defs of the features and options. Refuses an estimator the
+/// features cannot serve.
+pub fn composition(
+    features: &KernelFeatures,
+    estimator: &Estimator,
+    options: &KernelOptions,
+) -> Result<Composition, String> {
     crate::integrator::validate(estimator.integrator, estimator.strategy)?;
-    let integrator = match estimator.integrator {
-        Integrator::Path => return Ok(path_kernel_source(features)),
-        Integrator::Direct => DIRECT,
-        Integrator::Irradiance => IRRADIANCE,
-    };
-    if !features.area_lights {
+    let integrator = estimator.integrator.info();
+    if integrator.needs_area_lights && !features.area_lights {
         return Err(format!(
             "integrator '{}' estimates light arriving straight from emissive triangles, and the \
              scene has none",
             estimator.integrator
         ));
     }
-    let traversal = traversal_source(features);
-    let strategy = format!(
-        "const STRATEGY: u32 = {}u; // {}",
-        estimator.strategy.wgsl_id(),
-        estimator.strategy
-    );
-    Ok([
-        COMMON,
-        features.sampler.wgsl(),
-        &traversal,
-        SCENE,
-        LIGHTS,
-        CAMERA,
-        ACCUMULATE,
-        WARP,
-        &strategy,
-        INCIDENT,
-        integrator,
-        ENTRY,
-    ]
-    .join("\n"))
+    let mut c = Composition::new(ENTRY)
+        .bind("pathlab::integrator", integrator.wgsl)
+        .bind("pathlab::sampler", features.sampler.wgsl())
+        .flag("AREA_LIGHTS", features.area_lights)
+        .flag("COUNT_RAYS", options.count_rays)
+        .flag("PIXEL_MAJOR", options.pixel_major);
+    if integrator.fixed_strategy.is_none() {
+        c = c.bind("pathlab::strategy", estimator.strategy.info().wgsl);
+    }
+    if options.nan_every > 0 {
+        c = c.def("NAN_EVERY", Def::UInt(options.nan_every));
+    }
+    c = match features.brute_force {
+        Some(n) => c
+            .bind("pathlab::trace", "bvh/brute_force.wgsl")
+            .def("BRUTE_TRIS", Def::UInt(n)),
+        None => c.bind("pathlab::trace", "bvh/traverse.wgsl"),
+    };
+    Ok(c)
 }
 
-/// Parses and validates WGSL with naga, as the tests do for every kernel variant (no GPU
-/// needed); the error names `name` and points into the source.
-pub fn validate_wgsl(name: &str, src: &str) -> Result<(), String> {
-    let module = naga::front::wgsl::parse_str(src)
-        .map_err(|e| format!("{name}: {}", e.emit_to_string(src)))?;
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .map_err(|e| format!("{name}: {}", e.emit_to_string(src)))?;
-    Ok(())
+/// The composed render kernel (entry point `render`); see [`composition`].
+pub fn kernel(
+    features: &KernelFeatures,
+    estimator: &Estimator,
+    options: &KernelOptions,
+) -> anyhow::Result<Kernel> {
+    composition(features, estimator, options)
+        .map_err(anyhow::Error::msg)?
+        .compose()
 }

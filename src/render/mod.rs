@@ -9,27 +9,29 @@
 //! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The
 //! sample count is an integer (`u64`) on the host.
 
+pub mod bench;
+pub mod cli;
 mod extreme;
 pub mod interactive;
 pub mod kernel;
+mod prepared;
 pub mod scene_data;
+pub mod target;
 mod timer;
 
 pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
+pub use prepared::PreparedScene;
 
-use crate::bvh::Bvh;
-use crate::gpu::util::{read_pod, storage_buffer, storage_buffer_zeroed};
+use crate::gpu::util::{read_pod, storage_buffer_zeroed};
 use crate::gpu::GpuContext;
-use crate::integrator::{Estimator, Integrator, Strategy, CV_MAX_LIGHTS};
+use crate::integrator::{Estimator, Strategy, CV_MAX_LIGHTS};
 use crate::sampler::SamplerKind;
-use crate::scene::{Camera, Scene};
+use crate::scene::Camera;
 use crate::stats::PixelSums;
 use anyhow::{bail, Result};
-use kernel::{KernelFeatures, Params};
-use scene_data::SceneData;
+use kernel::{KernelFeatures, KernelOptions, Params};
 use std::time::{Duration, Instant};
 use timer::GpuTimer;
-use wgpu::util::DeviceExt;
 
 /// f32 additions an accumulator entry takes between two folds of the GPU's sums into the host's
 /// f64 totals: one per dispatch of up to [`DISPATCH_SPP`] samples, so a fold every
@@ -52,7 +54,7 @@ pub const SLICE_PIXELS: u64 = 1 << 16;
 pub const MAX_PASS_SPP: u32 = 256;
 
 /// Samples per pixel of one dispatch: a workgroup is 8 pixels × 8 samples, one path each.
-pub const DISPATCH_SPP: u32 = 8;
+pub const DISPATCH_SPP: u32 = crate::shader::LANES;
 
 /// Largest image: a dispatch has at most 65 535 workgroups per dimension, a workgroup covers 8
 /// pixels of a row.
@@ -119,6 +121,8 @@ pub struct RenderReport {
 
 pub struct Renderer<'a> {
     ctx: &'a GpuContext,
+    /// The scene it renders.
+    pub prepared: &'a PreparedScene<'a>,
     pipeline: wgpu::ComputePipeline,
     bind_groups: [wgpu::BindGroup; 2],
     params_buf: wgpu::Buffer,
@@ -194,49 +198,43 @@ fn camera_params(cam: &Camera, width: u32, height: u32) -> Params {
 }
 
 impl<'a> Renderer<'a> {
-    /// Uploads `scene` and `bvh`, builds the kernel variant the scene needs and runs one empty
+    /// Builds the kernel variant the prepared scene needs for `settings` and runs one empty
     /// dispatch, so that the driver's compile is paid (and timed) here.
     pub fn new(
-        ctx: &'a GpuContext,
-        scene: &Scene,
-        bvh: &Bvh,
+        prepared: &'a PreparedScene<'a>,
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<Self> {
-        Self::with_estimator(ctx, scene, bvh, camera, settings, Estimator::default())
+        Self::with_estimator(prepared, camera, settings, Estimator::default())
     }
 
     /// [`Renderer::new`] with another integrator and strategy (the estimator laboratory); the
     /// default [`Estimator`] is the path tracer `new` builds.
     pub fn with_estimator(
-        ctx: &'a GpuContext,
-        scene: &Scene,
-        bvh: &Bvh,
+        prepared: &'a PreparedScene<'a>,
         camera: &Camera,
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<Self> {
-        Self::build(ctx, scene, bvh, camera, settings, estimator, 0, false)
+        Self::build(prepared, camera, settings, estimator, KernelOptions::default())
     }
 
-    /// [`Renderer::with_estimator`]; `nan_every` > 0 (tests only) makes the kernel replace every
-    /// sample whose index is a multiple of it with NaN, to test that such samples are caught.
-    /// `pixel_major` builds the kernel layout for passes of under [`DISPATCH_SPP`] samples per
-    /// pixel (one pixel per invocation; see shaders/render/entry.wgsl).
-    #[allow(clippy::too_many_arguments)]
-    fn build(
-        ctx: &'a GpuContext,
-        scene: &Scene,
-        bvh: &Bvh,
-        camera: &Camera,
+    /// Refuses what `settings` and `estimator` cannot do on `prepared` before anything is
+    /// built, with a message saying why (and what would work).
+    pub fn check(
+        prepared: &PreparedScene,
         settings: &RenderSettings,
         estimator: Estimator,
-        nan_every: u32,
-        pixel_major: bool,
-    ) -> Result<Self> {
+    ) -> Result<()> {
+        let scene = &prepared.scene;
         crate::integrator::validate(estimator.integrator, estimator.strategy)
             .map_err(anyhow::Error::msg)?;
-        if estimator.integrator != Integrator::Path
+        settings
+            .sampler
+            .check_integrator(estimator.integrator)
+            .map_err(anyhow::Error::msg)?;
+        let takes_strategy = estimator.integrator.info().fixed_strategy.is_none();
+        if takes_strategy
             && estimator.strategy == Strategy::Cv
             && scene.area_lights.len() > CV_MAX_LIGHTS
         {
@@ -247,28 +245,40 @@ impl<'a> Renderer<'a> {
                 scene.area_lights.len()
             );
         }
-        if settings.sampler == SamplerKind::Grid && estimator.integrator == Integrator::Path {
-            bail!(
-                "--sampler grid puts every dimension of a sample at the same stratum centre, so a \
-                 path's bounces would follow its pixel offset: use it with --integrator direct or \
-                 irradiance (two dimensions: pixel and light point)"
-            );
+        if takes_strategy && estimator.strategy.needs_rect_light() {
+            scene.rect_light().map_err(|e| {
+                anyhow::anyhow!(
+                    "strategy '{}' samples one rectangular light: {e}",
+                    estimator.strategy
+                )
+            })?;
         }
-        let rect =
-            if estimator.integrator != Integrator::Path && estimator.strategy.needs_rect_light() {
-                Some(scene.rect_light().map_err(|e| {
-                    anyhow::anyhow!(
-                        "strategy '{}' samples one rectangular light: {e}",
-                        estimator.strategy
-                    )
-                })?)
-            } else {
-                None
-            };
-        check_size(ctx, settings.width, settings.height)?;
+        check_size(prepared.ctx, settings.width, settings.height)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
         }
+        Ok(())
+    }
+
+    /// [`Renderer::with_estimator`] with kernel options (NaN injection for tests, the
+    /// pixel-major layout for passes of under [`DISPATCH_SPP`] samples per pixel; see
+    /// shaders/render/entry.wgsl).
+    fn build(
+        prepared: &'a PreparedScene<'a>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        estimator: Estimator,
+        options: KernelOptions,
+    ) -> Result<Self> {
+        let ctx = prepared.ctx;
+        let scene = &prepared.scene;
+        Self::check(prepared, settings, estimator)?;
+        let takes_strategy = estimator.integrator.info().fixed_strategy.is_none();
+        let rect = if takes_strategy && estimator.strategy.needs_rect_light() {
+            Some(scene.rect_light().map_err(anyhow::Error::msg)?)
+        } else {
+            None
+        };
         let features = KernelFeatures {
             sampler: settings.sampler,
             ..if settings.general_kernel {
@@ -283,75 +293,43 @@ impl<'a> Renderer<'a> {
         {
             bail!("internal: brute-force kernel built for another triangle count");
         }
-        let source = kernel::kernel_source(&features, &estimator)
-            .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
-        let constants = [
-            ("COUNT_RAYS", if settings.count_rays { 1.0 } else { 0.0 }),
-            ("NAN_EVERY", nan_every as f64),
-            ("PIXEL_MAJOR", if pixel_major { 1.0 } else { 0.0 }),
-        ];
-        let pipeline = crate::gpu::util::compute_pipeline(
-            ctx,
-            &match estimator.integrator {
-                Integrator::Path => format!("render kernel {}", features.name()),
-                _ => format!("render kernel {} {}", features.name(), estimator.name()),
-            },
-            &source,
-            "render",
-            &constants,
-        )?;
+        let options = KernelOptions {
+            count_rays: settings.count_rays,
+            ..options
+        };
+        let kernel = kernel::kernel(&features, &estimator, &options)
+            .map_err(|e| anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name()))?;
+        let kernel_bytes = kernel.wgsl()?.len();
+        let pipeline =
+            crate::gpu::util::compute_pipeline(ctx, &format!("render kernel {}", kernel.label), &kernel, "render")?;
 
-        // Scene buffers: only those the kernel variant binds.
-        let mut data = SceneData::new(scene);
-        let radiance_scale = radiance_scale(scene);
-        for m in &mut data.materials {
-            for c in 0..3 {
-                m.emission[c] = (m.emission[c] as f64 / radiance_scale) as f32;
-            }
-        }
-        let usage = wgpu::BufferUsages::empty();
-        let shade = storage_buffer(
-            ctx,
-            "triangle shading data",
-            bytemuck::cast_slice(&data.shade_tris),
-            usage,
-        )?;
-        let mats = storage_buffer(
-            ctx,
-            "materials",
-            bytemuck::cast_slice(&data.materials),
-            usage,
-        )?;
-        // Traversal: the BVH's two storage buffers, or every triangle in one uniform buffer.
-        let traversal: Vec<wgpu::Buffer> = match features.brute_force {
-            Some(_) => vec![ctx
-                .device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("triangles (brute force)"),
-                    contents: bytemuck::cast_slice(&scene_data::brute_force_triangles(scene)),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                })],
-            None => vec![
-                storage_buffer(ctx, "BVH nodes", bvh.node_bytes(), usage)?,
-                storage_buffer(ctx, "BVH triangles", bvh.triangle_bytes(), usage)?,
+        // Scene buffers: only those the kernel variant uses (the derived layout has no others).
+        let used = kernel.used_bindings("render")?;
+        let b = &prepared.buffers;
+        let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
+        let candidates: [(u32, Option<&wgpu::Buffer>); 5] = match features.brute_force {
+            Some(_) => [
+                (0, b.brute_force.as_ref()),
+                (1, None),
+                (2, Some(&b.shade)),
+                (3, Some(&b.materials)),
+                (4, Some(&b.lights)),
+            ],
+            None => [
+                (0, Some(&b.bvh_nodes)),
+                (1, Some(&b.bvh_triangles)),
+                (2, Some(&b.shade)),
+                (3, Some(&b.materials)),
+                (4, Some(&b.lights)),
             ],
         };
-        let mut scene_entries: Vec<wgpu::BindGroupEntry> = traversal
-            .iter()
-            .enumerate()
-            .map(|(i, b)| entry(i as u32, b))
-            .collect();
-        scene_entries.push(entry(2, &shade));
-        scene_entries.push(entry(3, &mats));
-        let lights;
-        if features.area_lights {
-            lights = storage_buffer(
-                ctx,
-                "area lights",
-                bytemuck::cast_slice(&data.lights),
-                usage,
-            )?;
-            scene_entries.push(entry(4, &lights));
+        for (binding, buffer) in candidates {
+            if used.contains(&(0, binding)) {
+                let buffer = buffer.ok_or_else(|| {
+                    anyhow::anyhow!("internal: no scene buffer for binding {binding}")
+                })?;
+                scene_entries.push(entry(binding, buffer));
+            }
         }
 
         // Accumulators, counters and parameters.
@@ -408,12 +386,13 @@ impl<'a> Renderer<'a> {
         ];
         ctx.check()?;
 
+        let radiance_scale = prepared.radiance_scale;
         let bounds = scene.bounds();
         let mut base_params = camera_params(camera, settings.width, settings.height);
         base_params.max_depth = settings.max_depth;
         base_params.rr_depth = settings.rr_depth.unwrap_or(0);
         base_params.seed = settings.seed;
-        base_params.light_count = data.lights.len() as u32;
+        base_params.light_count = prepared.light_count;
         base_params.slices = slices;
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
         if let Some(r) = rect {
@@ -431,6 +410,7 @@ impl<'a> Renderer<'a> {
         }
 
         // About a million samples per pass by default, in whole dispatches.
+        let pixel_major = options.pixel_major;
         let per_dispatch = if pixel_major { 1 } else { DISPATCH_SPP } * slices;
         let max_pass = MAX_PASS_SPP / DISPATCH_SPP * per_dispatch;
         let pass_spp = settings
@@ -442,6 +422,7 @@ impl<'a> Renderer<'a> {
             .clamp(1, max_pass);
         let mut r = Renderer {
             ctx,
+            prepared,
             pipeline,
             bind_groups,
             params_buf,
@@ -457,7 +438,7 @@ impl<'a> Renderer<'a> {
             samples_done: 0,
             features,
             estimator,
-            kernel_bytes: source.len(),
+            kernel_bytes,
             compile_seconds: 0.0,
             rays: 0,
             dropped: 0,

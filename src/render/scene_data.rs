@@ -9,12 +9,13 @@ use bytemuck::{Pod, Zeroable};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ShadeTri {
-    pub n0: [f32; 3],
+    /// Shading normals at the three corners.
+    pub normal_a: [f32; 3],
     pub material: u32,
-    pub n1: [f32; 3],
+    pub normal_b: [f32; 3],
     /// Probability that light sampling picks this triangle; 0 for non-emitters.
     pub light_pmf: f32,
-    pub n2: [f32; 3],
+    pub normal_c: [f32; 3],
     pub area: f32,
     /// Unit geometric normal, pointing to the front face.
     pub ng: [f32; 3],
@@ -33,11 +34,12 @@ pub struct GpuMaterial {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuLight {
-    pub p0: [f32; 3],
+    /// The triangle's first corner and its two edges from it.
+    pub corner: [f32; 3],
     pub tri: u32,
-    pub e1: [f32; 3],
+    pub edge_a: [f32; 3],
     pub threshold: f32,
-    pub e2: [f32; 3],
+    pub edge_b: [f32; 3],
     pub alias_index: u32,
 }
 
@@ -101,11 +103,11 @@ impl SceneData {
                 let n = &scene.normals[i];
                 let g = crate::geometry::triangle_normal(p);
                 ShadeTri {
-                    n0: n[0].to_array(),
+                    normal_a: n[0].to_array(),
                     material: scene.material_ids[i],
-                    n1: n[1].to_array(),
+                    normal_b: n[1].to_array(),
                     light_pmf: 0.0,
-                    n2: n[2].to_array(),
+                    normal_c: n[2].to_array(),
                     area: 0.5 * g.length(),
                     ng: g.normalize_or_zero().to_array(),
                     _pad: 0,
@@ -135,11 +137,11 @@ impl SceneData {
                 let p = &scene.positions[l.triangle as usize];
                 shade_tris[l.triangle as usize].light_pmf = pmf[i] as f32;
                 GpuLight {
-                    p0: p[0].to_array(),
+                    corner: p[0].to_array(),
                     tri: l.triangle,
-                    e1: (p[1] - p[0]).to_array(),
+                    edge_a: (p[1] - p[0]).to_array(),
                     threshold: threshold[i],
-                    e2: (p[2] - p[0]).to_array(),
+                    edge_b: (p[2] - p[0]).to_array(),
                     alias_index: alias[i],
                 }
             })

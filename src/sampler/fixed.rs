@@ -5,6 +5,7 @@
 //! pixel converges like `independent`; across pixels the errors are the same function of one
 //! sequence, so they do not average out over the image and show up as structure, not noise.
 
+use super::SamplerInfo;
 use super::independent;
 
 /// The 2D point for dimension `dim` of sample `index`, whatever the pixel.
@@ -16,3 +17,19 @@ pub fn sample_2d(index: u32, dim: u32, seed: u32) -> [f32; 2] {
 pub fn sample_1d(index: u32, dim: u32, seed: u32) -> f32 {
     independent::sample_1d(0, index, dim, seed)
 }
+
+/// The fixed sampler's descriptor (see [`super::SamplerInfo`]). Its samples are independent
+/// within a pixel, but every pixel uses the same ones, so pixel errors are perfectly correlated
+/// and an estimate that pools pixels would be wrong if it assumed independence: it does not
+/// claim independent samples.
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "fixed",
+    help: "one random sequence shared by all pixels (errors show as structure, not noise)",
+    wgsl: "sampler/fixed.wgsl",
+    sample_1d: |_, i, d, s, _| sample_1d(i, d, s),
+    sample_2d: |_, i, d, s, _| sample_2d(i, d, s),
+    independent_samples: false,
+    deterministic: false,
+    needs_total: false,
+    refuses: &[],
+};

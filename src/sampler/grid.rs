@@ -15,6 +15,8 @@
 //! Like `stratified` it needs the planned count `total`; a sample with `total == 0`,
 //! `index ≥ total` or `total > 2^23` is the independent sampler's (the same bits).
 
+use super::SamplerInfo;
+use crate::integrator::Integrator;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::bound;
 use super::stratified::stratum_cell;
@@ -49,3 +51,22 @@ pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> f32
     }
     bound(2 * index + 1, 2 * total) as f32 * 5.960_464_5e-8
 }
+
+/// The grid sampler's descriptor (see [`super::SamplerInfo`]).
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "grid",
+    help: "stratum centres shared by all pixels: deterministic, biased; direct/irradiance only; \
+           needs --spp",
+    wgsl: "sampler/grid.wgsl",
+    sample_1d,
+    sample_2d,
+    independent_samples: false,
+    deterministic: true,
+    needs_total: true,
+    refuses: &[(
+        Integrator::Path,
+        "it puts every dimension of a sample at the same stratum centre, so a path's bounces \
+         would follow its pixel offset: use it with --integrator direct or irradiance (two \
+         dimensions: pixel and light point)",
+    )],
+};

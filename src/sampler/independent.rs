@@ -1,5 +1,6 @@
 //! Rust twin of `shaders/sampler/independent.wgsl`.
 
+use super::SamplerInfo;
 /// pcg4d (Jarzynski & Olano 2020): the hash behind the independent sampler.
 pub fn pcg4d(v: [u32; 4]) -> [u32; 4] {
     let mut v = v.map(|x| x.wrapping_mul(1664525).wrapping_add(1013904223));
@@ -30,3 +31,16 @@ pub fn sample_2d(pixel: u32, index: u32, dim: u32, seed: u32) -> [f32; 2] {
 pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32) -> f32 {
     sample_2d(pixel, index, dim, seed)[0]
 }
+
+/// The independent sampler's descriptor (see [`super::SamplerInfo`]).
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "independent",
+    help: "a counter-based hash: independent uniform numbers",
+    wgsl: "sampler/independent.wgsl",
+    sample_1d: |p, i, d, s, _| sample_1d(p, i, d, s),
+    sample_2d: |p, i, d, s, _| sample_2d(p, i, d, s),
+    independent_samples: true,
+    deterministic: false,
+    needs_total: false,
+    refuses: &[],
+};

@@ -7,6 +7,7 @@
 //! Like `stratified`, a sample with `total == 0`, `index ≥ total` or `total > 2^24` falls back to
 //! the independent sampler's bits.
 
+use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::{mask, permute, unit_in, KEY_TAG, MAX_TOTAL};
 
@@ -41,3 +42,16 @@ pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> f32
     let x = permute(index, total, mask(total), key[0], key[1]);
     unit_in(x, x + 1, total, h[0])
 }
+
+/// The Latin-hypercube sampler's descriptor (see [`super::SamplerInfo`]).
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "lhs",
+    help: "N-rooks (Latin hypercube): every dimension stratified alone (needs --spp)",
+    wgsl: "sampler/lhs.wgsl",
+    sample_1d,
+    sample_2d,
+    independent_samples: false,
+    deterministic: false,
+    needs_total: true,
+    refuses: &[],
+};

@@ -1,9 +1,11 @@
 //! Sample placement. Each sampler here has its WGSL twin under `shaders/sampler/` that computes
 //! the same bits; the tests compare the two on a grid of (pixel, sample index, dimension).
 //!
-//! The kernel is composed with exactly one sampler's WGSL (see `render::kernel`); every sampler
-//! file provides the same interface: `sampler_start(pixel, index, seed, total)`,
-//! `sampler_next_1d(&s)` and `sampler_next_2d(&s)`.
+//! A sampler is two files at mirrored paths, `src/sampler/NAME.rs` (its descriptor `SAMPLER` and
+//! its Rust twin) and `shaders/sampler/NAME.wgsl` (the module that implements the interface
+//! `pathlab::sampler`: `sampler_start(pixel, index, seed, total)`, `sampler_next_1d(&s)`,
+//! `sampler_next_2d(&s)`), plus one line in the registry below. The kernel binds exactly one
+//! sampler's module (see `render::kernel`).
 //!
 //! # Dimensions
 //! Each `next_1d` or `next_2d` call is one "dimension" `dim` = 0, 1, 2, … of the sample (a 2D
@@ -20,108 +22,83 @@ pub mod sobol;
 pub mod strata;
 pub mod stratified;
 
-/// Which sample placement a render uses (`--sampler`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum SamplerKind {
-    /// A counter-based hash: independent uniform numbers.
-    #[default]
-    Independent,
-    /// Jittered strata per pixel for every dimension pair, shuffled across pairs.
-    Stratified,
-    /// N-rooks (Latin hypercube): every dimension stratified alone.
-    Lhs,
-    /// Owen-scrambled Sobol (0,2)-sequence, shuffled across pairs (Burley 2020).
-    Sobol,
-    /// One random sequence shared by all pixels.
-    Fixed,
-    /// The centres of the stratified sampler's strata, shared by all pixels and dimensions: a
-    /// deterministic quadrature rule (biased, no variance).
-    Grid,
+use crate::integrator::Integrator;
+
+/// What a sampler is: its descriptor, defined in the sampler's own file (`SAMPLER`), beside the
+/// functions that twin its WGSL module.
+pub struct SamplerInfo {
+    /// Its name on the command line and in files.
+    pub name: &'static str,
+    /// One line for `--help`.
+    pub help: &'static str,
+    /// Its WGSL module, under `shaders/`: implements the interface `pathlab::sampler`.
+    pub wgsl: &'static str,
+    /// The Rust twin: the 1D value and the 2D point of call `dim` of sample `index` in `pixel`
+    /// (arguments: pixel, index, dim, seed, total).
+    pub sample_1d: fn(u32, u32, u32, u32, u32) -> f32,
+    pub sample_2d: fn(u32, u32, u32, u32, u32) -> [f32; 2],
+    /// Whether its samples are independent, so that the per-sample variance predicts the error
+    /// of the mean (stratified and quasi-random samplers need independent replicas instead).
+    pub independent_samples: bool,
+    /// Whether it ignores the seed where it is active: replicas with different seeds would be
+    /// identical, so it cannot be measured by replica spread.
+    pub deterministic: bool,
+    /// Whether it places a planned number of samples (`total_spp`): with `total_spp = 0` (a
+    /// time-limited render) it falls back to independent samples, so a render must fix `--spp`.
+    pub needs_total: bool,
+    /// Integrators it cannot serve, each with the reason given when it is asked to.
+    pub refuses: &'static [(Integrator, &'static str)],
+}
+
+crate::registry! {
+    /// Which sample placement a render uses (`--sampler`): the sampler registry, one line per
+    /// sampler.
+    pub enum SamplerKind: SamplerInfo, "sampler" {
+        Independent => independent::SAMPLER,
+        Stratified => stratified::SAMPLER,
+        Lhs => lhs::SAMPLER,
+        Sobol => sobol::SAMPLER,
+        Fixed => fixed::SAMPLER,
+        Grid => grid::SAMPLER,
+    }
+}
+
+impl Default for SamplerKind {
+    fn default() -> Self {
+        SamplerKind::Independent
+    }
 }
 
 impl SamplerKind {
-    pub const ALL: &'static [SamplerKind] = &[
-        SamplerKind::Independent,
-        SamplerKind::Stratified,
-        SamplerKind::Lhs,
-        SamplerKind::Sobol,
-        SamplerKind::Fixed,
-        SamplerKind::Grid,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            SamplerKind::Independent => "independent",
-            SamplerKind::Stratified => "stratified",
-            SamplerKind::Lhs => "lhs",
-            SamplerKind::Sobol => "sobol",
-            SamplerKind::Fixed => "fixed",
-            SamplerKind::Grid => "grid",
-        }
-    }
-
-    /// The WGSL fragment that implements this sampler, after what all samplers share
-    /// (`shaders/sampler/hash.wgsl`: the hash, the float conversion, the stratum bounds).
+    /// The path of its WGSL module under `shaders/`.
     pub fn wgsl(self) -> &'static str {
-        macro_rules! fragment {
-            ($f:literal) => {
-                concat!(
-                    include_str!("../../shaders/sampler/hash.wgsl"),
-                    "\n",
-                    include_str!(concat!("../../shaders/sampler/", $f))
-                )
-            };
-        }
-        match self {
-            SamplerKind::Independent => fragment!("independent.wgsl"),
-            SamplerKind::Stratified => fragment!("stratified.wgsl"),
-            SamplerKind::Lhs => fragment!("lhs.wgsl"),
-            SamplerKind::Sobol => fragment!("sobol.wgsl"),
-            SamplerKind::Fixed => fragment!("fixed.wgsl"),
-            SamplerKind::Grid => fragment!("grid.wgsl"),
-        }
+        self.info().wgsl
     }
 
-    /// Whether its samples are independent, so that the per-sample variance predicts the error
-    /// of the mean (stratified and quasi-random samplers need independent replicas instead).
-    ///
-    /// `fixed` answers false although its samples are independent within a pixel: every pixel
-    /// uses the same samples, so pixel errors are perfectly correlated and any estimate that
-    /// pools pixels (an image mean and its standard error, an RMSE confidence interval) would be
-    /// wrong if it assumed otherwise. Only independent replicas (different seeds) measure it.
+    /// See [`SamplerInfo::independent_samples`].
     pub fn independent_samples(self) -> bool {
-        matches!(self, SamplerKind::Independent)
+        self.info().independent_samples
     }
 
-    /// Whether the sampler ignores the seed where it is active (`grid`): replicas with different
-    /// seeds would be identical, so it cannot be measured by replica spread.
+    /// See [`SamplerInfo::deterministic`].
     pub fn deterministic(self) -> bool {
-        matches!(self, SamplerKind::Grid)
+        self.info().deterministic
     }
 
-    /// Whether sample placement needs the planned samples per pixel (`total_spp`): stratified,
-    /// grid and Latin-hypercube layouts are built for exactly that many samples. With `total_spp = 0`
-    /// (a time-limited render) they fall back to independent samples, so a render that wants
-    /// them must fix `--spp`.
+    /// See [`SamplerInfo::needs_total`].
     pub fn needs_total(self) -> bool {
-        matches!(
-            self,
-            SamplerKind::Stratified | SamplerKind::Lhs | SamplerKind::Grid
-        )
+        self.info().needs_total
     }
-}
 
-impl std::str::FromStr for SamplerKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        SamplerKind::ALL
-            .iter()
-            .copied()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = SamplerKind::ALL.iter().map(|k| k.name()).collect();
-                format!("unknown sampler {s:?}; choose one of: {}", names.join(", "))
-            })
+    /// Refuses an integrator this sampler cannot serve, saying why.
+    pub fn check_integrator(self, integrator: Integrator) -> Result<(), String> {
+        match self.info().refuses.iter().find(|(i, _)| *i == integrator) {
+            Some((_, why)) => Err(format!(
+                "--sampler {} cannot serve --integrator {integrator}: {why}",
+                self.name()
+            )),
+            None => Ok(()),
+        }
     }
 }
 
@@ -135,14 +112,7 @@ pub fn sample_2d(
     seed: u32,
     total: u32,
 ) -> [f32; 2] {
-    match kind {
-        SamplerKind::Independent => independent::sample_2d(pixel, index, dim, seed),
-        SamplerKind::Stratified => stratified::sample_2d(pixel, index, dim, seed, total),
-        SamplerKind::Lhs => lhs::sample_2d(pixel, index, dim, seed, total),
-        SamplerKind::Sobol => sobol::sample_2d(pixel, index, dim, seed),
-        SamplerKind::Fixed => fixed::sample_2d(index, dim, seed),
-        SamplerKind::Grid => grid::sample_2d(pixel, index, dim, seed, total),
-    }
+    (kind.info().sample_2d)(pixel, index, dim, seed, total)
 }
 
 /// The 1D value of call `dim` of sample `index` in `pixel` (the twin of `sampler_next_1d`).
@@ -154,14 +124,7 @@ pub fn sample_1d(
     seed: u32,
     total: u32,
 ) -> f32 {
-    match kind {
-        SamplerKind::Independent => independent::sample_1d(pixel, index, dim, seed),
-        SamplerKind::Stratified => stratified::sample_1d(pixel, index, dim, seed, total),
-        SamplerKind::Lhs => lhs::sample_1d(pixel, index, dim, seed, total),
-        SamplerKind::Sobol => sobol::sample_1d(pixel, index, dim, seed),
-        SamplerKind::Fixed => fixed::sample_1d(index, dim, seed),
-        SamplerKind::Grid => grid::sample_1d(pixel, index, dim, seed, total),
-    }
+    (kind.info().sample_1d)(pixel, index, dim, seed, total)
 }
 
 /// The host twin of a kernel's `Sampler`: `start`, then `next_1d`/`next_2d` in the kernel's order.

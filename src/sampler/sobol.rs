@@ -26,6 +26,7 @@
 //! indices, so every prefix of length 2^k is a scrambled (0,k,2)-net: the sequence is progressive
 //! and needs no `total`.
 
+use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
 
 /// The index slot used when hashing the per-call seeds (Sobol never hashes the sample index).
@@ -114,3 +115,16 @@ pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32) -> f32 {
     let (i, k) = seeds(pixel, index, dim, seed);
     u32_to_unit(lk_hash(i, k[1]).reverse_bits())
 }
+
+/// The Sobol sampler's descriptor (see [`super::SamplerInfo`]).
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "sobol",
+    help: "Owen-scrambled Sobol (0,2)-sequence, shuffled across pairs (Burley 2020)",
+    wgsl: "sampler/sobol.wgsl",
+    sample_1d: |p, i, d, s, _| sample_1d(p, i, d, s),
+    sample_2d: |p, i, d, s, _| sample_2d(p, i, d, s),
+    independent_samples: false,
+    deterministic: false,
+    needs_total: false,
+    refuses: &[],
+};

@@ -19,6 +19,7 @@
 //! as `independent`), so such a render stays unbiased; the CLI refuses `--time` without `--spp`
 //! for this sampler (`SamplerKind::needs_total`).
 
+use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::{isqrt, mask, permute, unit_in, KEY_TAG, MAX_TOTAL};
 
@@ -69,3 +70,16 @@ pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> f32
     let t = permute(index, total, mask(total), key[0], key[1]);
     unit_in(t, t + 1, total, h[0])
 }
+
+/// The stratified sampler's descriptor (see [`super::SamplerInfo`]).
+pub const SAMPLER: SamplerInfo = SamplerInfo {
+    name: "stratified",
+    help: "jittered strata for every dimension pair, shuffled across pairs (needs --spp)",
+    wgsl: "sampler/stratified.wgsl",
+    sample_1d,
+    sample_2d,
+    independent_samples: false,
+    deterministic: false,
+    needs_total: true,
+    refuses: &[],
+};

@@ -16,6 +16,7 @@ pub mod builtin;
 pub mod error;
 pub mod features;
 pub mod gltf;
+pub mod info;
 pub mod rect_light;
 
 pub use error::LoadError;

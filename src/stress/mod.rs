@@ -9,9 +9,10 @@
 //! in f64 from the renderer's f64 sums (the f32 [`crate::stats::PixelStats`] could not hold the
 //! variance of emission 1e20).
 
-use crate::bvh::Bvh;
+pub mod cli;
+
 use crate::gpu::GpuContext;
-use crate::render::{RenderReport, RenderSettings, Renderer};
+use crate::render::{PreparedScene, RenderReport, RenderSettings, Renderer};
 use crate::scene::{builtin, Camera, Material, Scene};
 use crate::stats::PixelSums;
 use anyhow::{anyhow, Result};
@@ -134,9 +135,9 @@ fn render_with(
     settings: &RenderSettings,
     spp: u64,
 ) -> Result<(PixelSums, RenderReport)> {
-    let bvh = Bvh::build(&scene.positions);
+    let prepared = PreparedScene::new(env.ctx, scene.clone())?;
     let camera = scene.camera(None)?;
-    let mut r = Renderer::new(env.ctx, scene, &bvh, &camera, settings)?;
+    let mut r = Renderer::new(&prepared, &camera, settings)?;
     let report = r.render_spp(spp)?;
     Ok((r.sums()?, report))
 }
@@ -826,11 +827,11 @@ fn case_non_finite(env: &Env) -> Result<Vec<Row>> {
     // the image. Depth 1 in the furnace: every other sample is exactly L_e.
     let le = 0.75f32;
     let scene = builtin::furnace_sphere(0.5, le, 0);
-    let bvh = Bvh::build(&scene.positions);
+    let camera = scene.camera(None)?;
+    let prepared = PreparedScene::new(env.ctx, scene)?;
     let (w, h, spp, every) = (16u32, 8u32, 16u64, 4u32);
     let s = settings(w, h, 1, None, 3);
-    let mut r =
-        Renderer::with_injected_nans(env.ctx, &scene, &bvh, &scene.camera(None)?, &s, every)?;
+    let mut r = Renderer::with_injected_nans(&prepared, &camera, &s, every)?;
     let report = r.render_spp(spp)?;
     let sums = r.sums()?;
     let expected_dropped = (w * h) as u64 * spp.div_ceil(every as u64);
@@ -934,7 +935,6 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     // doubled or misplaced pixel shows.
     let le = 0.25f32;
     let furnace = emitter_wall(le, 4.0);
-    let bvh = Bvh::build(&furnace.positions);
     let cam = furnace.camera(None)?;
     let exact = |s: &PixelSums| {
         s.sum
@@ -979,10 +979,9 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     ));
     let t = Instant::now();
     let (mut pixels, mut bad, mut tiles) = (0u64, 0usize, 0u32);
+    let prepared = PreparedScene::new(env.ctx, furnace)?;
     let report = Renderer::render_tiled(
-        env.ctx,
-        &furnace,
-        &bvh,
+        &prepared,
         &cam,
         &settings(side, side, 1, None, 62),
         1,
@@ -1012,22 +1011,14 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     // Tiled = untiled: the Cornell box at 36 × 26 in tiles of at most 100 pixels (8 × 12, edge
     // tiles narrower and shorter), against the same image untiled, pixel by pixel.
     let boxs = builtin::cornell_box();
-    let bbvh = Bvh::build(&boxs.positions);
     let bcam = boxs.camera(None)?;
     let spp = if env.quick { 32 } else { 128 };
     let s = settings(36, 26, 3, None, 63);
     let (whole, wrep) = render_with(env, &boxs, &settings(36, 26, 3, None, 64), spp)?;
     let mut tiled = PixelSums::zeros(36, 26);
-    let trep =
-        Renderer::render_tiled(env.ctx, &boxs, &bbvh, &bcam, &s, spp, Some(100), |t, ts| {
-            for y in 0..t.height {
-                for x in 0..t.width {
-                    let src = (y * t.width + x) as usize;
-                    let dst = ((t.y + y) * 36 + t.x + x) as usize;
-                    tiled.sum[dst] = ts.sum[src];
-                    tiled.sum_sq[dst] = ts.sum_sq[src];
-                }
-            }
+    let prepared = PreparedScene::new(env.ctx, boxs)?;
+    let trep = Renderer::render_tiled(&prepared, &bcam, &s, spp, Some(100), |t, ts| {
+            tiled.paste(t.x, t.y, ts);
             tiled.n = ts.n;
             Ok(())
         })?;
@@ -1072,17 +1063,10 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     let s = settings(36, 26, 1, None, 65);
     let (whole, _) = render_with(env, &wall, &s, 4)?;
     let mut tiled = PixelSums::zeros(36, 26);
-    let wbvh = Bvh::build(&wall.positions);
     let wcam = wall.camera(None)?;
-    Renderer::render_tiled(env.ctx, &wall, &wbvh, &wcam, &s, 4, Some(100), |t, ts| {
-        for y in 0..t.height {
-            for x in 0..t.width {
-                let src = (y * t.width + x) as usize;
-                let dst = ((t.y + y) * 36 + t.x + x) as usize;
-                tiled.sum[dst] = ts.sum[src];
-                tiled.sum_sq[dst] = ts.sum_sq[src];
-            }
-        }
+    let prepared = PreparedScene::new(env.ctx, wall)?;
+    Renderer::render_tiled(&prepared, &wcam, &s, 4, Some(100), |t, ts| {
+        tiled.paste(t.x, t.y, ts);
         tiled.n = ts.n;
         Ok(())
     })?;

@@ -1,5 +1,5 @@
 //! Warps: maps from the unit square onto hemispheres, triangles and spherical triangles, each
-//! with its density. The WGSL twin `shaders/sampling/warp.wgsl` computes the same formulas in
+//! with its density. The WGSL twin `shaders/warp.wgsl` (import path `pathlab::warp`) computes the same formulas in
 //! the same order in f32 (tests/warps.rs checks both sides agree and that every warp draws from
 //! the density it claims).
 //!
@@ -8,9 +8,6 @@
 
 use glam::Vec3;
 use std::f32::consts::PI;
-
-/// The WGSL twin of this module.
-pub const WARP_WGSL: &str = include_str!("../../shaders/sampling/warp.wgsl");
 
 // ---------------------------------------------------------------------------------------------
 // Hemispheres

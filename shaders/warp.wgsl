@@ -1,8 +1,11 @@
 // ---------------------------------------------------------------------------------------------
-// Warps from the unit square, twins of src/sampling/mod.rs (same formulas, same order, f32):
-// uniform and cosine hemispheres (local frame, normal +Z), triangles by area, spherical
-// triangles by solid angle (Arvo 1995). Uses PI from shaders/render/common.wgsl.
+// Warps from the unit square, twins of src/warp.rs (same formulas, same order, f32): uniform and
+// cosine hemispheres (local frame, normal +Z), triangles by area, spherical triangles by solid
+// angle (Arvo 1995).
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::warp
+
+#import pathlab::render::common::PI
 
 // Uniform direction on z ≥ 0, density 1 / 2π.
 fn warp_uniform_hemisphere(u: vec2<f32>) -> vec3<f32> {

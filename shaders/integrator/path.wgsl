@@ -4,8 +4,16 @@
 // heuristic; Russian roulette that keeps the estimate unbiased.
 //
 // Depth counts path segments (Mitsuba's convention): max_depth 1 shows emitters seen directly,
-// 2 is direct lighting, D allows D − 1 bounces.
+// 2 is direct lighting, D allows D − 1 bounces. Rust side: src/integrator/path.rs.
 // ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::integrator
+
+#import pathlab::render::common::{params, F32_MAX, MISS, INV_PI, max3, offset_ray, power_heuristic, sample_cosine}
+#import pathlab::render::camera::camera_ray_dir
+#import pathlab::render::scene::{shade_tris, materials, surface_frame}
+#import pathlab::render::lights::{direct_light, light_pdf}
+#import pathlab::sampler::{Sampler, sampler_next_1d, sampler_next_2d}
+#import pathlab::trace::trace_closest
 
 fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> vec3<f32> {
     var origin = params.cam_pos;

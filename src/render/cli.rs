@@ -1,0 +1,348 @@
+//! `pathlab render`: its options and what it does with them.
+
+use super::{PreparedScene, RenderSettings, Renderer, Stop};
+use crate::gpu::GpuContext;
+use crate::integrator::{Estimator, Integrator, Strategy};
+use crate::output::{self, ImageMeta};
+use crate::sampler::SamplerKind;
+use crate::scene::Camera;
+use crate::timing::Stopwatch;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Args, Clone)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: crate::cli::SceneArgs,
+    /// Samples per pixel (default 64 when no --time is given).
+    #[arg(long)]
+    pub spp: Option<u64>,
+    /// Stop after this many seconds (with --spp: whichever comes first).
+    #[arg(long)]
+    pub time: Option<f64>,
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    /// Default: the width divided by the camera's aspect ratio, else square.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
+    #[arg(long, default_value_t = 8)]
+    pub max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// Output files, .png (sRGB, tone mapped) and/or .exr (linear float, with variance layers).
+    /// Default: <scene name>.png in the current folder.
+    #[arg(short, long = "output")]
+    pub output: Vec<PathBuf>,
+    /// Exposure in stops for the PNG.
+    #[arg(long, default_value_t = 0.0)]
+    pub exposure: f32,
+    /// Turn Russian roulette off.
+    #[arg(long)]
+    pub no_rr: bool,
+    /// Depth (segments) from which Russian roulette may end paths.
+    #[arg(long, default_value_t = 4)]
+    pub rr_depth: u32,
+    /// Samples per pixel per GPU pass (default: chosen from the image size).
+    #[arg(long)]
+    pub pass_spp: Option<u32>,
+    /// Sample placement (the sampler registry, `src/sampler/mod.rs`).
+    #[arg(long, value_enum, default_value_t = SamplerKind::default())]
+    pub sampler: SamplerKind,
+    /// What each pixel estimates (the integrator registry, `src/integrator/mod.rs`).
+    #[arg(long, value_enum, default_value_t = Integrator::default())]
+    pub integrator: Integrator,
+    /// How direct/irradiance sample incident light (the strategy registry,
+    /// `src/integrator/strategy/mod.rs`); the path tracer always uses mis-power.
+    #[arg(long, value_enum, default_value_t = Strategy::default())]
+    pub strategy: Strategy,
+    /// No progress bar or summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Stop when the estimated relative standard error falls below this (`1%` or `0.01`), or at
+    /// the --spp / --time limit if that comes first. Independent sampler only.
+    #[arg(long)]
+    pub target_error: Option<String>,
+    /// Render in tiles of at most this many pixels, one after another (path integrator, --spp
+    /// only). Default: tiles only when the image is larger than one storage binding holds.
+    #[arg(long)]
+    pub tile_pixels: Option<u64>,
+}
+
+pub fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
+    let paths = if args.output.is_empty() {
+        let stem = args
+            .scene
+            .scene
+            .as_ref()
+            .and_then(|p| p.file_stem())
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "cornell-box".to_string());
+        vec![PathBuf::from(format!("{stem}.png"))]
+    } else {
+        args.output.clone()
+    };
+    for p in &paths {
+        output::OutputFormat::from_path(p)?;
+    }
+    Ok(paths)
+}
+
+/// `pathlab render`.
+pub fn run(args: RenderArgs) -> Result<()> {
+    if let Some(t) = args.time {
+        if !(t > 0.0 && t.is_finite()) {
+            bail!("--time must be a positive number of seconds, not {t}");
+        }
+    }
+    if args.spp == Some(0) {
+        bail!("--spp must be at least 1");
+    }
+    if args.sampler.needs_total() && args.spp.is_none() && args.time.is_some() {
+        bail!(
+            "--sampler {} places a planned number of samples: give --spp (with or without --time)",
+            args.sampler.name()
+        );
+    }
+    let target = match &args.target_error {
+        Some(t) => {
+            let t = super::target::parse_target_error(t)?;
+            super::target::check_target_sampler(args.sampler)?;
+            Some(t)
+        }
+        None => None,
+    };
+    let paths = output_paths(&args)?;
+    let estimator = crate::integrator::Estimator::new(args.integrator, args.strategy)
+        .map_err(anyhow::Error::msg)?;
+    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    for u in crate::scene::SceneFeatures::of(&scene).unsupported() {
+        log::warn!("{}: {u}", scene.name);
+    }
+    let camera = scene.camera(args.scene.camera)?;
+    let height = args.height.unwrap_or_else(|| {
+        let aspect = camera.aspect_ratio.unwrap_or(1.0);
+        ((args.width as f32 / aspect).round() as u32).max(1)
+    });
+    let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
+    let settings = RenderSettings {
+        width: args.width,
+        height,
+        max_depth: args.max_depth,
+        seed: args.seed,
+        rr_depth: (!args.no_rr).then_some(args.rr_depth),
+        pass_spp: args.pass_spp,
+        count_rays: false,
+        general_kernel: false,
+        sampler: args.sampler,
+    };
+    // Images larger than one storage binding holds render in tiles.
+    if args.tile_pixels == Some(0) {
+        bail!("--tile-pixels must be at least 1");
+    }
+    if args.tile_pixels.is_some()
+        || height <= crate::render::MAX_HEIGHT
+            && args.width <= crate::render::MAX_WIDTH
+            && crate::render::check_size(&ctx, args.width, height).is_err()
+    {
+        let prepared = PreparedScene::new(&ctx, scene)?;
+        return render_in_tiles(&args, &prepared, &camera, &settings, estimator, &paths);
+    }
+    let prepared = PreparedScene::new(&ctx, scene)?;
+    let scene = &prepared.scene;
+    let mut renderer = Renderer::with_estimator(&prepared, &camera, &settings, estimator)?;
+    let stop = Stop {
+        spp: args.spp.or(if args.time.is_none() && target.is_none() {
+            Some(64)
+        } else {
+            None
+        }),
+        time: args.time.map(Duration::from_secs_f64),
+    };
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let bar = if show {
+        let bar = match stop.spp {
+            Some(n) => indicatif::ProgressBar::new(n),
+            None => indicatif::ProgressBar::new_spinner(),
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} spp  {elapsed_precise}  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(bar)
+    } else {
+        None
+    };
+    let pixels = settings.width as f64 * settings.height as f64;
+    let clock = Stopwatch::start();
+    let progress = |done| {
+        if let Some(bar) = &bar {
+            bar.set_position(done);
+            let rate = done as f64 * pixels / clock.wall().max(1e-9);
+            bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
+        }
+    };
+    let (report, outcome) = match target {
+        Some(t) => {
+            let o = super::target::render_to_target(
+                &mut renderer,
+                t,
+                stop,
+                progress,
+            )?;
+            (o.report.clone(), Some(o))
+        }
+        None => (renderer.render(stop, progress)?, None),
+    };
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let sums = renderer.sums()?;
+    let stats = sums.stats();
+    write_render(
+        &args,
+        &prepared,
+        estimator,
+        &report,
+        &stats,
+        &paths,
+        vec![],
+    )?;
+    if !args.quiet {
+        eprintln!(
+            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
+             {} non-finite samples dropped",
+            scene.name,
+            report.spp,
+            settings.width,
+            settings.height,
+            report.seconds,
+            report.spp as f64 * pixels / report.seconds.max(1e-9) / 1e6,
+            ctx.info.name,
+            100.0 * stats.relative_std_error(),
+            report.dropped_samples
+        );
+        if let Some(g) = report.gpu_seconds {
+            eprintln!(
+                "GPU time {g:.2} s by timestamp queries ({:.2} M samples per GPU second)",
+                report.spp as f64 * pixels / g.max(1e-9) / 1e6
+            );
+        }
+        if let Some(o) = &outcome {
+            eprintln!(
+                "target error {:.3}%, reached {:.3}%: stopped by {}",
+                100.0 * o.target,
+                100.0 * o.reached,
+                o.stopped_by.describe()
+            );
+        }
+        for p in &paths {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// Writes a render's outputs with its metadata (plus `extra` attributes) and warns about
+/// dropped samples: what `render` does after sampling, tiled or not.
+fn write_render(
+    args: &RenderArgs,
+    prepared: &PreparedScene,
+    estimator: crate::integrator::Estimator,
+    report: &crate::render::RenderReport,
+    stats: &crate::stats::PixelStats,
+    paths: &[PathBuf],
+    extra: Vec<(String, String)>,
+) -> Result<()> {
+    let meta = ImageMeta {
+        spp: report.spp,
+        seconds: report.seconds,
+        seed: args.seed as u64,
+        adapter: prepared.ctx.info.name.clone(),
+        scene: prepared.scene.name.clone(),
+        extra: [
+            ("max_depth".to_string(), args.max_depth.to_string()),
+            ("integrator".to_string(), estimator.name()),
+            ("sampler".to_string(), args.sampler.name().to_string()),
+        ]
+        .into_iter()
+        .chain(extra)
+        .chain(
+            report
+                .gpu_seconds
+                .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
+        )
+        .collect(),
+    };
+    output::write_outputs(paths, stats, &meta, args.exposure)
+        .with_context(|| "writing the output failed")?;
+    if report.dropped_samples > 0 {
+        log::warn!(
+            "{} samples were not finite and were dropped",
+            report.dropped_samples
+        );
+    }
+    Ok(())
+}
+
+/// `render` of an image larger than one storage binding holds: tile after tile
+/// ([`Renderer::render_tiled_stats`] stitches the tiles into one image), then written as `render`
+/// writes. The path integrator and a sample count only (a tile is rendered to its end before the
+/// next starts, so `--time` and `--target-error` have no meaning here).
+fn render_in_tiles(
+    args: &RenderArgs,
+    prepared: &PreparedScene,
+    camera: &Camera,
+    settings: &RenderSettings,
+    estimator: Estimator,
+    paths: &[PathBuf],
+) -> Result<()> {
+    let ctx = prepared.ctx;
+    let scene = &prepared.scene;
+    let (w, h) = (settings.width, settings.height);
+    if estimator != Estimator::default() {
+        bail!(
+            "image size {w}×{h} renders in tiles (it is larger than one storage binding of {} \
+             holds, or --tile-pixels was given), which support the path integrator only (not {})",
+            ctx.info.name,
+            estimator.name()
+        );
+    }
+    if args.time.is_some() || args.target_error.is_some() {
+        bail!(
+            "image size {w}×{h} renders in tiles, one after another: give --spp only (not --time \
+             or --target-error)"
+        );
+    }
+    let spp = args.spp.unwrap_or(64);
+    let pixels = w as usize * h as usize;
+    let (full, report, tiles) =
+        Renderer::render_tiled_stats(prepared, camera, settings, spp, args.tile_pixels)?;
+    let extra = vec![("tile_count".to_string(), tiles.to_string())];
+    write_render(args, prepared, estimator, &report, &full, paths, extra)?;
+    if !args.quiet {
+        eprintln!(
+            "{}: {spp} spp at {w}×{h} in {tiles} tiles, {:.2} s ({:.2} M samples/s) on {}; \
+             relative standard error {:.3}%; {} non-finite samples dropped",
+            scene.name,
+            report.seconds,
+            spp as f64 * pixels as f64 / report.seconds.max(1e-9) / 1e6,
+            ctx.info.name,
+            100.0 * full.relative_std_error(),
+            report.dropped_samples
+        );
+        if let Some(g) = report.gpu_seconds {
+            eprintln!("GPU time {g:.2} s by timestamp queries");
+        }
+        for p in paths {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+

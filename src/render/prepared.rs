@@ -1,0 +1,104 @@
+//! The prepared scene: a loaded scene with its BVH, its feature set and its GPU buffers, built
+//! once and shared by every renderer made for it (render, converge, figures, stress, preview and
+//! the tests), so that nothing builds a BVH or uploads a buffer twice.
+
+use super::radiance_scale;
+use super::scene_data::{self, SceneData};
+use crate::bvh::Bvh;
+use crate::gpu::util::storage_buffer;
+use crate::gpu::GpuContext;
+use crate::scene::{Scene, SceneFeatures};
+use anyhow::Result;
+use wgpu::util::DeviceExt;
+
+use super::kernel::BRUTE_FORCE_MAX_TRIANGLES;
+
+/// The GPU buffers of a scene, as the render kernels bind them in group 0.
+pub(crate) struct SceneBuffers {
+    pub shade: wgpu::Buffer,
+    pub materials: wgpu::Buffer,
+    /// The light table (a zero buffer when the scene has none: the general kernel binds it).
+    pub lights: wgpu::Buffer,
+    pub bvh_nodes: wgpu::Buffer,
+    pub bvh_triangles: wgpu::Buffer,
+    /// Every triangle in one uniform buffer, for the brute-force kernel of small scenes.
+    pub brute_force: Option<wgpu::Buffer>,
+}
+
+/// A scene ready to render on one GPU context.
+pub struct PreparedScene<'a> {
+    pub ctx: &'a GpuContext,
+    pub scene: Scene,
+    pub bvh: Bvh,
+    pub features: SceneFeatures,
+    /// Emission is uploaded divided by this power of two (see [`radiance_scale`]).
+    pub radiance_scale: f64,
+    /// Emissive triangles in the light table.
+    pub light_count: u32,
+    pub(crate) buffers: SceneBuffers,
+}
+
+impl<'a> PreparedScene<'a> {
+    /// Builds the BVH and uploads the scene: shading data, materials (emission in the scaled
+    /// units), the light table, the BVH, and for small scenes the brute-force triangles.
+    pub fn new(ctx: &'a GpuContext, scene: Scene) -> Result<Self> {
+        let bvh = Bvh::build(&scene.positions);
+        Self::with_bvh(ctx, scene, bvh)
+    }
+
+    /// [`PreparedScene::new`] with a BVH already built.
+    pub fn with_bvh(ctx: &'a GpuContext, scene: Scene, bvh: Bvh) -> Result<Self> {
+        let mut data = SceneData::new(&scene);
+        let radiance_scale = radiance_scale(&scene);
+        for m in &mut data.materials {
+            for c in 0..3 {
+                m.emission[c] = (m.emission[c] as f64 / radiance_scale) as f32;
+            }
+        }
+        let usage = wgpu::BufferUsages::empty();
+        // The kernel declares at least one triangle's worth (a binding may not be empty).
+        let mut brute = scene_data::brute_force_triangles(&scene);
+        brute.resize(brute.len().max(3), [0.0; 4]);
+        let features = SceneFeatures::of(&scene);
+        let buffers = SceneBuffers {
+            shade: storage_buffer(
+                ctx,
+                "triangle shading data",
+                bytemuck::cast_slice(&data.shade_tris),
+                usage,
+            )?,
+            materials: storage_buffer(
+                ctx,
+                "materials",
+                bytemuck::cast_slice(&data.materials),
+                usage,
+            )?,
+            lights: storage_buffer(
+                ctx,
+                "area lights",
+                bytemuck::cast_slice(&data.lights),
+                usage,
+            )?,
+            bvh_nodes: storage_buffer(ctx, "BVH nodes", bvh.node_bytes(), usage)?,
+            bvh_triangles: storage_buffer(ctx, "BVH triangles", bvh.triangle_bytes(), usage)?,
+            brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES).then(|| {
+                ctx.device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("triangles (brute force)"),
+                        contents: bytemuck::cast_slice(&brute),
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    })
+            }),
+        };
+        ctx.check()?;
+        Ok(PreparedScene {
+            ctx,
+            light_count: data.lights.len() as u32,
+            scene,
+            bvh,
+            features,
+            radiance_scale,
+            buffers,
+        })
+    }
+}

@@ -1,0 +1,80 @@
+//! `pathlab info`: what a scene holds and how pathlab will render it.
+
+use crate::bvh::Bvh;
+use anyhow::Result;
+use std::path::Path;
+
+/// `pathlab info`: triangles, materials, lights, cameras, bounds, BVH, features, kernel.
+pub fn run(path: Option<&Path>) -> Result<()> {
+    let scene = crate::cli::load_scene(path)?;
+    let b = scene.bounds();
+    println!("scene:        {}", scene.name);
+    println!("triangles:    {}", scene.triangle_count());
+    println!("materials:    {}", scene.materials.len());
+    println!("textures:     {}", scene.textures.len());
+    println!(
+        "area lights:  {} emissive triangles, total power {:.4}",
+        scene.area_lights.len(),
+        scene.total_light_power()
+    );
+    println!("punctual:     {} lights", scene.punctual_lights.len());
+    println!("cameras:      {}", scene.cameras.len());
+    println!(
+        "bounds:       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]{}",
+        b.min.x,
+        b.min.y,
+        b.min.z,
+        b.max.x,
+        b.max.y,
+        b.max.z,
+        if scene.origin == glam::DVec3::ZERO {
+            String::new()
+        } else {
+            " (relative to the origin below)".into()
+        }
+    );
+    if scene.origin != glam::DVec3::ZERO {
+        let o = scene.origin;
+        println!(
+            "origin:       [{}, {}, {}] (the scene is rebased there for f32 precision)",
+            o.x, o.y, o.z
+        );
+    }
+    let bvh = Bvh::build(&scene.positions);
+    let s = &bvh.stats;
+    println!(
+        "bvh:          {} nodes, {} leaves ({}..{} triangles, mean {:.2}), depth {}, SAH cost {:.3}, {:.1} bytes/triangle, built in {:.3} s",
+        s.nodes, s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth, s.sah_cost,
+        s.bytes_per_triangle, s.build_seconds
+    );
+    let features = crate::scene::SceneFeatures::of(&scene);
+    let names = features.names();
+    println!(
+        "features:     {}",
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    );
+    let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
+    let composed = crate::render::kernel::kernel(
+        &kernel,
+        &Default::default(),
+        &Default::default(),
+    )?;
+    println!(
+        "kernel:       {} ({} bytes of WGSL composed from {})",
+        kernel.name(),
+        composed.wgsl()?.len(),
+        composed.label
+    );
+    for u in features.unsupported() {
+        println!("note:         {u}");
+    }
+    for w in &scene.warnings {
+        println!("warning:      {w}");
+    }
+    Ok(())
+}
+

@@ -1,0 +1,80 @@
+//! What the integration tests share: one GPU context per test binary, prepared scenes on it,
+//! render helpers and temporary folders. Each test file that needs it says `mod common;`.
+#![allow(dead_code)]
+
+use pathlab::gpu::GpuContext;
+use pathlab::integrator::Estimator;
+use pathlab::render::{PreparedScene, RenderSettings, Renderer};
+use pathlab::scene::Scene;
+use pathlab::stats::{PixelStats, PixelSums};
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+/// The Vulkan adapter (lavapipe in CI), created once per test binary. A test that needs it
+/// fails, never skips, when there is none.
+pub fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        GpuContext::new(None).expect(
+            "these tests need a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
+        )
+    })
+}
+
+/// `scene` prepared on [`ctx`] (BVH built, buffers uploaded), kept for the whole test binary.
+pub fn prepare(scene: Scene) -> &'static PreparedScene<'static> {
+    let p = PreparedScene::new(ctx(), scene).expect("the scene uploads");
+    Box::leak(Box::new(p))
+}
+
+/// Square settings without Russian roulette.
+pub fn settings(size: u32, max_depth: u32, seed: u32) -> RenderSettings {
+    RenderSettings {
+        width: size,
+        height: size,
+        max_depth,
+        seed,
+        rr_depth: None,
+        ..Default::default()
+    }
+}
+
+/// Renders `spp` samples per pixel of `scene` with `estimator` and returns the f64 sums; panics
+/// (naming the estimator) if the renderer refuses, and asserts that no sample was dropped.
+pub fn render_sums(
+    p: &'static PreparedScene<'static>,
+    s: &RenderSettings,
+    estimator: Estimator,
+    spp: u64,
+) -> PixelSums {
+    let camera = p.scene.camera(None).unwrap();
+    let mut r = Renderer::with_estimator(p, &camera, s, estimator)
+        .unwrap_or_else(|e| panic!("{}: {e:#}", estimator.name()));
+    let report = r.render_spp(spp).unwrap();
+    assert_eq!(report.spp, spp);
+    assert_eq!(
+        report.dropped_samples,
+        0,
+        "{}: no sample may be NaN or Inf",
+        estimator.name()
+    );
+    r.sums().unwrap()
+}
+
+/// [`render_sums`] as per-pixel statistics.
+pub fn render(
+    p: &'static PreparedScene<'static>,
+    s: &RenderSettings,
+    estimator: Estimator,
+    spp: u64,
+) -> PixelStats {
+    render_sums(p, s, estimator, spp).stats()
+}
+
+/// A fresh temporary folder for one test, `pathlab-<name>-<pid>`, emptied if it exists.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pathlab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
