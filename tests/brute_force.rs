@@ -8,11 +8,12 @@ use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
 use pathlab::gpu::GpuContext;
-use pathlab::render::kernel::BRUTE_FORCE;
+use pathlab::shader::{Composition, Def};
 use pathlab::render::scene_data::brute_force_triangles;
 use wgpu::util::DeviceExt;
 
 const DRIVER: &str = r#"
+#import pathlab::trace::{trace_closest, trace_any}
 struct CastRay { origin: vec3<f32>, t_max: f32, dir: vec3<f32>, _pad: f32 }
 struct CastOut { t: f32, tri: u32, any_hit: u32, _pad: u32 }
 @group(0) @binding(1) var<storage, read> rays: array<CastRay>;
@@ -37,11 +38,12 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
     let ctx = GpuContext::new(None)
         .expect("needs a Vulkan adapter (apt-get install -y mesa-vulkan-drivers)");
     let n = scene.triangle_count() as u32;
-    let src = format!(
-        "const BRUTE_TRIS: u32 = {n}u;\nconst BRUTE_VEC4S: u32 = {}u;\n{BRUTE_FORCE}\n{DRIVER}",
-        3 * n
-    );
-    let pipeline = compute_pipeline(&ctx, "brute-force test", &src, "cast_rays", &[]).unwrap();
+    let kernel = Composition::inline("brute-force test", DRIVER)
+        .bind("pathlab::trace", "bvh/brute_force.wgsl")
+        .def("BRUTE_TRIS", Def::UInt(n))
+        .compose()
+        .unwrap();
+    let pipeline = compute_pipeline(&ctx, "brute-force test", &kernel, "cast_rays").unwrap();
 
     // 16 384 rays: from random points inside the box in uniform directions, half of them with a
     // finite t_max (any-hit queries of shadow-ray length).

@@ -353,10 +353,16 @@ fn layout_sizes_match_the_shader() {
     assert_eq!(std::mem::offset_of!(GpuNode, left), 48);
     assert_eq!(std::mem::offset_of!(GpuNode, right), 52);
     assert_eq!(std::mem::offset_of!(GpuTriangle, index), 36);
-    let wgsl = pathlab::bvh::gpu::TRAVERSE_WGSL;
+    // The stack size is the shared def BVH_MAX_DEPTH (from MAX_DEPTH), never a literal.
+    let wgsl = pathlab::shader::source("bvh/traverse.wgsl").unwrap();
     assert!(
-        wgsl.contains(&format!("const bvh_STACK_SIZE: u32 = {MAX_DEPTH}u;")),
-        "traverse.wgsl's stack size must equal MAX_DEPTH"
+        wgsl.contains("const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;"),
+        "traverse.wgsl's stack size must be the shared def"
+    );
+    let composed = pathlab::bvh::gpu::raycast_kernel().unwrap().wgsl().unwrap();
+    assert!(
+        composed.contains(&format!("= {MAX_DEPTH}u;")),
+        "the composed traversal's stack holds MAX_DEPTH entries"
     );
 }
 

@@ -1,7 +1,8 @@
 //! `pathlab converge` and `render --target-error` through the binary: the files it writes, their
 //! documented columns, and the clear refusals.
 
-use pathlab::converge::{fit_slope, parse_target_error, COLUMNS};
+use pathlab::converge::{fit_slope, COLUMNS};
+use pathlab::render::target::parse_target_error;
 use std::path::PathBuf;
 use std::process::Command;
 

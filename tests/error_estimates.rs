@@ -2,9 +2,9 @@
 //! the standard error it implies matches the observed spread of the mean over seeds, and on the
 //! Cornell box the predicted RMSE matches the true RMSE against an independent reference.
 
-use pathlab::bvh::Bvh;
-use pathlab::gpu::GpuContext;
-use pathlab::render::{RenderSettings, Renderer};
+mod common;
+
+use pathlab::render::{PreparedScene, RenderSettings, Renderer};
 use pathlab::sampler::SamplerKind;
 use pathlab::stats::{PixelStats, PixelSums};
 
@@ -92,13 +92,11 @@ fn predicted_standard_error_matches_the_spread_of_the_mean_over_seeds() {
 }
 
 fn render(
-    ctx: &GpuContext,
-    scene: &pathlab::scene::Scene,
-    bvh: &Bvh,
+    scene: &'static PreparedScene<'static>,
     seed: u32,
     spp: u64,
 ) -> PixelStats {
-    let camera = scene.camera(None).unwrap();
+    let camera = scene.scene.camera(None).unwrap();
     let settings = RenderSettings {
         width: 32,
         height: 32,
@@ -107,7 +105,7 @@ fn render(
         sampler: SamplerKind::Independent,
         ..Default::default()
     };
-    let mut r = Renderer::new(ctx, scene, bvh, &camera, &settings).unwrap();
+    let mut r = Renderer::new(scene, &camera, &settings).unwrap();
     r.render_spp(spp).unwrap();
     r.sums().unwrap().stats()
 }
@@ -118,10 +116,8 @@ fn render(
 /// replicas (seeds 1..8) are averaged, both sides; they agree within 20%.
 #[test]
 fn cornell_box_predicted_and_true_rmse_agree_at_64_spp() {
-    let ctx = GpuContext::new(None).expect("a Vulkan adapter (lavapipe) is needed");
-    let scene = pathlab::scene::builtin::cornell_box();
-    let bvh = Bvh::build(&scene.positions);
-    let reference = render(&ctx, &scene, &bvh, 0xBEEF, 2048);
+    let scene = common::prepare(pathlab::scene::builtin::cornell_box());
+    let reference = render(scene, 0xBEEF, 2048);
     let pixels = reference.luminance_mean.len() as f64;
     let ref_mse = reference
         .luminance_variance
@@ -132,7 +128,7 @@ fn cornell_box_predicted_and_true_rmse_agree_at_64_spp() {
     let (mut predicted, mut observed) = (0.0, 0.0);
     let replicas = 8;
     for seed in 1..=replicas {
-        let img = render(&ctx, &scene, &bvh, seed, 64);
+        let img = render(scene, seed, 64);
         predicted += img
             .luminance_variance
             .iter()

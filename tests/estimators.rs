@@ -7,52 +7,20 @@
 //! Every Monte Carlo assertion states its expected value and its tolerance in standard errors of
 //! the image mean (4σ); seeds are fixed, so each run is reproducible.
 
+mod common;
+
+use common::settings;
 use glam::{DVec3, Vec3};
-use pathlab::bvh::Bvh;
-use pathlab::gpu::GpuContext;
 use pathlab::integrator::{Estimator, Integrator, Strategy};
-use pathlab::render::kernel::{kernel_source, path_kernel_source, KernelFeatures};
+use pathlab::render::kernel::{kernel, KernelFeatures, KernelOptions};
 use pathlab::render::{RenderSettings, Renderer};
 use pathlab::sampler::SamplerKind;
 use pathlab::scene::builtin::{self, RectLightSetup};
 use pathlab::scene::Scene;
 use pathlab::stats::PixelStats;
-use std::sync::OnceLock;
-
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        GpuContext::new(None).expect(
-            "these tests need a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-        )
-    })
-}
-
-fn settings(size: u32, max_depth: u32, seed: u32) -> RenderSettings {
-    RenderSettings {
-        width: size,
-        height: size,
-        max_depth,
-        seed,
-        rr_depth: None,
-        ..Default::default()
-    }
-}
 
 fn render(scene: &Scene, s: &RenderSettings, estimator: Estimator, spp: u64) -> PixelStats {
-    let bvh = Bvh::build(&scene.positions);
-    let camera = scene.camera(None).unwrap();
-    let mut r = Renderer::with_estimator(ctx(), scene, &bvh, &camera, s, estimator)
-        .unwrap_or_else(|e| panic!("{}: {e:#}", estimator.name()));
-    let report = r.render_spp(spp).unwrap();
-    assert_eq!(report.spp, spp);
-    assert_eq!(
-        report.dropped_samples,
-        0,
-        "{}: no sample may be NaN or Inf",
-        estimator.name()
-    );
-    r.sums().unwrap().stats()
+    common::render(common::prepare(scene.clone()), s, estimator, spp)
 }
 
 fn est(integrator: Integrator, strategy: Strategy) -> Estimator {
@@ -109,10 +77,8 @@ fn away_from_emitters(stats: &PixelStats) -> Vec<bool> {
 // Every kernel variant validates (naga, no GPU)
 // ---------------------------------------------------------------------------------------------
 
-fn validate_wgsl(name: &str, src: &str) {
-    if let Err(e) = pathlab::render::kernel::validate_wgsl(name, src) {
-        panic!("{e}");
-    }
+fn compose(f: &KernelFeatures, e: &Estimator) -> pathlab::shader::Kernel {
+    kernel(f, e, &KernelOptions::default()).unwrap_or_else(|err| panic!("{}: {err:#}", e.name()))
 }
 
 #[test]
@@ -127,82 +93,83 @@ fn every_estimator_kernel_validates() {
                     sampler,
                     brute_force,
                 };
-                let src = kernel_source(&f, e).unwrap();
-                validate_wgsl(&format!("{} {}", f.name(), e.name()), &src);
+                if let Err(err) = compose(&f, e).validate() {
+                    panic!("{} {}: {err:#}", f.name(), e.name());
+                }
             }
         }
     }
 }
 
 #[test]
-fn default_estimator_is_todays_path_tracer_and_bad_choices_are_refused() {
+fn default_estimator_is_the_path_tracer_and_bad_choices_are_refused() {
+    assert_eq!(Estimator::default().integrator, Integrator::Path);
+    assert_eq!(Estimator::default().strategy, Strategy::MisPower);
     for area_lights in [false, true] {
         let f = KernelFeatures {
             area_lights,
             ..KernelFeatures::ALL
         };
-        assert_eq!(
-            kernel_source(&f, &Estimator::default()).unwrap(),
-            path_kernel_source(&f),
-            "the default estimator must compose exactly the path tracer"
-        );
-        assert_eq!(Estimator::default().integrator, Integrator::Path);
-        assert_eq!(Estimator::default().strategy, Strategy::MisPower);
+        let k = compose(&f, &Estimator::default());
+        // The path tracer binds its own module and no strategy (it has one, built in).
+        assert!(k.label.contains("integrator/path.wgsl"), "{}", k.label);
+        assert!(!k.label.contains("integrator/strategy/"), "{}", k.label);
+        assert!(!k.has_function("incident"));
     }
     let no_lights = KernelFeatures {
         area_lights: false,
         ..KernelFeatures::ALL
     };
-    let e = kernel_source(&no_lights, &est(Integrator::Direct, Strategy::Cosine)).unwrap_err();
+    let e = kernel(
+        &no_lights,
+        &est(Integrator::Direct, Strategy::Cosine),
+        &KernelOptions::default(),
+    )
+    .err()
+    .unwrap()
+    .to_string();
     assert!(e.contains("emissive"), "{e}");
     let bad = Estimator {
         integrator: Integrator::Path,
         strategy: Strategy::Uniform,
     };
-    assert!(kernel_source(&KernelFeatures::ALL, &bad).is_err());
+    assert!(kernel(&KernelFeatures::ALL, &bad, &KernelOptions::default()).is_err());
 }
 
-/// The kernels' strategy constants (shaders/integrators/incident.wgsl) follow
-/// `Strategy::wgsl_id`, and the composed kernel names its strategy.
+/// Each strategy's kernel is composed from that strategy's own module (its registry entry's
+/// WGSL file), and from no other strategy's.
 #[test]
-fn strategy_ids_match_the_wgsl_constants() {
+fn each_strategy_kernel_binds_its_own_module() {
     for &s in Strategy::ALL {
-        let konst = format!(
-            "const S_{}: u32 = {}u;",
-            s.name().to_uppercase().replace('-', "_"),
-            s.wgsl_id()
-        );
-        assert!(
-            pathlab::render::kernel::INCIDENT.contains(&konst),
-            "incident.wgsl lacks `{konst}`"
-        );
-        if let Ok(e) = Estimator::new(Integrator::Irradiance, s) {
-            let src = kernel_source(&KernelFeatures::ALL, &e).unwrap();
-            assert!(src.contains(&format!("const STRATEGY: u32 = {}u;", s.wgsl_id())));
+        let e = est(Integrator::Irradiance, s);
+        let k = compose(&KernelFeatures::ALL, &e);
+        assert!(k.label.contains(s.info().wgsl), "{}: {}", s, k.label);
+        for &other in Strategy::ALL.iter().filter(|&&o| o != s) {
+            assert!(!k.label.contains(&format!("{} ", other.info().wgsl)));
         }
+        assert!(k.has_function("incident"));
+        pathlab::shader::source(s.info().wgsl).unwrap();
     }
 }
 
 #[test]
 fn renderer_refuses_nonsense_and_too_many_lights_for_cv() {
     let scene = builtin::plane_under_rect_light(&RectLightSetup::default());
-    let bvh = Bvh::build(&scene.positions);
     let cam = scene.camera(None).unwrap();
     let bad = Estimator {
         integrator: Integrator::Direct,
         strategy: Strategy::Cv,
     };
-    let e = Renderer::with_estimator(ctx(), &scene, &bvh, &cam, &settings(8, 2, 0), bad)
+    let e = Renderer::with_estimator(common::prepare(scene.clone()), &cam, &settings(8, 2, 0), bad)
         .err()
         .expect("direct + cv must be refused");
     assert!(format!("{e}").contains("irradiance"), "{e}");
     // 80 emissive triangles: more than the control variate sums over.
     let sphere = builtin::furnace_sphere(0.5, 1.0, 1);
     assert_eq!(sphere.area_lights.len(), 80);
-    let bvh = Bvh::build(&sphere.positions);
     let cam = sphere.camera(None).unwrap();
     let cv = est(Integrator::Irradiance, Strategy::Cv);
-    let e = Renderer::with_estimator(ctx(), &sphere, &bvh, &cam, &settings(8, 2, 0), cv)
+    let e = Renderer::with_estimator(common::prepare(sphere.clone()), &cam, &settings(8, 2, 0), cv)
         .err()
         .expect("cv over 80 light triangles must be refused");
     assert!(format!("{e}").contains("at most 64"), "{e}");
@@ -427,13 +394,10 @@ fn light_centre_is_the_point_light_value_at_the_light_centre() {
 fn rectangle_strategies_and_the_grid_sampler_refuse_what_they_cannot_do() {
     // 80 light triangles: no single parallelogram.
     let sphere = builtin::furnace_sphere(0.5, 1.0, 1);
-    let bvh = Bvh::build(&sphere.positions);
     let cam = sphere.camera(None).unwrap();
     for s in [Strategy::LightRect, Strategy::LightCentre] {
         let e = Renderer::with_estimator(
-            ctx(),
-            &sphere,
-            &bvh,
+            common::prepare(sphere.clone()),
             &cam,
             &settings(8, 2, 0),
             est(Integrator::Direct, s),
@@ -453,13 +417,12 @@ fn rectangle_strategies_and_the_grid_sampler_refuse_what_they_cannot_do() {
     builtin::soft_shadow().rect_light().unwrap();
     // The grid sampler with the path tracer.
     let scene = builtin::plane_under_rect_light(&setup);
-    let bvh = Bvh::build(&scene.positions);
     let cam = scene.camera(None).unwrap();
     let s = RenderSettings {
         sampler: SamplerKind::Grid,
         ..settings(8, 2, 0)
     };
-    let e = Renderer::with_estimator(ctx(), &scene, &bvh, &cam, &s, Estimator::default())
+    let e = Renderer::with_estimator(common::prepare(scene.clone()), &cam, &s, Estimator::default())
         .err()
         .expect("grid + path must be refused");
     assert!(format!("{e}").contains("--integrator direct"), "{e}");

@@ -2,8 +2,8 @@
 //! of whole dispatches split into tiles of rows give `render`'s sums bit for bit, peeking at the
 //! sums changes nothing, and a restart (or a camera set back) starts the same sequence again.
 
-use pathlab::bvh::Bvh;
-use pathlab::gpu::GpuContext;
+mod common;
+
 use pathlab::render::{RenderSettings, Renderer};
 use pathlab::scene::builtin;
 use pathlab::stats::PixelSums;
@@ -39,20 +39,18 @@ fn tiled(r: &mut Renderer, total: u64, spp_per_pass: u32, rows: &[u32], peek: bo
 
 #[test]
 fn tiled_passes_give_render_sums_bit_for_bit() {
-    let ctx = GpuContext::new(None).expect("these tests need a Vulkan adapter (lavapipe)");
-    let scene = builtin::cornell_box();
-    let bvh = Bvh::build(&scene.positions);
-    let camera = scene.camera(None).unwrap();
+    let scene = common::prepare(builtin::cornell_box());
+    let camera = scene.scene.camera(None).unwrap();
     let s = settings();
     let total = 28; // three whole dispatches and a partial one
     let reference: PixelSums = {
-        let mut r = Renderer::new(&ctx, &scene, &bvh, &camera, &s).unwrap();
+        let mut r = Renderer::new(scene, &camera, &s).unwrap();
         r.render_spp(total).unwrap();
         r.sums().unwrap()
     };
     assert!(reference.sum.iter().any(|p| p[3] > 0.0), "a black image");
 
-    let mut r = Renderer::new(&ctx, &scene, &bvh, &camera, &s).unwrap();
+    let mut r = Renderer::new(scene, &camera, &s).unwrap();
     tiled(&mut r, total, 8, &[3, 1, 5, 16], true);
     assert_eq!(
         r.peek_sums().unwrap(),

@@ -3,27 +3,17 @@
 //! Every Monte Carlo assertion states its expected value and a tolerance in standard errors of
 //! the image mean; seeds are fixed, so each run is reproducible.
 
-use pathlab::bvh::Bvh;
-use pathlab::gpu::GpuContext;
+mod common;
+
+use common::ctx;
 use pathlab::render::{RenderSettings, Renderer};
 use pathlab::scene::{builtin, Scene};
 use pathlab::stats::{PixelStats, PixelSums};
-use std::sync::OnceLock;
-
-/// One device for the whole file: lavapipe compiles each kernel once per process.
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        GpuContext::new(None).expect(
-            "these tests need a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-        )
-    })
-}
 
 fn render(scene: &Scene, settings: &RenderSettings, spp: u64) -> PixelSums {
-    let bvh = Bvh::build(&scene.positions);
+    let prepared = common::prepare(scene.clone());
     let camera = scene.camera(None).unwrap();
-    let mut r = Renderer::new(ctx(), scene, &bvh, &camera, settings).unwrap();
+    let mut r = Renderer::new(prepared, &camera, settings).unwrap();
     let report = r.render_spp(spp).unwrap();
     assert_eq!(report.spp, spp);
     assert_eq!(report.dropped_samples, 0, "no sample may be NaN or Inf");
@@ -179,13 +169,14 @@ fn kernel_without_lights_matches_general_kernel() {
     assert!(scene.area_lights.is_empty());
     let special = pathlab::render::kernel::KernelFeatures::of_scene(&scene);
     assert!(!special.area_lights);
-    let src = pathlab::render::kernel::path_kernel_source(&special);
+    let k = pathlab::render::kernel::kernel(&special, &Default::default(), &Default::default())
+        .unwrap();
     assert!(
-        !src.contains("var<storage, read> lights"),
+        !k.has_global("lights"),
         "no light buffer in the light-less kernel"
     );
     assert!(
-        !src.contains("threshold"),
+        !k.has_function("pick_light"),
         "no light-selection code in the light-less kernel"
     );
     let s = settings(16, 16, 4, false, 2);
@@ -306,16 +297,15 @@ fn stiff_scene_stays_finite() {
 
 #[test]
 fn passes_smaller_than_a_dispatch_fold_every_32_additions() {
-    let scene = builtin::cornell_box();
-    let bvh = Bvh::build(&scene.positions);
-    let camera = scene.camera(None).unwrap();
+    let scene = common::prepare(builtin::cornell_box());
+    let camera = scene.scene.camera(None).unwrap();
     // 256×256 has one sample slice, so every pass adds once to every entry.
     let folds = |pass_spp: u32| {
         let s = RenderSettings {
             pass_spp: Some(pass_spp),
             ..settings(256, 256, 1, false, 1)
         };
-        let mut r = Renderer::new(ctx(), &scene, &bvh, &camera, &s).unwrap();
+        let mut r = Renderer::new(scene, &camera, &s).unwrap();
         r.render_spp(64).unwrap();
         let before = r.generation();
         let sums = r.sums().unwrap();

@@ -12,6 +12,7 @@ use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
 use pathlab::sampler::strata::{bound, isqrt, mask, permute, unit_in};
 use pathlab::sampler::{sample_1d, sample_2d, sobol, SamplerKind, SamplerState};
+use pathlab::shader::{Composition, Def};
 use std::collections::HashSet;
 
 // ---------------------------------------------------------------------------------------------
@@ -75,6 +76,9 @@ fn rust_calls(kind: SamplerKind, pixel: u32, index: u32, seed: u32, total: u32) 
 // ---------------------------------------------------------------------------------------------
 
 const TWIN_KERNEL: &str = r#"
+#import pathlab::sampler::{sampler_start, sampler_next_1d, sampler_next_2d}
+const CALLS: u32 = #{CALLS}u;
+const PATTERN_1D: u32 = #{PATTERN_1D}u;
 struct Job { pixel: u32, index: u32, seed: u32, total: u32 }
 @group(0) @binding(0) var<storage, read> jobs: array<Job>;
 @group(0) @binding(1) var<storage, read_write> out: array<u32>;
@@ -149,11 +153,13 @@ fn wgsl_and_rust_twins_agree_bit_for_bit() {
     let jobs = twin_jobs();
     let words = jobs.len() * 2 * CALLS as usize;
     for &kind in SamplerKind::ALL {
-        let src = format!(
-            "{}\nconst CALLS: u32 = {CALLS}u;\nconst PATTERN_1D: u32 = {PATTERN_1D}u;\n{TWIN_KERNEL}",
-            kind.wgsl()
-        );
-        let pipeline = compute_pipeline(&ctx, kind.name(), &src, "twin_main", &[]).unwrap();
+        let kernel = Composition::inline("sampler twin", TWIN_KERNEL)
+            .bind("pathlab::sampler", kind.wgsl())
+            .def("CALLS", Def::UInt(CALLS))
+            .def("PATTERN_1D", Def::UInt(PATTERN_1D))
+            .compose()
+            .unwrap();
+        let pipeline = compute_pipeline(&ctx, kind.name(), &kernel, "twin_main").unwrap();
         let job_buf = storage_buffer(
             &ctx,
             "twin jobs",
@@ -215,7 +221,9 @@ fn wgsl_and_rust_twins_agree_bit_for_bit() {
 fn names_parse_and_flags_are_stated() {
     for &kind in SamplerKind::ALL {
         assert_eq!(kind.name().parse::<SamplerKind>(), Ok(kind));
-        assert!(kind.wgsl().contains("fn sampler_start("));
+        let src = pathlab::shader::source(kind.wgsl()).unwrap();
+        assert!(src.contains("#define_import_path pathlab::sampler\n"));
+        assert!(src.contains("fn sampler_start("));
     }
     assert!("halton"
         .parse::<SamplerKind>()

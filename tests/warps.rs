@@ -8,7 +8,7 @@ use pathlab::gpu::util::{
 };
 use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
-use pathlab::sampling::*;
+use pathlab::warp::*;
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------------------------------------
@@ -371,7 +371,7 @@ fn degenerate_spherical_triangle_gives_no_sample() {
 // ---------------------------------------------------------------------------------------------
 
 const TWIN_KERNEL: &str = r#"
-const PI: f32 = 3.14159265358979;
+#import pathlab::warp::{warp_uniform_hemisphere, warp_cosine_hemisphere, warp_uniform_triangle, warp_spherical_triangle}
 @group(0) @binding(0) var<storage, read> us: array<vec2<f32>>;
 @group(0) @binding(1) var<storage, read_write> out: array<vec4<f32>>;
 
@@ -409,8 +409,10 @@ fn wgsl_twin_matches_rust_twin() {
             ]
         })
         .collect();
-    let src = format!("{WARP_WGSL}\n{TWIN_KERNEL}");
-    let pipeline = compute_pipeline(&ctx, "warp twin", &src, "twin_main", &[]).unwrap();
+    let kernel = pathlab::shader::Composition::inline("warp twin", TWIN_KERNEL)
+        .compose()
+        .unwrap();
+    let pipeline = compute_pipeline(&ctx, "warp twin", &kernel, "twin_main").unwrap();
     let in_buf = storage_buffer(
         &ctx,
         "warp inputs",
