@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod integrator;
 pub mod output;
+pub mod plot;
 pub mod preview;
 pub mod render;
 pub mod sampler;

@@ -109,8 +109,20 @@ fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
     for stem in ["error_vs_seconds", "error_vs_spp"] {
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.starts_with("<svg"));
-        assert_eq!(svg.matches("<polyline").count(), 3);
+        // Each configuration: its curve and its legend sample, and its label as text.
+        assert_eq!(svg.matches("<polyline").count(), 2 * 3);
+        for sampler in ["independent", "stratified", "sobol"] {
+            assert!(
+                svg.contains(&format!(">\n{sampler}")),
+                "{stem}: legend {sampler}"
+            );
+        }
         assert!(svg.contains("slope"));
+        // The title names the scene and the size, not a path.
+        assert!(
+            svg.contains(">\ncornell-box (built-in) 16×16: relative RMSE against "),
+            "{stem}: title"
+        );
         let png = image::open(dir.join(format!("{stem}.png")))
             .unwrap()
             .to_rgb8();

@@ -59,13 +59,11 @@
 //! over the resolved rows; −1/2 for plain Monte Carlo. The plots show `rel_rmse` (so that
 //! estimators of different quantities share axes) for every row with a positive `rmse`.
 
-pub mod font;
-pub mod plot;
-
 use crate::bvh::Bvh;
 use crate::gpu::GpuContext;
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, ImageMeta};
+use crate::plot;
 use crate::render::{RenderReport, RenderSettings, Renderer, Stop};
 use crate::sampler::SamplerKind;
 use crate::scene::{Camera, Scene};
@@ -916,7 +914,12 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
             .iter()
             .map(|f| plot::Curve {
                 label: match slope(f) {
-                    Some(s) => format!("{} (slope {s:.2})", name(f)),
+                    // A typographic minus sign, as in the axes' exponents.
+                    Some(s) => format!(
+                        "{} (slope {})",
+                        name(f),
+                        format!("{s:.2}").replace('-', "\u{2212}")
+                    ),
                     None => name(f),
                 },
                 points: result
@@ -929,11 +932,18 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
             })
             .collect()
     };
-    let title = format!("{} {}x{}", scene.name, opts.width, opts.height);
+    let title = |against: &str| {
+        format!(
+            "{} {}\u{d7}{}: relative RMSE against {against}",
+            plot_scene_name(&scene.name),
+            opts.width,
+            opts.height
+        )
+    };
     plot::write(
         &plot::Plot {
-            title: title.clone(),
-            x_label: "wall seconds".into(),
+            title: title("time"),
+            x_label: "wall-clock time (s)".into(),
             y_label: "relative RMSE (luminance)".into(),
             curves: curves(|w| w.wall_seconds, |f| f.slope_seconds),
         },
@@ -941,7 +951,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
     )?;
     plot::write(
         &plot::Plot {
-            title,
+            title: title("samples per pixel"),
             x_label: "samples per pixel".into(),
             y_label: "relative RMSE (luminance)".into(),
             curves: curves(|w| w.spp as f64, |f| f.slope_spp),
@@ -949,4 +959,29 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         &dir.join("error_vs_spp"),
     )?;
     Ok(())
+}
+
+/// The scene as the plots' titles name it: a built-in scene by its name (`cornell-box
+/// (built-in)`), a file by its stem (`scenes/room.glb` is `room`), not its whole path.
+fn plot_scene_name(name: &str) -> String {
+    if name.ends_with("(built-in)") {
+        return name.to_string();
+    }
+    std::path::Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| name.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn plot_titles_name_a_scene_by_its_name_or_its_file_stem() {
+        use super::plot_scene_name as name;
+        assert_eq!(name("cornell-box (built-in)"), "cornell-box (built-in)");
+        assert_eq!(name("scenes/cornell-box.gltf"), "cornell-box");
+        assert_eq!(name("/home/someone/models/room.v2.glb"), "room.v2");
+        assert_eq!(name("room"), "room");
+    }
 }

@@ -41,11 +41,11 @@
 //! Every file is written to a temporary name and renamed.
 
 use crate::bvh::Bvh;
-use crate::converge::plot::draw_text;
 use crate::converge::{image_error, reference_from_stats, Reference};
 use crate::gpu::GpuContext;
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, encode_srgb8};
+use crate::plot::{draw_text, text_width};
 use crate::render::{RenderSettings, Renderer, Stop};
 use crate::sampler::SamplerKind;
 use crate::scene::{builtin, Scene};
@@ -388,38 +388,53 @@ fn tone_mapped(stats: &PixelStats, exposure: f32) -> RgbImage {
 }
 
 const STRIP_GAP: u32 = 8;
-const STRIP_TITLE: u32 = 20;
-const STRIP_LABEL: u32 = 24;
+const STRIP_TITLE: u32 = 30;
+const STRIP_LABEL: u32 = 34;
 const STRIP_BACKGROUND: [u8; 3] = [255, 255, 255];
 const STRIP_INK: [u8; 3] = [0, 0, 0];
+/// Text sizes (pixels per em) of the strip's title and of its tiles' labels.
+const STRIP_TITLE_SIZE: f64 = 16.0;
+const STRIP_LABEL_SIZE: f64 = 12.0;
 
 /// Tiles side by side under a title, each with two label lines above it.
 fn strip(title: &str, tiles: &[(RgbImage, String, String)]) -> RgbImage {
     let tw = tiles.iter().map(|t| t.0.width()).max().unwrap_or(1);
     let th = tiles.iter().map(|t| t.0.height()).max().unwrap_or(1);
-    // Labels in the 6-pixel-advance font must fit the tile's width.
+    // Labels must fit the tile's width, with a little room either side.
+    let label = |s: &str| text_width(s, STRIP_LABEL_SIZE).ceil() as u32 + 6;
     let cell = tw.max(
         tiles
             .iter()
-            .map(|t| t.1.chars().count().max(t.2.chars().count()) as u32 * 6)
+            .map(|t| label(&t.1).max(label(&t.2)))
             .max()
             .unwrap_or(0),
     );
     let n = tiles.len() as u32;
-    let width = (n * (cell + STRIP_GAP) + STRIP_GAP).max(title.chars().count() as u32 * 12 + 16);
+    let title_width = text_width(title, STRIP_TITLE_SIZE).ceil() as u32;
+    let width = (n * (cell + STRIP_GAP) + STRIP_GAP).max(title_width + 2 * STRIP_GAP);
     let height = STRIP_TITLE + STRIP_LABEL + th + STRIP_GAP;
     let mut img = RgbImage::from_pixel(width, height, Rgb(STRIP_BACKGROUND));
-    draw_text(&mut img, title, 8.0, 4.0, 2, 0.0, STRIP_INK);
+    let title_top = STRIP_GAP as f64;
+    draw_text(
+        &mut img,
+        title,
+        STRIP_GAP as f64,
+        title_top,
+        STRIP_TITLE_SIZE,
+        0.0,
+        STRIP_INK,
+    );
     for (i, (tile, line1, line2)) in tiles.iter().enumerate() {
         let x0 = STRIP_GAP + i as u32 * (cell + STRIP_GAP);
         let cx = x0 as f64 + 0.5 * cell as f64;
-        draw_text(&mut img, line1, cx, STRIP_TITLE as f64, 1, 0.5, STRIP_INK);
+        let top = STRIP_TITLE as f64;
+        draw_text(&mut img, line1, cx, top, STRIP_LABEL_SIZE, 0.5, STRIP_INK);
         draw_text(
             &mut img,
             line2,
             cx,
-            STRIP_TITLE as f64 + 10.0,
-            1,
+            top + 1.25 * STRIP_LABEL_SIZE,
+            STRIP_LABEL_SIZE,
             0.5,
             STRIP_INK,
         );

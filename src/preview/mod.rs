@@ -6,14 +6,15 @@
 //! running mean into the window.
 //!
 //! The split: [`control`] (the state machine: camera, keys, restart/resize/pause, pass sizes,
-//! title line) and [`overlay`] (the statistics drawn into the frame, rasterised with the plots'
-//! bitmap font) are windowless, compiled and unit-tested in every build; [`display`] and
-//! [`window`] (wgpu surface and winit) exist only with the default-on `preview` cargo feature, so a
-//! `--no-default-features` build has no window dependencies at all.
+//! title line) and [`overlay`] (the statistics drawn into the frame, rasterised with the 5×7
+//! bitmap font of [`font`]) are windowless, compiled and unit-tested in every build; [`display`]
+//! and [`window`] (wgpu surface and winit) exist only with the default-on `preview` cargo feature,
+//! so a `--no-default-features` build has no window dependencies at all.
 
 pub mod control;
 #[cfg(feature = "preview")]
 pub mod display;
+pub mod font;
 pub mod overlay;
 #[cfg(feature = "preview")]
 pub mod window;

@@ -1,10 +1,10 @@
 //! The statistics overlay: the title line's numbers as a few lines of text at the top left of the
-//! displayed frame, rasterised on the host with the plots' 5×7 bitmap font
-//! ([`crate::converge::font`]) into a small one-channel image that the display pass composites
-//! over a semi-transparent dark box. Windowless, so it is unit-tested in every build.
+//! displayed frame, rasterised on the host with the 5×7 bitmap font of [`super::font`] into a
+//! small one-channel image that the display pass composites over a semi-transparent dark box.
+//! Windowless, so it is unit-tested in every build.
 
 use super::control::Status;
-use crate::converge::font;
+use super::font;
 
 /// Margin around the text and gap between lines, in font pixels.
 pub const PAD: u32 = 2;

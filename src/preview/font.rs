@@ -1,5 +1,5 @@
-//! A 5×7 bitmap font for the labels of the PNG plots: digits, capital letters (lower case is drawn
-//! with the capitals) and the few symbols the plot labels use.
+//! A 5×7 bitmap font for the preview's statistics overlay ([`super::overlay`]): digits, capital
+//! letters (lower case is drawn with the capitals) and the few symbols the overlay uses.
 
 /// The glyph of `c`: seven rows, the five low bits of each the pixels from left (bit 4) to right.
 /// Characters without a glyph are drawn as a small box.
