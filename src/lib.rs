@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod integrator;
 pub mod output;
+pub mod plot;
 pub mod preview;
 pub mod registry;
 pub mod render;
