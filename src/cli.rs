@@ -28,4 +28,3 @@ pub fn load_scene(path: Option<&Path>) -> Result<Scene> {
     };
     Ok(scene)
 }
-

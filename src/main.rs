@@ -96,4 +96,3 @@ fn adapters() -> anyhow::Result<()> {
     }
     Ok(())
 }
-

@@ -10,12 +10,14 @@
 //! exhaustive tables all come from the table and cannot drift from it.
 
 /// Declares a technique family. Each descriptor type must have `name: &'static str` (the name on
-/// the command line and in files) and `help: &'static str` (one line for `--help`).
+/// the command line and in files) and `help: &'static str` (one line for `--help`); one
+/// technique is marked `#[default]`.
 ///
 /// ```ignore
 /// registry! {
 ///     /// Which sample placement a render uses.
 ///     pub enum SamplerKind: SamplerInfo, "sampler" {
+///         #[default]
 ///         Independent => independent::SAMPLER,
 ///         Sobol => sobol::SAMPLER,
 ///     }
@@ -30,7 +32,7 @@ macro_rules! registry {
         }
     ) => {
         $(#[$meta])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
         $vis enum $Enum {
             $( $(#[$vmeta])* $Variant ),+
         }

@@ -96,10 +96,7 @@ pub fn interfaces() -> Vec<(String, Vec<&'static str>)> {
 #[derive(Clone, Debug)]
 pub enum Root {
     File(&'static str),
-    Inline {
-        label: String,
-        source: String,
-    },
+    Inline { label: String, source: String },
 }
 
 /// What a kernel is made of: its root, the file bound to each interface it uses, and its defs.
@@ -166,11 +163,16 @@ impl Composition {
         };
         let mut parts = vec![root];
         parts.extend(self.bindings.values().map(|p| p.to_string()));
-        parts.extend(self.defs.iter().filter(|(k, _)| !shared_defs().iter().any(|(n, _)| n == *k)).map(|(k, v)| match v {
-            Def::Bool(_) => k.clone(),
-            Def::Int(i) => format!("{k}={i}"),
-            Def::UInt(u) => format!("{k}={u}"),
-        }));
+        parts.extend(
+            self.defs
+                .iter()
+                .filter(|(k, _)| !shared_defs().iter().any(|(n, _)| n == *k))
+                .map(|(k, v)| match v {
+                    Def::Bool(_) => k.clone(),
+                    Def::Int(i) => format!("{k}={i}"),
+                    Def::UInt(u) => format!("{k}={u}"),
+                }),
+        );
         parts.join(" ")
     }
 
@@ -192,7 +194,11 @@ impl Composition {
     }
 
     /// The modules the root needs, dependencies first, as (import path, file).
-    fn modules(&self, root_imports: &[String], root_label: &str) -> Result<Vec<(String, &'static str)>> {
+    fn modules(
+        &self,
+        root_imports: &[String],
+        root_label: &str,
+    ) -> Result<Vec<(String, &'static str)>> {
         fn visit(
             c: &Composition,
             name: &str,
@@ -362,7 +368,10 @@ mod tests {
             let (name, _, _) = naga_oil::compose::get_preprocessor_data(src);
             // Roots (entry points) need no name; every other module has one.
             let root = src.contains("@compute") || src.contains("@vertex");
-            assert!(root || name.is_some(), "shaders/{path} has no #define_import_path");
+            assert!(
+                root || name.is_some(),
+                "shaders/{path} has no #define_import_path"
+            );
         }
         assert!(interfaces()
             .iter()
@@ -379,15 +388,18 @@ mod tests {
             .err()
             .unwrap()
             .to_string();
-        assert!(e.contains("pathlab::sampler") && e.contains("sampler/sobol.wgsl"), "{e}");
+        assert!(
+            e.contains("pathlab::sampler") && e.contains("sampler/sobol.wgsl"),
+            "{e}"
+        );
         let e = Composition::inline(
             "t",
             "#import pathlab::nothing::x\n@compute @workgroup_size(1) fn main() { x(); }",
         )
-            .compose()
-            .err()
-            .unwrap()
-            .to_string();
+        .compose()
+        .err()
+        .unwrap()
+        .to_string();
         assert!(e.contains("no file under shaders/"), "{e}");
     }
 }

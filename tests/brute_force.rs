@@ -8,8 +8,8 @@ use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
 use pathlab::gpu::GpuContext;
-use pathlab::shader::{Composition, Def};
 use pathlab::render::scene_data::brute_force_triangles;
+use pathlab::shader::{Composition, Def};
 use wgpu::util::DeviceExt;
 
 const DRIVER: &str = r#"

@@ -361,7 +361,8 @@ fn layout_sizes_match_the_shader() {
     );
     let composed = pathlab::bvh::gpu::raycast_kernel().unwrap().wgsl().unwrap();
     assert!(
-        composed.contains(&format!("= {MAX_DEPTH}u;")),
+        composed.contains(&format!("array<u32, {MAX_DEPTH}>"))
+            || composed.contains(&format!("array<u32, {MAX_DEPTH}u>")),
         "the composed traversal's stack holds MAX_DEPTH entries"
     );
 }

@@ -91,11 +91,7 @@ fn predicted_standard_error_matches_the_spread_of_the_mean_over_seeds() {
     }
 }
 
-fn render(
-    scene: &'static PreparedScene<'static>,
-    seed: u32,
-    spp: u64,
-) -> PixelStats {
+fn render(scene: &'static PreparedScene<'static>, seed: u32, spp: u64) -> PixelStats {
     let camera = scene.scene.camera(None).unwrap();
     let settings = RenderSettings {
         width: 32,

@@ -160,18 +160,28 @@ fn renderer_refuses_nonsense_and_too_many_lights_for_cv() {
         integrator: Integrator::Direct,
         strategy: Strategy::Cv,
     };
-    let e = Renderer::with_estimator(common::prepare(scene.clone()), &cam, &settings(8, 2, 0), bad)
-        .err()
-        .expect("direct + cv must be refused");
+    let e = Renderer::with_estimator(
+        common::prepare(scene.clone()),
+        &cam,
+        &settings(8, 2, 0),
+        bad,
+    )
+    .err()
+    .expect("direct + cv must be refused");
     assert!(format!("{e}").contains("irradiance"), "{e}");
     // 80 emissive triangles: more than the control variate sums over.
     let sphere = builtin::furnace_sphere(0.5, 1.0, 1);
     assert_eq!(sphere.area_lights.len(), 80);
     let cam = sphere.camera(None).unwrap();
     let cv = est(Integrator::Irradiance, Strategy::Cv);
-    let e = Renderer::with_estimator(common::prepare(sphere.clone()), &cam, &settings(8, 2, 0), cv)
-        .err()
-        .expect("cv over 80 light triangles must be refused");
+    let e = Renderer::with_estimator(
+        common::prepare(sphere.clone()),
+        &cam,
+        &settings(8, 2, 0),
+        cv,
+    )
+    .err()
+    .expect("cv over 80 light triangles must be refused");
     assert!(format!("{e}").contains("at most 64"), "{e}");
 }
 
@@ -422,9 +432,14 @@ fn rectangle_strategies_and_the_grid_sampler_refuse_what_they_cannot_do() {
         sampler: SamplerKind::Grid,
         ..settings(8, 2, 0)
     };
-    let e = Renderer::with_estimator(common::prepare(scene.clone()), &cam, &s, Estimator::default())
-        .err()
-        .expect("grid + path must be refused");
+    let e = Renderer::with_estimator(
+        common::prepare(scene.clone()),
+        &cam,
+        &s,
+        Estimator::default(),
+    )
+    .err()
+    .expect("grid + path must be refused");
     assert!(format!("{e}").contains("--integrator direct"), "{e}");
 }
 

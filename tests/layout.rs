@@ -2,8 +2,8 @@
 //! field, with its WGSL twin as naga lays it out.
 
 use pathlab::render::kernel::{self, KernelFeatures, Params};
-use pathlab::shader::Kernel;
 use pathlab::render::scene_data::{GpuLight, GpuMaterial, ShadeTri};
+use pathlab::shader::Kernel;
 use std::mem::{offset_of, size_of};
 
 /// (member name, offset) of the WGSL struct `name` in the composed kernel, and its size.

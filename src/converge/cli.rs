@@ -17,17 +17,17 @@ pub struct ConvergeArgs {
     /// Samples per pixel of the reference rendered when no --reference is given.
     #[arg(long, default_value_t = 1024)]
     pub reference_spp: u64,
-    /// Samplers to compare, comma-separated.
+    /// Samplers to compare, comma-separated (the sampler registry).
     #[arg(
         long,
+        value_enum,
         value_delimiter = ',',
         default_value = "independent,stratified,sobol"
     )]
     pub sampler: Vec<SamplerKind>,
     /// Estimators to compare, comma-separated: `path`, or `direct/STRATEGY` and
-    /// `irradiance/STRATEGY` (strategies: uniform, cosine, bsdf, light-area, light-solid-angle,
-    /// mis-balance, mis-power, light-rect; `cv` for irradiance; the biased light-centre is
-    /// refused). Every sampler runs with each.
+    /// `irradiance/STRATEGY` with a strategy of `pathlab render --help`'s list (biased strategies
+    /// are refused). Every sampler runs with each.
     #[arg(long, value_delimiter = ',', default_value = "path")]
     pub estimator: Vec<String>,
     /// Wall-clock seconds for all configurations together (the reference not included).
@@ -99,4 +99,3 @@ pub fn run_cli(args: ConvergeArgs) -> Result<()> {
     println!("wrote {}", args.output.display());
     Ok(())
 }
-

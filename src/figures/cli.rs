@@ -52,4 +52,3 @@ pub fn run_cli(args: FiguresArgs) -> Result<()> {
     );
     Ok(())
 }
-

@@ -295,13 +295,7 @@ struct Rendered {
     cpu: f64,
 }
 
-fn render(
-    p: &PreparedScene,
-    group: Group,
-    c: &Config,
-    size: u32,
-    seed: u32,
-) -> Result<Rendered> {
+fn render(p: &PreparedScene, group: Group, c: &Config, size: u32, seed: u32) -> Result<Rendered> {
     let (estimator, sampler, spp) = (c.estimator, c.sampler, c.spp);
     let camera = p.scene.camera(None)?;
     let settings = RenderSettings {
@@ -318,8 +312,7 @@ fn render(
     };
     // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that out of
     // the measured seconds.
-    Renderer::with_estimator(p, &camera, &settings, estimator)?
-        .render(stop(1), |_| {})?;
+    Renderer::with_estimator(p, &camera, &settings, estimator)?.render(stop(1), |_| {})?;
     let mut r = Renderer::with_estimator(p, &camera, &settings, estimator)?;
     let clock = Stopwatch::start();
     r.render(stop(spp), |_| {})?;

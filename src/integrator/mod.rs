@@ -34,15 +34,10 @@ pub struct IntegratorInfo {
 crate::registry! {
     /// Which quantity the kernel estimates per pixel (`--integrator`): the integrator registry.
     pub enum Integrator: IntegratorInfo, "integrator" {
+        #[default]
         Path => path::INTEGRATOR,
         Direct => direct::INTEGRATOR,
         Irradiance => irradiance::INTEGRATOR,
-    }
-}
-
-impl Default for Integrator {
-    fn default() -> Self {
-        Integrator::Path
     }
 }
 

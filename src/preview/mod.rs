@@ -51,14 +51,14 @@ pub struct PreviewArgs {
     /// Depth (segments) from which Russian roulette may end paths.
     #[arg(long, default_value_t = 4)]
     pub rr_depth: u32,
-    /// Sample placement: independent, stratified, lhs, sobol or fixed (key S cycles).
-    #[arg(long, default_value = "independent")]
+    /// Sample placement (the sampler registry; key S cycles).
+    #[arg(long, value_enum, default_value_t = SamplerKind::default())]
     pub sampler: SamplerKind,
-    /// Integrator: path, direct or irradiance (key I cycles).
-    #[arg(long, default_value = "path")]
+    /// What each pixel estimates (the integrator registry; key I cycles).
+    #[arg(long, value_enum, default_value_t = Integrator::default())]
     pub integrator: Integrator,
-    /// Strategy of the direct and irradiance integrators (key M cycles).
-    #[arg(long, default_value = "mis-power")]
+    /// Strategy of the direct and irradiance integrators (the strategy registry; key M cycles).
+    #[arg(long, value_enum, default_value_t = Strategy::default())]
     pub strategy: Strategy,
     /// Exposure in stops, for the window and the PNG.
     #[arg(long, default_value_t = 0.0)]

@@ -189,12 +189,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let (report, outcome) = match target {
         Some(t) => {
-            let o = super::target::render_to_target(
-                &mut renderer,
-                t,
-                stop,
-                progress,
-            )?;
+            let o = super::target::render_to_target(&mut renderer, t, stop, progress)?;
             (o.report.clone(), Some(o))
         }
         None => (renderer.render(stop, progress)?, None),
@@ -204,15 +199,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let sums = renderer.sums()?;
     let stats = sums.stats();
-    write_render(
-        &args,
-        &prepared,
-        estimator,
-        &report,
-        &stats,
-        &paths,
-        vec![],
-    )?;
+    write_render(&args, &prepared, estimator, &report, &stats, &paths, vec![])?;
     if !args.quiet {
         eprintln!(
             "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
@@ -345,4 +332,3 @@ fn render_in_tiles(
     }
     Ok(())
 }
-

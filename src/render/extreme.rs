@@ -191,12 +191,18 @@ impl<'a> Renderer<'a> {
     ) -> Result<(PixelStats, RenderReport, u32)> {
         let mut full = PixelStats::zeros(settings.width, settings.height, spp);
         let mut tiles = 0u32;
-        let report =
-            Self::render_tiled(prepared, camera, settings, spp, max_tile_pixels, |tile, sums| {
+        let report = Self::render_tiled(
+            prepared,
+            camera,
+            settings,
+            spp,
+            max_tile_pixels,
+            |tile, sums| {
                 full.paste(tile.x, tile.y, &sums.stats());
                 tiles += 1;
                 Ok(())
-            })?;
+            },
+        )?;
         Ok((full, report, tiles))
     }
 }

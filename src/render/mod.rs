@@ -216,7 +216,13 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<Self> {
-        Self::build(prepared, camera, settings, estimator, KernelOptions::default())
+        Self::build(
+            prepared,
+            camera,
+            settings,
+            estimator,
+            KernelOptions::default(),
+        )
     }
 
     /// Refuses what `settings` and `estimator` cannot do on `prepared` before anything is
@@ -297,11 +303,16 @@ impl<'a> Renderer<'a> {
             count_rays: settings.count_rays,
             ..options
         };
-        let kernel = kernel::kernel(&features, &estimator, &options)
-            .map_err(|e| anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name()))?;
+        let kernel = kernel::kernel(&features, &estimator, &options).map_err(|e| {
+            anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name())
+        })?;
         let kernel_bytes = kernel.wgsl()?.len();
-        let pipeline =
-            crate::gpu::util::compute_pipeline(ctx, &format!("render kernel {}", kernel.label), &kernel, "render")?;
+        let pipeline = crate::gpu::util::compute_pipeline(
+            ctx,
+            &format!("render kernel {}", kernel.label),
+            &kernel,
+            "render",
+        )?;
 
         // Scene buffers: only those the kernel variant uses (the derived layout has no others).
         let used = kernel.used_bindings("render")?;

@@ -125,4 +125,3 @@ pub fn render_to_target(
         }
     }
 }
-

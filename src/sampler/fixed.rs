@@ -5,8 +5,8 @@
 //! pixel converges like `independent`; across pixels the errors are the same function of one
 //! sequence, so they do not average out over the image and show up as structure, not noise.
 
-use super::SamplerInfo;
 use super::independent;
+use super::SamplerInfo;
 
 /// The 2D point for dimension `dim` of sample `index`, whatever the pixel.
 pub fn sample_2d(index: u32, dim: u32, seed: u32) -> [f32; 2] {

@@ -15,11 +15,11 @@
 //! Like `stratified` it needs the planned count `total`; a sample with `total == 0`,
 //! `index ≥ total` or `total > 2^23` is the independent sampler's (the same bits).
 
-use super::SamplerInfo;
-use crate::integrator::Integrator;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::bound;
 use super::stratified::stratum_cell;
+use super::SamplerInfo;
+use crate::integrator::Integrator;
 
 /// The most samples per pixel this sampler places on its grid: the centre of a stratum of width
 /// `1/N` is a multiple of `2^-24` computed as `⌈(2a + 1) 2^24 / 2N⌉`, which needs `2N ≤ 2^24`.

@@ -7,9 +7,9 @@
 //! Like `stratified`, a sample with `total == 0`, `index ≥ total` or `total > 2^24` falls back to
 //! the independent sampler's bits.
 
-use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::{mask, permute, unit_in, KEY_TAG, MAX_TOTAL};
+use super::SamplerInfo;
 
 /// Whether sample `index` of `total` is stratified (otherwise it falls back to independent).
 pub fn active(index: u32, total: u32) -> bool {

@@ -54,18 +54,13 @@ crate::registry! {
     /// Which sample placement a render uses (`--sampler`): the sampler registry, one line per
     /// sampler.
     pub enum SamplerKind: SamplerInfo, "sampler" {
+        #[default]
         Independent => independent::SAMPLER,
         Stratified => stratified::SAMPLER,
         Lhs => lhs::SAMPLER,
         Sobol => sobol::SAMPLER,
         Fixed => fixed::SAMPLER,
         Grid => grid::SAMPLER,
-    }
-}
-
-impl Default for SamplerKind {
-    fn default() -> Self {
-        SamplerKind::Independent
     }
 }
 

@@ -26,8 +26,8 @@
 //! indices, so every prefix of length 2^k is a scrambled (0,k,2)-net: the sequence is progressive
 //! and needs no `total`.
 
-use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
+use super::SamplerInfo;
 
 /// The index slot used when hashing the per-call seeds (Sobol never hashes the sample index).
 pub const SEED_TAG: u32 = 0x50b0_1d1d;

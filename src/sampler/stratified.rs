@@ -19,9 +19,9 @@
 //! as `independent`), so such a render stays unbiased; the CLI refuses `--time` without `--spp`
 //! for this sampler (`SamplerKind::needs_total`).
 
-use super::SamplerInfo;
 use super::independent::{pcg4d, u32_to_unit};
 use super::strata::{isqrt, mask, permute, unit_in, KEY_TAG, MAX_TOTAL};
+use super::SamplerInfo;
 
 /// Whether sample `index` of `total` is stratified (otherwise it falls back to independent).
 pub fn active(index: u32, total: u32) -> bool {

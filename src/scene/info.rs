@@ -58,11 +58,8 @@ pub fn run(path: Option<&Path>) -> Result<()> {
         }
     );
     let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
-    let composed = crate::render::kernel::kernel(
-        &kernel,
-        &Default::default(),
-        &Default::default(),
-    )?;
+    let composed =
+        crate::render::kernel::kernel(&kernel, &Default::default(), &Default::default())?;
     println!(
         "kernel:       {} ({} bytes of WGSL composed from {})",
         kernel.name(),
@@ -77,4 +74,3 @@ pub fn run(path: Option<&Path>) -> Result<()> {
     }
     Ok(())
 }
-

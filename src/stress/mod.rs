@@ -1018,10 +1018,10 @@ fn case_images(env: &Env) -> Result<Vec<Row>> {
     let mut tiled = PixelSums::zeros(36, 26);
     let prepared = PreparedScene::new(env.ctx, boxs)?;
     let trep = Renderer::render_tiled(&prepared, &bcam, &s, spp, Some(100), |t, ts| {
-            tiled.paste(t.x, t.y, ts);
-            tiled.n = ts.n;
-            Ok(())
-        })?;
+        tiled.paste(t.x, t.y, ts);
+        tiled.n = ts.n;
+        Ok(())
+    })?;
     let finite = all_finite(&tiled) && all_finite(&whole);
     let dropped = wrep.dropped_samples + trep.dropped_samples;
     rows.push(diff_row(

@@ -44,16 +44,11 @@ crate::registry! {
         LightArea => light_area::STRATEGY,
         LightSolidAngle => light_solid_angle::STRATEGY,
         MisBalance => mis_balance::STRATEGY,
+        #[default]
         MisPower => mis_power::STRATEGY,
         Cv => cv::STRATEGY,
         LightRect => light_rect::STRATEGY,
         LightCentre => light_centre::STRATEGY,
-    }
-}
-
-impl Default for Strategy {
-    fn default() -> Self {
-        Strategy::MisPower
     }
 }
 
