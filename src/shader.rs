@@ -261,7 +261,7 @@ impl Composition {
             additional_imports: &[],
         });
         let module = match made {
-            Ok(m) => m,
+            Ok(m) => readable(m),
             Err(e) => bail!("{}", e.emit_to_string(&composer)),
         };
         Ok(Kernel {
@@ -348,6 +348,83 @@ impl Kernel {
             .iter()
             .any(|(_, f)| f.name.as_deref().is_some_and(|n| undecorate(n) == name))
     }
+}
+
+/// The module with naga_oil's module decorations taken off every name that stays unique without
+/// it (types, constants, globals, functions), so that the written WGSL, validation messages and
+/// the driver's debug names read as the source does. Names that would collide keep their
+/// decoration.
+fn readable(mut module: naga::Module) -> naga::Module {
+    use std::collections::HashSet;
+    let mut taken: HashSet<String> = HashSet::new();
+    // Undecorated names already in use first (the root's own items), then the rest.
+    let plan = |names: Vec<Option<String>>, taken: &mut HashSet<String>| -> Vec<Option<String>> {
+        for n in names.iter().flatten() {
+            if undecorate(n) == n {
+                taken.insert(n.clone());
+            }
+        }
+        names
+            .into_iter()
+            .map(|n| {
+                n.map(|n| {
+                    let plain = undecorate(&n).to_string();
+                    if plain != n && taken.insert(plain.clone()) {
+                        plain
+                    } else {
+                        n
+                    }
+                })
+            })
+            .collect()
+    };
+    // Types live in a UniqueArena: rebuild it in the same order (same handles; distinct names
+    // keep distinct types from merging).
+    let type_names = plan(
+        module.types.iter().map(|(_, t)| t.name.clone()).collect(),
+        &mut taken,
+    );
+    let mut types = naga::UniqueArena::new();
+    for ((h, t), name) in module.types.iter().zip(type_names) {
+        let span = module.types.get_span(h);
+        let handle = types.insert(
+            naga::Type {
+                name,
+                inner: t.inner.clone(),
+            },
+            span,
+        );
+        debug_assert_eq!(handle, h);
+    }
+    if types.len() == module.types.len() {
+        module.types = types;
+    }
+    let names = plan(
+        module.constants.iter().map(|(_, c)| c.name.clone()).collect(),
+        &mut taken,
+    );
+    for ((_, c), n) in module.constants.iter_mut().zip(names) {
+        c.name = n;
+    }
+    let names = plan(
+        module
+            .global_variables
+            .iter()
+            .map(|(_, g)| g.name.clone())
+            .collect(),
+        &mut taken,
+    );
+    for ((_, g), n) in module.global_variables.iter_mut().zip(names) {
+        g.name = n;
+    }
+    let names = plan(
+        module.functions.iter().map(|(_, f)| f.name.clone()).collect(),
+        &mut taken,
+    );
+    for ((_, f), n) in module.functions.iter_mut().zip(names) {
+        f.name = n;
+    }
+    module
 }
 
 /// A composed item's name without the module decoration naga_oil adds (`nameX_naga_oil_mod_…X`).

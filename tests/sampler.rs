@@ -229,21 +229,29 @@ fn names_parse_and_flags_are_stated() {
         .parse::<SamplerKind>()
         .unwrap_err()
         .contains("sobol"));
-    let flags: Vec<(&str, bool, bool)> = SamplerKind::ALL
-        .iter()
-        .map(|k| (k.name(), k.independent_samples(), k.needs_total()))
-        .collect();
-    assert_eq!(
-        flags,
-        [
-            ("independent", true, false),
-            ("stratified", false, true),
-            ("lhs", false, true),
-            ("sobol", false, false),
-            ("fixed", false, false),
-            ("grid", false, true),
-        ]
-    );
+    // `needs_total` says what the twin does: a sampler needs the planned count exactly when
+    // its samples change with it (otherwise the count is unused).
+    for &kind in SamplerKind::ALL {
+        let uses_total = (0..16u32).any(|index| {
+            (0..4).any(|dim| {
+                sample_2d(kind, 5, index, dim, 3, 0) != sample_2d(kind, 5, index, dim, 3, 16)
+            })
+        });
+        assert_eq!(uses_total, kind.needs_total(), "{}", kind.name());
+    }
+    // Only truly independent samples may claim it (the per-sample variance then predicts the
+    // error of the mean): not strata, not nets, not one sequence shared by all pixels.
+    assert!(SamplerKind::Independent.independent_samples());
+    for k in [
+        SamplerKind::Stratified,
+        SamplerKind::Lhs,
+        SamplerKind::Sobol,
+        SamplerKind::Fixed,
+        SamplerKind::Grid,
+    ] {
+        assert!(!k.independent_samples(), "{}", k.name());
+    }
+    assert!(SamplerKind::Grid.deterministic() && !SamplerKind::Stratified.deterministic());
 }
 
 #[test]
