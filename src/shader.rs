@@ -400,7 +400,11 @@ fn readable(mut module: naga::Module) -> naga::Module {
         module.types = types;
     }
     let names = plan(
-        module.constants.iter().map(|(_, c)| c.name.clone()).collect(),
+        module
+            .constants
+            .iter()
+            .map(|(_, c)| c.name.clone())
+            .collect(),
         &mut taken,
     );
     for ((_, c), n) in module.constants.iter_mut().zip(names) {
@@ -418,7 +422,11 @@ fn readable(mut module: naga::Module) -> naga::Module {
         g.name = n;
     }
     let names = plan(
-        module.functions.iter().map(|(_, f)| f.name.clone()).collect(),
+        module
+            .functions
+            .iter()
+            .map(|(_, f)| f.name.clone())
+            .collect(),
         &mut taken,
     );
     for ((_, f), n) in module.functions.iter_mut().zip(names) {

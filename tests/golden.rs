@@ -9,7 +9,8 @@
 //! luminance mean is within 4 standard errors of the stored one (lavapipe's JIT may reorder float
 //! operations when the code around them moves; such a difference is far below the noise, while a
 //! changed estimator is not). The test prints which configurations were not bit-identical.
-//! Configurations refused then must be refused now, and the other way round.
+//! Configurations refused then must be refused now, and the other way round; every stored
+//! configuration must still exist (a new technique's configurations are listed, not compared).
 
 mod common;
 
@@ -141,14 +142,26 @@ fn every_sampler_and_estimator_renders_as_before_the_refactor() {
     }
     let stored: Vec<Golden> =
         serde_json::from_str(&std::fs::read_to_string(golden_path()).unwrap()).unwrap();
-    assert_eq!(
-        stored.iter().map(|g| &g.name).collect::<Vec<_>>(),
-        now.iter().map(|g| &g.name).collect::<Vec<_>>(),
-        "the configurations differ from the stored ones"
-    );
+    // Every stored configuration must still exist; new techniques add configurations that the
+    // stored file cannot know (listed, not compared).
+    let added: Vec<&str> = now
+        .iter()
+        .filter(|n| !stored.iter().any(|s| s.name == n.name))
+        .map(|n| n.name.as_str())
+        .collect();
+    if !added.is_empty() {
+        eprintln!(
+            "not in the stored outputs (new techniques): {}",
+            added.join(", ")
+        );
+    }
     let mut identical = 0;
     let mut within = Vec::new();
-    for (s, n) in stored.iter().zip(&now) {
+    for s in &stored {
+        let n = now
+            .iter()
+            .find(|n| n.name == s.name)
+            .unwrap_or_else(|| panic!("{}: stored, but no longer rendered", s.name));
         assert_eq!(
             s.refused.is_some(),
             n.refused.is_some(),

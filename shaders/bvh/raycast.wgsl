@@ -21,51 +21,33 @@ struct cast_Out {
 @group(0) @binding(2) var<storage, read> cast_rays: array<cast_Ray>;
 @group(0) @binding(3) var<storage, read_write> cast_out: array<cast_Out>;
 
+// One ray per invocation: its closest hit (shader def CAST_CLOSEST) and the any-hit answer
+// (CAST_ANY), by the internal traversal with the ray's [t_min, t_max], or (CAST_PUBLIC) through
+// `trace_closest` and `trace_any` with t in (0, t_max] (t_min ignored). What is not asked
+// reports a miss. src/bvh/gpu.rs sets the defs from its `CastEntry`.
 @compute @workgroup_size(64)
 fn cast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if (i >= arrayLength(&cast_out)) {
+    if i >= arrayLength(&cast_out) {
         return;
     }
     let ray = cast_rays[i];
-    let h = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, false);
-    let a = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, true);
-    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, select(0u, 1u, a.tri != bvh_MISS));
-}
-
-// The same through the public interface, t in (0, t_max] (the rays' t_min is ignored).
-@compute @workgroup_size(64)
-fn cast_main_public(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= arrayLength(&cast_out)) {
-        return;
-    }
-    let ray = cast_rays[i];
+    var out = cast_Out(0.0, bvh_MISS, 0.0, 0.0, 0u);
+#ifdef CAST_CLOSEST
+#ifdef CAST_PUBLIC
     let h = trace_closest(ray.origin, ray.dir, ray.t_max);
-    let a = trace_any(ray.origin, ray.dir, ray.t_max);
-    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, select(0u, 1u, a));
-}
-
-// Closest hit only (any_hit left 0), for measuring traversal rates.
-@compute @workgroup_size(64)
-fn cast_closest(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= arrayLength(&cast_out)) {
-        return;
-    }
-    let ray = cast_rays[i];
+#else
     let h = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, false);
-    cast_out[i] = cast_Out(h.t, h.tri, h.u, h.v, 0u);
-}
-
-// Any hit only (the closest-hit fields report a miss), for measuring traversal rates.
-@compute @workgroup_size(64)
-fn cast_any(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= arrayLength(&cast_out)) {
-        return;
-    }
-    let ray = cast_rays[i];
-    let a = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, true);
-    cast_out[i] = cast_Out(0.0, bvh_MISS, 0.0, 0.0, select(0u, 1u, a.tri != bvh_MISS));
+#endif
+    out = cast_Out(h.t, h.tri, h.u, h.v, 0u);
+#endif
+#ifdef CAST_ANY
+#ifdef CAST_PUBLIC
+    let a = trace_any(ray.origin, ray.dir, ray.t_max);
+#else
+    let a = bvh_traverse(ray.origin, ray.dir, ray.t_min, ray.t_max, true).tri != bvh_MISS;
+#endif
+    out.any_hit = select(0u, 1u, a);
+#endif
+    cast_out[i] = out;
 }

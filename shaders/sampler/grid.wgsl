@@ -9,21 +9,18 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler
 
-#import pathlab::sampler::hash::{pcg4d, u32_to_unit, unit_bound}
+#import pathlab::sampler::hash::{Stream, stream_hash, u32_to_unit, unit_bound}
 #import pathlab::sampler::strata::{strata_columns, stratum_cell}
 
 struct Sampler {
-    pixel: u32,
-    index: u32,
-    seed: u32,
-    dim: u32,
+    stream: Stream,
     // Centre of this sample's stratum, or -1 when it falls back to independent.
     centre: vec2<f32>,
     centre_1d: f32,
 }
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
-    var s = Sampler(pixel, index, seed, 0u, vec2<f32>(-1.0), -1.0);
+    var s = Sampler(Stream(pixel, index, seed, 0u), vec2<f32>(-1.0), -1.0);
     if index < total && total <= 8388608u {
         let qr = strata_columns(total);
         let cell = stratum_cell(index, qr.x, qr.y);
@@ -40,20 +37,20 @@ fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
 }
 
 fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
-    let d = (*s).dim;
-    (*s).dim += 1u;
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
     if (*s).centre.x >= 0.0 {
         return (*s).centre;
     }
-    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, d, (*s).seed));
+    let h = stream_hash((*s).stream, d);
     return vec2<f32>(u32_to_unit(h.x), u32_to_unit(h.y));
 }
 
 fn sampler_next_1d(s: ptr<function, Sampler>) -> f32 {
-    let d = (*s).dim;
-    (*s).dim += 1u;
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
     if (*s).centre_1d >= 0.0 {
         return (*s).centre_1d;
     }
-    return u32_to_unit(pcg4d(vec4<u32>((*s).pixel, (*s).index, d, (*s).seed)).x);
+    return u32_to_unit(stream_hash((*s).stream, d).x);
 }

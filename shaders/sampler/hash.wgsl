@@ -35,3 +35,23 @@ fn unit_bound(a: u32, n: u32) -> u32 {
     while d >= ni { b -= 1u; d -= ni; }
     return b;
 }
+
+// Where a sample's numbers come from, the state every sampler keeps: the pixel, the sample
+// index, the seed, and the number of the next call (its dimension).
+struct Stream {
+    pixel: u32,
+    index: u32,
+    seed: u32,
+    dim: u32,
+}
+
+// The random bits of call `d`: pcg4d(pixel, index, d, seed).
+fn stream_hash(st: Stream, d: u32) -> vec4<u32> {
+    return pcg4d(vec4<u32>(st.pixel, st.index, d, st.seed));
+}
+
+// Bits of call `d` that are the same for every sample of the pixel (keys, scrambles), told
+// apart by `tag`: pcg4d(pixel, tag, d, seed).
+fn stream_key(st: Stream, tag: u32, d: u32) -> vec4<u32> {
+    return pcg4d(vec4<u32>(st.pixel, tag, d, st.seed));
+}

@@ -12,22 +12,19 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler
 
-#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
+#import pathlab::sampler::hash::{Stream, stream_hash, u32_to_unit}
 
 struct Sampler {
-    pixel: u32,
-    index: u32,
-    dim: u32,
-    seed: u32,
+    stream: Stream,
 }
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
-    return Sampler(pixel, index, 0u, seed);
+    return Sampler(Stream(pixel, index, seed, 0u));
 }
 
 fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
-    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, (*s).dim, (*s).seed));
-    (*s).dim += 1u;
+    let h = stream_hash((*s).stream, (*s).stream.dim);
+    (*s).stream.dim += 1u;
     return vec2<f32>(u32_to_unit(h.x), u32_to_unit(h.y));
 }
 

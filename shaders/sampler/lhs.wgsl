@@ -9,20 +9,17 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler
 
-#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
-#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute}
+#import pathlab::sampler::hash::{Stream, stream_hash, stream_key, u32_to_unit}
+#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute, strata_1d, STRATA_KEY_TAG}
 
 struct Sampler {
-    pixel: u32,
-    index: u32,
-    seed: u32,
-    dim: u32,
+    stream: Stream,
     n: u32,     // intervals; 0 when this sample falls back to independent
     mask: u32,  // permutation domain 2^b - 1 >= n - 1
 }
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
-    var s = Sampler(pixel, index, seed, 0u, 0u, 0u);
+    var s = Sampler(Stream(pixel, index, seed, 0u), 0u, 0u);
     if index < total && total <= 16777216u {
         s.n = total;
         s.mask = strata_mask(total);
@@ -32,28 +29,24 @@ fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
 
 // One stratified coordinate: interval pi(index) of n, jittered by j.
 fn lhs_coord(s: ptr<function, Sampler>, key: u32, rot: u32, j: u32) -> f32 {
-    let x = strata_permute((*s).index, (*s).n, (*s).mask, key, rot);
+    let x = strata_permute((*s).stream.index, (*s).n, (*s).mask, key, rot);
     return strata_unit(x, x + 1u, (*s).n, j);
 }
 
 fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
-    let d = (*s).dim;
-    (*s).dim += 1u;
-    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, d, (*s).seed));
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
+    let h = stream_hash((*s).stream, d);
     if (*s).n == 0u {
         return vec2<f32>(u32_to_unit(h.x), u32_to_unit(h.y));
     }
-    let key = pcg4d(vec4<u32>((*s).pixel, 0xffffffffu, d, (*s).seed));
+    let key = stream_key((*s).stream, STRATA_KEY_TAG, d);
     return vec2<f32>(lhs_coord(s, key.x, key.z, h.x), lhs_coord(s, key.y, key.w, h.y));
 }
 
+// A 1D Latin hypercube is a stratification of [0, 1) (strata.wgsl).
 fn sampler_next_1d(s: ptr<function, Sampler>) -> f32 {
-    let d = (*s).dim;
-    (*s).dim += 1u;
-    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, d, (*s).seed));
-    if (*s).n == 0u {
-        return u32_to_unit(h.x);
-    }
-    let key = pcg4d(vec4<u32>((*s).pixel, 0xffffffffu, d, (*s).seed));
-    return lhs_coord(s, key.x, key.y, h.x);
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
+    return strata_1d((*s).stream, d, (*s).n, (*s).mask);
 }

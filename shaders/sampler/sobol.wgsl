@@ -11,13 +11,10 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler
 
-#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
+#import pathlab::sampler::hash::{Stream, stream_key, u32_to_unit}
 
 struct Sampler {
-    pixel: u32,
-    index: u32,
-    seed: u32,
-    dim: u32,
+    stream: Stream,
 }
 
 // Laine-Karras-style hash of a bit-reversed value with Burley's constants: bits affect only
@@ -32,14 +29,14 @@ fn sobol_lk(x_in: u32, seed: u32) -> u32 {
 }
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
-    return Sampler(pixel, index, seed, 0u);
+    return Sampler(Stream(pixel, index, seed, 0u));
 }
 
 // The call's seeds (x: index shuffle, y and z: coordinate scrambles) with the shuffled index in w.
 fn sobol_seeds(s: ptr<function, Sampler>) -> vec4<u32> {
-    var k = pcg4d(vec4<u32>((*s).pixel, 0x50b01d1du, (*s).dim, (*s).seed));
-    (*s).dim += 1u;
-    k.w = reverseBits(sobol_lk(reverseBits((*s).index), k.x));
+    var k = stream_key((*s).stream, 0x50b01d1du, (*s).stream.dim);
+    (*s).stream.dim += 1u;
+    k.w = reverseBits(sobol_lk(reverseBits((*s).stream.index), k.x));
     return k;
 }
 

@@ -9,7 +9,7 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler::strata
 
-#import pathlab::sampler::hash::unit_bound
+#import pathlab::sampler::hash::{Stream, stream_hash, stream_key, u32_to_unit, unit_bound}
 
 // A grid point of [a/n, b/n) picked by the top 24 bits of j.
 fn strata_unit(a: u32, b: u32, n: u32, j: u32) -> f32 {
@@ -69,4 +69,19 @@ fn stratum_cell(t: u32, q: u32, r: u32) -> vec3<u32> {
     let c = select(r, 0u, tall) + cc;
     let x0 = c * q + min(c, r);
     return vec3<u32>(x0, rows, row);
+}
+
+// The tag of the per-pixel keys of the strata permutations (`strata::KEY_TAG` in Rust).
+const STRATA_KEY_TAG: u32 = 0xffffffffu;
+
+// One value of call `d` in each of the n intervals of [0, 1) (n = 0: the independent sampler's
+// value): the 1D dimension of both the stratified and the Latin-hypercube sampler.
+fn strata_1d(st: Stream, d: u32, n: u32, mask: u32) -> f32 {
+    let h = stream_hash(st, d);
+    if n == 0u {
+        return u32_to_unit(h.x);
+    }
+    let key = stream_key(st, STRATA_KEY_TAG, d);
+    let t = strata_permute(st.index, n, mask, key.x, key.y);
+    return strata_unit(t, t + 1u, n, h.x);
 }

@@ -8,14 +8,11 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::sampler
 
-#import pathlab::sampler::hash::{pcg4d, u32_to_unit}
-#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute, strata_columns, stratum_cell}
+#import pathlab::sampler::hash::{Stream, stream_hash, stream_key, u32_to_unit}
+#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute, strata_columns, stratum_cell, strata_1d, STRATA_KEY_TAG}
 
 struct Sampler {
-    pixel: u32,
-    index: u32,
-    seed: u32,
-    dim: u32,
+    stream: Stream,
     n: u32,     // strata; 0 when this sample falls back to independent
     mask: u32,  // permutation domain 2^b - 1 >= n - 1
     q: u32,     // strata per short column
@@ -23,7 +20,7 @@ struct Sampler {
 }
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
-    var s = Sampler(pixel, index, seed, 0u, 0u, 0u, 0u, 0u);
+    var s = Sampler(Stream(pixel, index, seed, 0u), 0u, 0u, 0u, 0u);
     if index < total && total <= 16777216u {
         s.n = total;
         s.mask = strata_mask(total);
@@ -37,13 +34,13 @@ fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
 // The current call's stratum (permuted index; 0 when falling back) in x and its jitter bits in
 // y and z; advances the dimension.
 fn strat_hashes(s: ptr<function, Sampler>) -> vec3<u32> {
-    let d = (*s).dim;
-    (*s).dim += 1u;
-    let h = pcg4d(vec4<u32>((*s).pixel, (*s).index, d, (*s).seed));
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
+    let h = stream_hash((*s).stream, d);
     var t = 0u;
     if (*s).n > 0u {
-        let key = pcg4d(vec4<u32>((*s).pixel, 0xffffffffu, d, (*s).seed));
-        t = strata_permute((*s).index, (*s).n, (*s).mask, key.x, key.y);
+        let key = stream_key((*s).stream, STRATA_KEY_TAG, d);
+        t = strata_permute((*s).stream.index, (*s).n, (*s).mask, key.x, key.y);
     }
     return vec3<u32>(t, h.x, h.y);
 }
@@ -62,11 +59,7 @@ fn sampler_next_2d(s: ptr<function, Sampler>) -> vec2<f32> {
 }
 
 fn sampler_next_1d(s: ptr<function, Sampler>) -> f32 {
-    let h = strat_hashes(s);
-    let n = (*s).n;
-    if n == 0u {
-        return u32_to_unit(h.y);
-    }
-    let t = h.x;
-    return strata_unit(t, t + 1u, n, h.y);
+    let d = (*s).stream.dim;
+    (*s).stream.dim += 1u;
+    return strata_1d((*s).stream, d, (*s).n, (*s).mask);
 }

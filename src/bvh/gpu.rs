@@ -13,9 +13,22 @@ use std::time::Instant;
 /// the BVH traversal (`shaders/bvh/traverse.wgsl`: bindings 0 and 1 of group 0, `Hit`,
 /// `trace_closest`, `trace_any`).
 pub fn raycast_kernel() -> Result<Kernel> {
+    raycast_composition(CastEntry::Range).compose()
+}
+
+/// The ray-cast kernel's composition for `entry` (its shader defs; entry point `cast_main`).
+pub fn raycast_composition(entry: CastEntry) -> Composition {
+    let (closest, any, public) = match entry {
+        CastEntry::Range => (true, true, false),
+        CastEntry::Public => (true, true, true),
+        CastEntry::ClosestOnly => (true, false, false),
+        CastEntry::AnyOnly => (false, true, false),
+    };
     Composition::new("bvh/raycast.wgsl")
         .bind("pathlab::trace", "bvh/traverse.wgsl")
-        .compose()
+        .flag("CAST_CLOSEST", closest)
+        .flag("CAST_ANY", any)
+        .flag("CAST_PUBLIC", public)
 }
 
 /// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.
@@ -67,13 +80,8 @@ pub struct RayCaster<'a> {
 
 impl<'a> RayCaster<'a> {
     pub fn new(ctx: &'a GpuContext, bvh: &Bvh, entry: CastEntry) -> Result<Self> {
-        let name = match entry {
-            CastEntry::Range => "cast_main",
-            CastEntry::Public => "cast_main_public",
-            CastEntry::ClosestOnly => "cast_closest",
-            CastEntry::AnyOnly => "cast_any",
-        };
-        Self::from_kernel(ctx, bvh, &raycast_kernel()?, name)
+        let kernel = raycast_composition(entry).compose()?;
+        Self::from_kernel(ctx, bvh, &kernel, "cast_main")
     }
 
     /// A caster running entry point `entry` of `kernel`, a kernel with the ray-cast kernel's

@@ -32,16 +32,9 @@ pub fn sample_2d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> [f3
     ]
 }
 
-/// The 1D value for dimension `dim`.
-pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> f32 {
-    let h = pcg4d([pixel, index, dim, seed]);
-    if !active(index, total) {
-        return u32_to_unit(h[0]);
-    }
-    let key = pcg4d([pixel, KEY_TAG, dim, seed]);
-    let x = permute(index, total, mask(total), key[0], key[1]);
-    unit_in(x, x + 1, total, h[0])
-}
+/// The 1D value for dimension `dim`: one sample in each of the N intervals of `[0, 1)`
+/// ([`super::strata::sample_1d`], shared with the other stratifying sampler).
+pub use super::strata::sample_1d;
 
 /// The Latin-hypercube sampler's descriptor (see [`super::SamplerInfo`]).
 pub const SAMPLER: SamplerInfo = SamplerInfo {

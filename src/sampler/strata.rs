@@ -113,3 +113,17 @@ pub fn permute(i: u32, n: u32, mask: u32, key: u32, rot: u32) -> u32 {
         t
     }
 }
+
+/// One sample in each of the N = `total` intervals of `[0, 1)`: sample `index` goes to interval
+/// `permute(index, N, key(pixel, dim, seed))`, jittered inside it; samples with `total == 0`,
+/// `index ≥ total` or `total > 2^24` are the independent sampler's. The 1D dimension of both the
+/// stratified and the Latin-hypercube sampler (a 1D Latin hypercube is a stratification).
+pub fn sample_1d(pixel: u32, index: u32, dim: u32, seed: u32, total: u32) -> f32 {
+    let h = super::independent::pcg4d([pixel, index, dim, seed]);
+    if !(index < total && total <= MAX_TOTAL) {
+        return super::independent::u32_to_unit(h[0]);
+    }
+    let key = super::independent::pcg4d([pixel, KEY_TAG, dim, seed]);
+    let t = permute(index, total, mask(total), key[0], key[1]);
+    unit_in(t, t + 1, total, h[0])
+}
