@@ -6,6 +6,7 @@
 
 pub mod bvh;
 pub mod cli;
+pub mod closed_form;
 pub mod converge;
 pub mod figures;
 pub mod geometry;

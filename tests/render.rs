@@ -56,7 +56,7 @@ fn furnace(albedo: f32, rr: bool) {
     let scene = builtin::furnace_sphere(albedo, le, 2);
     let sums = render(&scene, &settings(32, 32, depth, rr, 7), 128);
     let stats = sums.stats();
-    let expected = le as f64 * (1.0 - (albedo as f64).powi(depth as i32)) / (1.0 - albedo as f64);
+    let expected = pathlab::closed_form::furnace(albedo as f64, le as f64, depth);
     for c in 0..3 {
         let (mean, se) = image_mean(&stats, c);
         assert!(se > 0.0 || (mean - expected).abs() < 1e-4);

@@ -327,29 +327,17 @@ fn plane_expected_mean(setup: &builtin::RectLightSetup, scene: &Scene, w: u32, h
                     let t = -eye.y / d.y;
                     let p = eye + d * t;
                     let x = DVec3::new(p.x, lift, p.z);
-                    total += polygon_irradiance_f64(x, &corners) * setup.radiance as f64;
+                    total += crate::closed_form::polygon_irradiance(
+                        x,
+                        DVec3::Y,
+                        &corners,
+                        setup.radiance as f64,
+                    );
                 }
             }
         }
     }
     setup.albedo as f64 / std::f64::consts::PI * total / (w as f64 * h as f64 * (sub * sub) as f64)
-}
-
-/// Lambert's formula for a convex polygon above the plane y = x.y, normal +Y, emitting toward
-/// −Y, unit radiance, all in f64 (accurate for polygons of any size, 10⁻⁴ units included).
-fn polygon_irradiance_f64(x: DVec3, verts: &[DVec3]) -> f64 {
-    let n = DVec3::Y;
-    let rel: Vec<DVec3> = verts.iter().map(|v| *v - x).collect();
-    let mut sum = 0.0;
-    for i in 0..rel.len() {
-        let (a, b) = (rel[i], rel[(i + 1) % rel.len()]);
-        let g = b.cross(a);
-        let len = g.length();
-        if len > 0.0 {
-            sum += len.atan2(a.dot(b)) * n.dot(g / len);
-        }
-    }
-    (0.5 * sum).max(0.0)
 }
 
 fn plane_scene(setup: &builtin::RectLightSetup, camera: Option<Camera>) -> Scene {
@@ -659,12 +647,7 @@ fn case_furnace(env: &Env) -> Result<Vec<Row>> {
         (43, 0.999, Some(2)),
     ] {
         let scene = builtin::furnace_sphere(albedo, le as f32, 0);
-        let a = albedo as f64;
-        let want = if albedo == 1.0 {
-            le * depth as f64
-        } else {
-            le * (1.0 - a.powi(depth as i32)) / (1.0 - a)
-        };
+        let want = crate::closed_form::furnace(albedo as f64, le, depth);
         let (sums, report) = render_with(env, &scene, &settings(size, size, depth, rr, k), spp)?;
         let label = format!(
             "albedo {albedo}, depth {depth}, {}",
