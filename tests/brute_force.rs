@@ -1,13 +1,14 @@
 //! The brute-force traversal that small scenes use (`shaders/bvh/brute_force.wgsl`) agrees with
 //! the CPU reference (watertight test, `pathlab::bvh::brute_force_closest`) on the Cornell box.
 
+mod common;
+
 use glam::Vec3;
 use pathlab::bvh::{brute_force_any, brute_force_closest};
 use pathlab::geometry::Ray;
 use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
-use pathlab::gpu::GpuContext;
 use pathlab::render::scene_data::brute_force_triangles;
 use pathlab::shader::{Composition, Def};
 use wgpu::util::DeviceExt;
@@ -35,15 +36,14 @@ fn uniform(i: u32, k: u32) -> f32 {
 #[test]
 fn brute_force_matches_cpu_reference_on_the_cornell_box() {
     let scene = pathlab::scene::builtin::cornell_box();
-    let ctx = GpuContext::new(None)
-        .expect("needs a Vulkan adapter (apt-get install -y mesa-vulkan-drivers)");
+    let ctx = common::ctx();
     let n = scene.triangle_count() as u32;
     let kernel = Composition::inline("brute-force test", DRIVER)
         .bind("pathlab::trace", "bvh/brute_force.wgsl")
         .def("BRUTE_TRIS", Def::UInt(n))
         .compose()
         .unwrap();
-    let pipeline = compute_pipeline(&ctx, "brute-force test", &kernel, "cast_rays").unwrap();
+    let pipeline = compute_pipeline(ctx, "brute-force test", &kernel, "cast_rays").unwrap();
 
     // 16 384 rays: from random points inside the box in uniform directions, half of them with a
     // finite t_max (any-hit queries of shadow-ray length).
@@ -87,28 +87,24 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
             usage: wgpu::BufferUsages::UNIFORM,
         });
     let ray_buf = storage_buffer(
-        &ctx,
+        ctx,
         "rays",
         bytemuck::cast_slice(&packed),
         wgpu::BufferUsages::empty(),
     )
     .unwrap();
-    let out_buf = storage_buffer_zeroed(
-        &ctx,
-        "hits",
-        count as u64 * 16,
-        wgpu::BufferUsages::COPY_SRC,
-    )
-    .unwrap();
+    let out_buf =
+        storage_buffer_zeroed(ctx, "hits", count as u64 * 16, wgpu::BufferUsages::COPY_SRC)
+            .unwrap();
     run_once(
-        &ctx,
+        ctx,
         &pipeline,
         0,
         &[(0, &tris), (1, &ray_buf), (2, &out_buf)],
         [count.div_ceil(64), 1, 1],
     )
     .unwrap();
-    let out: Vec<[u32; 4]> = read_pod(&ctx, &out_buf, count as usize).unwrap();
+    let out: Vec<[u32; 4]> = read_pod(ctx, &out_buf, count as usize).unwrap();
 
     // Agreement: the same triangle, or (at a shared edge) the same distance; and any-hit agrees
     // with the CPU's any-hit. The GPU's widened edge test may only ever add hits at edges, so the

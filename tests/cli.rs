@@ -1,6 +1,8 @@
 //! The `pathlab` binary end to end: render to PNG and EXR and read both back, and the clear
 //! failures a user meets (unknown flags and formats, no Vulkan driver).
 
+mod common;
+
 use std::process::Command;
 
 fn pathlab() -> Command {
@@ -8,9 +10,7 @@ fn pathlab() -> Command {
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("pathlab-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::shared_temp_dir("cli").join(name)
 }
 
 #[test]

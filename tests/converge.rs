@@ -1,6 +1,8 @@
 //! `pathlab converge` and `render --target-error` through the binary: the files it writes, their
 //! documented columns, and the clear refusals.
 
+mod common;
+
 use pathlab::converge::{fit_slope, COLUMNS};
 use pathlab::render::target::parse_target_error;
 use std::path::PathBuf;
@@ -11,9 +13,7 @@ fn pathlab() -> Command {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pathlab-converge-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    common::temp_path(&format!("converge-{name}"))
 }
 
 #[test]
@@ -186,7 +186,7 @@ fn converge_compares_strategies_against_one_reference_per_integrator() {
         assert!(of(e).len() >= 3, "{e}: at least the waves 1, 2, 4 spp");
     }
     // GPU seconds: present where the adapter has timestamp queries, inside the wall seconds.
-    let timestamps = pathlab::gpu::GpuContext::new(None).unwrap().timestamps;
+    let timestamps = common::ctx().timestamps;
     for r in &rows {
         let wall: f64 = r[col("wall_seconds")].parse().unwrap();
         let gpu = &r[col("gpu_seconds")];

@@ -6,14 +6,14 @@
 //! 1 + 0x5EED): fixed seeds, so each run is reproducible; the margins below are stated in
 //! standard errors of the quantities compared.
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn out_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pathlab-figures-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    common::temp_path("figures")
 }
 
 /// The rows of figures.csv as column → value maps, after checking the header.

@@ -11,6 +11,8 @@
 //! division rounds differently) counts as a near tie; at most 0.1% of the rays may be near ties,
 //! and none may disagree otherwise.
 
+mod common;
+
 use glam::{Mat3, Vec3};
 use pathlab::bvh::gpu::{CastEntry, CastResult, RayCaster};
 use pathlab::bvh::synth::{self, Rng};
@@ -23,13 +25,8 @@ const REL_T: f32 = 1e-5;
 /// Most near ties allowed, as a fraction of the rays.
 const MAX_NEAR_TIES: f64 = 1e-3;
 
-fn context() -> GpuContext {
-    GpuContext::new(None).unwrap_or_else(|e| {
-        panic!(
-            "the GPU traversal tests need a Vulkan adapter (CI installs lavapipe with \
-             `apt-get install -y mesa-vulkan-drivers`): {e:#}"
-        )
-    })
+fn context() -> &'static GpuContext {
+    common::ctx()
 }
 
 /// The ray the CPU reference must trace to mean what the GPU computes.
@@ -122,7 +119,7 @@ fn gpu_matches_cpu_on_a_random_soup() {
             r.t_max = rng.range(0.0, 1.5) / r.dir.length();
         }
     }
-    let a = cast_and_compare(&ctx, "random soup", &soup, &rays);
+    let a = cast_and_compare(ctx, "random soup", &soup, &rays);
     assert!(a.hits >= 8_000, "only {} hits", a.hits);
 }
 
@@ -162,7 +159,7 @@ fn gpu_matches_cpu_on_adversarial_soups() {
             r.t_min = 1e-4;
             rays.push(r);
         }
-        let a = cast_and_compare(&ctx, &format!("adversarial soup at {offset}"), &soup, &rays);
+        let a = cast_and_compare(ctx, &format!("adversarial soup at {offset}"), &soup, &rays);
         assert!(a.hits >= 5_000, "only {} hits", a.hits);
     }
 }
@@ -200,7 +197,7 @@ fn gpu_matches_cpu_on_the_cornell_box() {
             rng.unit_vector(),
         ));
     }
-    let a = cast_and_compare(&ctx, "Cornell box", &scene.positions, &rays);
+    let a = cast_and_compare(ctx, "Cornell box", &scene.positions, &rays);
     assert!(a.hits >= 15_000, "only {} hits", a.hits);
 }
 
@@ -218,11 +215,11 @@ fn gpu_public_interface_matches_the_range_kernel() {
             r.t_max = rng.range(0.0, 2.0);
         }
     }
-    let range = RayCaster::new(&ctx, &bvh, CastEntry::Range)
+    let range = RayCaster::new(ctx, &bvh, CastEntry::Range)
         .unwrap()
         .cast(&rays)
         .unwrap();
-    let public = RayCaster::new(&ctx, &bvh, CastEntry::Public)
+    let public = RayCaster::new(ctx, &bvh, CastEntry::Public)
         .unwrap()
         .cast(&rays)
         .unwrap();
@@ -259,7 +256,7 @@ fn gpu_traversal_is_watertight() {
             rays.push(Ray::new(origin, target - origin));
         }
     }
-    let gpu = RayCaster::new(&ctx, &bvh, CastEntry::Range)
+    let gpu = RayCaster::new(ctx, &bvh, CastEntry::Range)
         .unwrap()
         .cast(&rays)
         .unwrap();
@@ -343,7 +340,7 @@ fn gpu_traversal_rate() {
             (CastEntry::ClosestOnly, "closest"),
             (CastEntry::AnyOnly, "any"),
         ] {
-            let caster = RayCaster::new(&ctx, &bvh, entry).unwrap();
+            let caster = RayCaster::new(ctx, &bvh, entry).unwrap();
             let (_, first) = caster.cast_timed(&rays[..4096]).unwrap();
             let cpu0 = process_cpu_seconds();
             let (results, seconds) = caster.cast_timed(&rays).unwrap();

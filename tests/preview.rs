@@ -15,14 +15,14 @@
 //! and the text is white), and the saved images never show it.
 #![cfg(feature = "preview")]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
 fn dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pathlab-preview-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::shared_temp_dir("preview")
 }
 
 fn has_xvfb_run() -> bool {

@@ -5,10 +5,11 @@
 //! Statistical tests use fixed seeds and state their significance; with fixed seeds each run is
 //! the same computation, so a pass is reproducible.
 
+mod common;
+
 use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
-use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
 use pathlab::sampler::strata::{bound, isqrt, mask, permute, unit_in};
 use pathlab::sampler::{sample_1d, sample_2d, sobol, SamplerKind, SamplerState};
@@ -147,9 +148,7 @@ fn twin_jobs() -> Vec<[u32; 4]> {
 
 #[test]
 fn wgsl_and_rust_twins_agree_bit_for_bit() {
-    let ctx = GpuContext::new(None).expect(
-        "this test needs a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-    );
+    let ctx = common::ctx();
     let jobs = twin_jobs();
     let words = jobs.len() * 2 * CALLS as usize;
     for &kind in SamplerKind::ALL {
@@ -159,30 +158,30 @@ fn wgsl_and_rust_twins_agree_bit_for_bit() {
             .def("PATTERN_1D", Def::UInt(PATTERN_1D))
             .compose()
             .unwrap();
-        let pipeline = compute_pipeline(&ctx, kind.name(), &kernel, "twin_main").unwrap();
+        let pipeline = compute_pipeline(ctx, kind.name(), &kernel, "twin_main").unwrap();
         let job_buf = storage_buffer(
-            &ctx,
+            ctx,
             "twin jobs",
             bytemuck::cast_slice(&jobs),
             wgpu::BufferUsages::empty(),
         )
         .unwrap();
         let out_buf = storage_buffer_zeroed(
-            &ctx,
+            ctx,
             "twin out",
             (words * 4) as u64,
             wgpu::BufferUsages::COPY_SRC,
         )
         .unwrap();
         run_once(
-            &ctx,
+            ctx,
             &pipeline,
             0,
             &[(0, &job_buf), (1, &out_buf)],
             [jobs.len().div_ceil(64) as u32, 1, 1],
         )
         .unwrap();
-        let gpu: Vec<u32> = read_pod(&ctx, &out_buf, words).unwrap();
+        let gpu: Vec<u32> = read_pod(ctx, &out_buf, words).unwrap();
 
         let mut mismatches = 0;
         for (j, &[pixel, index, seed, total]) in jobs.iter().enumerate() {

@@ -3,18 +3,10 @@
 //! tolerances there (Monte Carlo checks: 4 standard errors, fixed seeds). Run with
 //! `--nocapture` to see each case's table.
 
-use pathlab::gpu::GpuContext;
-use pathlab::stress::{run_case, table, Env};
-use std::sync::OnceLock;
+mod common;
 
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        GpuContext::new(None).expect(
-            "these tests need a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-        )
-    })
-}
+use common::ctx;
+use pathlab::stress::{run_case, table, Env};
 
 fn check(id: u32) {
     let env = Env {

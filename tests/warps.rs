@@ -2,11 +2,12 @@
 //! significance 10⁻³, fixed seeds), each density integrates to 1, every sample lies in its
 //! domain, and the WGSL twin (shaders/sampling/warp.wgsl) computes what the Rust twin computes.
 
+mod common;
+
 use glam::Vec3;
 use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
-use pathlab::gpu::GpuContext;
 use pathlab::sampler::independent::pcg4d;
 use pathlab::warp::*;
 use std::f64::consts::PI;
@@ -395,9 +396,7 @@ fn twin_main(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 #[test]
 fn wgsl_twin_matches_rust_twin() {
-    let ctx = GpuContext::new(None).expect(
-        "this test needs a Vulkan adapter: install lavapipe (apt-get install -y mesa-vulkan-drivers)",
-    );
+    let ctx = common::ctx();
     // A 33 × 33 grid of the unit square, both ends included (1.0 is outside the samplers'
     // range but inside the warps' domain).
     let g = 33;
@@ -412,9 +411,9 @@ fn wgsl_twin_matches_rust_twin() {
     let kernel = pathlab::shader::Composition::inline("warp twin", TWIN_KERNEL)
         .compose()
         .unwrap();
-    let pipeline = compute_pipeline(&ctx, "warp twin", &kernel, "twin_main").unwrap();
+    let pipeline = compute_pipeline(ctx, "warp twin", &kernel, "twin_main").unwrap();
     let in_buf = storage_buffer(
-        &ctx,
+        ctx,
         "warp inputs",
         bytemuck::cast_slice(&us),
         wgpu::BufferUsages::empty(),
@@ -422,21 +421,21 @@ fn wgsl_twin_matches_rust_twin() {
     .unwrap();
     let words = us.len() * 5;
     let out_buf = storage_buffer_zeroed(
-        &ctx,
+        ctx,
         "warp outputs",
         (words * 16) as u64,
         wgpu::BufferUsages::COPY_SRC,
     )
     .unwrap();
     run_once(
-        &ctx,
+        ctx,
         &pipeline,
         0,
         &[(0, &in_buf), (1, &out_buf)],
         [us.len().div_ceil(64) as u32, 1, 1],
     )
     .unwrap();
-    let gpu: Vec<[f32; 4]> = read_pod(&ctx, &out_buf, words).unwrap();
+    let gpu: Vec<[f32; 4]> = read_pod(ctx, &out_buf, words).unwrap();
 
     let t = tri();
     let t2 = [

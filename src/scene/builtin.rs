@@ -260,7 +260,6 @@ pub fn polygon_irradiance(x: Vec3, n: Vec3, verts: &[Vec3], radiance: f32) -> f3
         as f32
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // A soft shadow: an occluder between a rectangular light and a floor
 // ---------------------------------------------------------------------------------------------

@@ -78,3 +78,19 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// A path for a test's output folder, `pathlab-<name>-<pid>`, that does not exist yet (the
+/// command under test must create it).
+pub fn temp_path(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pathlab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// A folder that the tests of one file share, `pathlab-<group>-<pid>`, created if missing and
+/// never cleared while the file's tests run.
+pub fn shared_temp_dir(group: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pathlab-{group}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
