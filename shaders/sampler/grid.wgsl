@@ -21,7 +21,8 @@ struct Sampler {
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
     var s = Sampler(Stream(pixel, index, seed, 0u), vec2<f32>(-1.0), -1.0);
-    if index < total && total <= 8388608u {
+    // GRID_MAX_TOTAL: a shared def (grid::MAX_TOTAL).
+    if index < total && total <= #{GRID_MAX_TOTAL}u {
         let qr = strata_columns(total);
         let cell = stratum_cell(index, qr.x, qr.y);
         let x0 = cell.x;

@@ -34,7 +34,8 @@ fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
 
 // The call's seeds (x: index shuffle, y and z: coordinate scrambles) with the shuffled index in w.
 fn sobol_seeds(s: ptr<function, Sampler>) -> vec4<u32> {
-    var k = stream_key((*s).stream, 0x50b01d1du, (*s).stream.dim);
+    // SOBOL_SEED_TAG: a shared def (sobol::SEED_TAG).
+    var k = stream_key((*s).stream, #{SOBOL_SEED_TAG}u, (*s).stream.dim);
     (*s).stream.dim += 1u;
     k.w = reverseBits(sobol_lk(reverseBits((*s).stream.index), k.x));
     return k;

@@ -71,8 +71,10 @@ fn stratum_cell(t: u32, q: u32, r: u32) -> vec3<u32> {
     return vec3<u32>(x0, rows, row);
 }
 
-// The tag of the per-pixel keys of the strata permutations (`strata::KEY_TAG` in Rust).
-const STRATA_KEY_TAG: u32 = 0xffffffffu;
+// Shared defs from src/sampler/strata.rs: the tag of the per-pixel keys of the permutations
+// (`KEY_TAG`), and the most strata (`MAX_TOTAL`; beyond, samples fall back to independent).
+const STRATA_KEY_TAG: u32 = #{STRATA_KEY_TAG}u;
+const STRATA_MAX_TOTAL: u32 = #{STRATA_MAX_TOTAL}u;
 
 // One value of call `d` in each of the n intervals of [0, 1) (n = 0: the independent sampler's
 // value): the 1D dimension of both the stratified and the Latin-hypercube sampler.

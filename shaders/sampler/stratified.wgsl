@@ -9,7 +9,7 @@
 #define_import_path pathlab::sampler
 
 #import pathlab::sampler::hash::{Stream, stream_hash, stream_key, u32_to_unit}
-#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute, strata_columns, stratum_cell, strata_1d, STRATA_KEY_TAG}
+#import pathlab::sampler::strata::{strata_unit, strata_mask, strata_permute, strata_columns, stratum_cell, strata_1d, STRATA_KEY_TAG, STRATA_MAX_TOTAL}
 
 struct Sampler {
     stream: Stream,
@@ -21,7 +21,7 @@ struct Sampler {
 
 fn sampler_start(pixel: u32, index: u32, seed: u32, total: u32) -> Sampler {
     var s = Sampler(Stream(pixel, index, seed, 0u), 0u, 0u, 0u, 0u);
-    if index < total && total <= 16777216u {
+    if index < total && total <= STRATA_MAX_TOTAL {
         s.n = total;
         s.mask = strata_mask(total);
         let qr = strata_columns(total);
