@@ -3,6 +3,8 @@
 //! `scene::info`, `converge::cli`, `figures::cli`, `stress::cli`, `preview`); `main.rs` only
 //! parses and dispatches.
 
+use crate::integrator::{Estimator, Integrator, Strategy};
+use crate::sampler::SamplerKind;
 use crate::scene::{self, Scene};
 use anyhow::Result;
 use clap::Args;
@@ -27,4 +29,51 @@ pub fn load_scene(path: Option<&Path>) -> Result<Scene> {
         None => scene::builtin::cornell_box(),
     };
     Ok(scene)
+}
+
+/// How paths are traced, for `render` and `preview` alike (so that the preview's saved image is
+/// `render`'s with the same options).
+#[derive(Args, Clone)]
+pub struct PathArgs {
+    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
+    #[arg(long, default_value_t = 8)]
+    pub max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// Turn Russian roulette off.
+    #[arg(long)]
+    pub no_rr: bool,
+    /// Depth (segments) from which Russian roulette may end paths.
+    #[arg(long, default_value_t = 4)]
+    pub rr_depth: u32,
+}
+
+impl PathArgs {
+    /// The Russian-roulette depth, `None` when it is off.
+    pub fn roulette(&self) -> Option<u32> {
+        (!self.no_rr).then_some(self.rr_depth)
+    }
+}
+
+/// Which techniques estimate each pixel, from the registries: value lists and help come from
+/// them (clap `ValueEnum`).
+#[derive(Args, Clone)]
+pub struct TechniqueArgs {
+    /// Sample placement (the sampler registry, `src/sampler/mod.rs`).
+    #[arg(long, value_enum, default_value_t = SamplerKind::default())]
+    pub sampler: SamplerKind,
+    /// What each pixel estimates (the integrator registry, `src/integrator/mod.rs`).
+    #[arg(long, value_enum, default_value_t = Integrator::default())]
+    pub integrator: Integrator,
+    /// How direct/irradiance sample incident light (the strategy registry,
+    /// `src/integrator/strategy/mod.rs`); the path tracer always uses mis-power.
+    #[arg(long, value_enum, default_value_t = Strategy::default())]
+    pub strategy: Strategy,
+}
+
+impl TechniqueArgs {
+    /// The integrator with its strategy, refused when the combination makes no sense.
+    pub fn estimator(&self) -> Result<Estimator> {
+        Estimator::new(self.integrator, self.strategy).map_err(anyhow::Error::msg)
+    }
 }

@@ -43,10 +43,22 @@ pub fn shared_defs() -> Vec<(String, Def)> {
         // The BVH traversal's stack holds one entry per level.
         ("BVH_MAX_DEPTH".into(), Def::UInt(crate::bvh::MAX_DEPTH)),
         // What the samplers and their Rust twins must agree on.
-        ("STRATA_KEY_TAG".into(), Def::UInt(crate::sampler::strata::KEY_TAG)),
-        ("STRATA_MAX_TOTAL".into(), Def::UInt(crate::sampler::strata::MAX_TOTAL)),
-        ("GRID_MAX_TOTAL".into(), Def::UInt(crate::sampler::grid::MAX_TOTAL)),
-        ("SOBOL_SEED_TAG".into(), Def::UInt(crate::sampler::sobol::SEED_TAG)),
+        (
+            "STRATA_KEY_TAG".into(),
+            Def::UInt(crate::sampler::strata::KEY_TAG),
+        ),
+        (
+            "STRATA_MAX_TOTAL".into(),
+            Def::UInt(crate::sampler::strata::MAX_TOTAL),
+        ),
+        (
+            "GRID_MAX_TOTAL".into(),
+            Def::UInt(crate::sampler::grid::MAX_TOTAL),
+        ),
+        (
+            "SOBOL_SEED_TAG".into(),
+            Def::UInt(crate::sampler::sobol::SEED_TAG),
+        ),
     ]
 }
 

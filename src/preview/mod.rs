@@ -19,8 +19,6 @@ pub mod overlay;
 #[cfg(feature = "preview")]
 pub mod window;
 
-use crate::integrator::{Integrator, Strategy};
-use crate::sampler::SamplerKind;
 use std::path::PathBuf;
 
 /// The options of `pathlab preview`.
@@ -40,26 +38,11 @@ pub struct PreviewArgs {
     /// Default: the width divided by the camera's aspect ratio, else square.
     #[arg(long)]
     pub height: Option<u32>,
-    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
-    #[arg(long, default_value_t = 8)]
-    pub max_depth: u32,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u32,
-    /// Turn Russian roulette off.
-    #[arg(long)]
-    pub no_rr: bool,
-    /// Depth (segments) from which Russian roulette may end paths.
-    #[arg(long, default_value_t = 4)]
-    pub rr_depth: u32,
-    /// Sample placement (the sampler registry; key S cycles).
-    #[arg(long, value_enum, default_value_t = SamplerKind::default())]
-    pub sampler: SamplerKind,
-    /// What each pixel estimates (the integrator registry; key I cycles).
-    #[arg(long, value_enum, default_value_t = Integrator::default())]
-    pub integrator: Integrator,
-    /// Strategy of the direct and irradiance integrators (the strategy registry; key M cycles).
-    #[arg(long, value_enum, default_value_t = Strategy::default())]
-    pub strategy: Strategy,
+    #[command(flatten)]
+    pub path: crate::cli::PathArgs,
+    /// The starting techniques (keys S, I and M cycle sampler, integrator and strategy).
+    #[command(flatten)]
+    pub technique: crate::cli::TechniqueArgs,
     /// Exposure in stops, for the window and the PNG.
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,

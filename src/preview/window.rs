@@ -8,7 +8,6 @@ use super::display::Display;
 use super::overlay;
 use super::PreviewArgs;
 use crate::gpu::surface::SurfaceContext;
-use crate::integrator::Estimator;
 use crate::output::write_rgb8_png;
 use crate::output::{self, ImageMeta};
 use crate::render::interactive::Sweep;
@@ -51,7 +50,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             );
         }
     }
-    let estimator = Estimator::new(args.integrator, args.strategy).map_err(anyhow::Error::msg)?;
+    let estimator = args.technique.estimator()?;
     let scene = match &args.scene {
         Some(p) => scene::gltf::load(p)?,
         None => scene::builtin::cornell_box(),
@@ -75,7 +74,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             bounds.center(),
             0.05 * bounds.extent().max_element(),
         ),
-        sampler: args.sampler,
+        sampler: args.technique.sampler,
         estimator,
         width: args.width,
         height,
@@ -295,9 +294,9 @@ impl App {
         let settings = RenderSettings {
             width: state.width,
             height: state.height,
-            max_depth: self.args.max_depth,
-            seed: self.args.seed,
-            rr_depth: (!self.args.no_rr).then_some(self.args.rr_depth),
+            max_depth: self.args.path.max_depth,
+            seed: self.args.path.seed,
+            rr_depth: self.args.path.roulette(),
             pass_spp: None,
             count_rays: false,
             general_kernel: false,
@@ -383,11 +382,11 @@ impl App {
         let meta = ImageMeta {
             spp: sums.n,
             seconds: live.started.elapsed().as_secs_f64(),
-            seed: self.args.seed as u64,
+            seed: self.args.path.seed as u64,
             adapter: live.gpu.gpu.info.name.clone(),
             scene: self.name.clone(),
             extra: vec![
-                ("max_depth".into(), self.args.max_depth.to_string()),
+                ("max_depth".into(), self.args.path.max_depth.to_string()),
                 ("integrator".into(), live.state.estimator.name()),
                 ("sampler".into(), live.state.sampler.name().into()),
             ],

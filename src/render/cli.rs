@@ -2,9 +2,8 @@
 
 use super::{PreparedScene, RenderSettings, Renderer, Stop};
 use crate::gpu::GpuContext;
-use crate::integrator::{Estimator, Integrator, Strategy};
+use crate::integrator::Estimator;
 use crate::output::{self, ImageMeta};
-use crate::sampler::SamplerKind;
 use crate::scene::Camera;
 use crate::timing::Stopwatch;
 use anyhow::{bail, Context, Result};
@@ -28,11 +27,8 @@ pub struct RenderArgs {
     /// Default: the width divided by the camera's aspect ratio, else square.
     #[arg(long)]
     pub height: Option<u32>,
-    /// Path segments: 1 = emitters seen directly, 2 = direct lighting, 8 = up to 7 bounces.
-    #[arg(long, default_value_t = 8)]
-    pub max_depth: u32,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u32,
+    #[command(flatten)]
+    pub path: crate::cli::PathArgs,
     /// Output files, .png (sRGB, tone mapped) and/or .exr (linear float, with variance layers).
     /// Default: <scene name>.png in the current folder.
     #[arg(short, long = "output")]
@@ -40,25 +36,11 @@ pub struct RenderArgs {
     /// Exposure in stops for the PNG.
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,
-    /// Turn Russian roulette off.
-    #[arg(long)]
-    pub no_rr: bool,
-    /// Depth (segments) from which Russian roulette may end paths.
-    #[arg(long, default_value_t = 4)]
-    pub rr_depth: u32,
     /// Samples per pixel per GPU pass (default: chosen from the image size).
     #[arg(long)]
     pub pass_spp: Option<u32>,
-    /// Sample placement (the sampler registry, `src/sampler/mod.rs`).
-    #[arg(long, value_enum, default_value_t = SamplerKind::default())]
-    pub sampler: SamplerKind,
-    /// What each pixel estimates (the integrator registry, `src/integrator/mod.rs`).
-    #[arg(long, value_enum, default_value_t = Integrator::default())]
-    pub integrator: Integrator,
-    /// How direct/irradiance sample incident light (the strategy registry,
-    /// `src/integrator/strategy/mod.rs`); the path tracer always uses mis-power.
-    #[arg(long, value_enum, default_value_t = Strategy::default())]
-    pub strategy: Strategy,
+    #[command(flatten)]
+    pub technique: crate::cli::TechniqueArgs,
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -101,23 +83,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if args.spp == Some(0) {
         bail!("--spp must be at least 1");
     }
-    if args.sampler.needs_total() && args.spp.is_none() && args.time.is_some() {
+    if args.technique.sampler.needs_total() && args.spp.is_none() && args.time.is_some() {
         bail!(
             "--sampler {} places a planned number of samples: give --spp (with or without --time)",
-            args.sampler.name()
+            args.technique.sampler.name()
         );
     }
     let target = match &args.target_error {
         Some(t) => {
             let t = super::target::parse_target_error(t)?;
-            super::target::check_target_sampler(args.sampler)?;
+            super::target::check_target_sampler(args.technique.sampler)?;
             Some(t)
         }
         None => None,
     };
     let paths = output_paths(&args)?;
-    let estimator = crate::integrator::Estimator::new(args.integrator, args.strategy)
-        .map_err(anyhow::Error::msg)?;
+    let estimator = args.technique.estimator()?;
     let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
     for u in crate::scene::SceneFeatures::of(&scene).unsupported() {
         log::warn!("{}: {u}", scene.name);
@@ -131,13 +112,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let settings = RenderSettings {
         width: args.width,
         height,
-        max_depth: args.max_depth,
-        seed: args.seed,
-        rr_depth: (!args.no_rr).then_some(args.rr_depth),
+        max_depth: args.path.max_depth,
+        seed: args.path.seed,
+        rr_depth: args.path.roulette(),
         pass_spp: args.pass_spp,
         count_rays: false,
         general_kernel: false,
-        sampler: args.sampler,
+        sampler: args.technique.sampler,
     };
     // Images larger than one storage binding holds render in tiles.
     if args.tile_pixels == Some(0) {
@@ -249,13 +230,16 @@ fn write_render(
     let meta = ImageMeta {
         spp: report.spp,
         seconds: report.seconds,
-        seed: args.seed as u64,
+        seed: args.path.seed as u64,
         adapter: prepared.ctx.info.name.clone(),
         scene: prepared.scene.name.clone(),
         extra: [
-            ("max_depth".to_string(), args.max_depth.to_string()),
+            ("max_depth".to_string(), args.path.max_depth.to_string()),
             ("integrator".to_string(), estimator.name()),
-            ("sampler".to_string(), args.sampler.name().to_string()),
+            (
+                "sampler".to_string(),
+                args.technique.sampler.name().to_string(),
+            ),
         ]
         .into_iter()
         .chain(extra)
