@@ -247,6 +247,9 @@ impl Composition {
 
     /// Composes and validates the kernel.
     pub fn compose(&self) -> Result<Kernel> {
+        for (import, path) in &self.bindings {
+            source(path).map_err(|e| anyhow!("{}: binding {import}: {e}", self.label()))?;
+        }
         let (root_label, root_source) = match &self.root {
             Root::File(p) => (format!("shaders/{p}"), source(p)?.to_string()),
             Root::Inline { label, source } => (label.clone(), source.clone()),
