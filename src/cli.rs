@@ -43,12 +43,26 @@ pub struct PathArgs {
     /// Turn Russian roulette off.
     #[arg(long)]
     pub no_rr: bool,
-    /// Depth (segments) from which Russian roulette may end paths.
+    /// Depth (segments, at least 1) from which Russian roulette may end paths.
     #[arg(long, default_value_t = 4)]
     pub rr_depth: u32,
 }
 
 impl PathArgs {
+    /// Refuses values without a meaning.
+    pub fn check(&self) -> Result<()> {
+        if self.max_depth == 0 {
+            anyhow::bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
+        }
+        if self.rr_depth == 0 && !self.no_rr {
+            anyhow::bail!(
+                "--rr-depth must be at least 1 (the first segment); to turn Russian roulette off \
+                 use --no-rr"
+            );
+        }
+        Ok(())
+    }
+
     /// The Russian-roulette depth, `None` when it is off.
     pub fn roulette(&self) -> Option<u32> {
         (!self.no_rr).then_some(self.rr_depth)

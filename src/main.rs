@@ -56,6 +56,13 @@ fn main() {
             None
         }
     };
+    #[cfg(feature = "preview")]
+    let headless = !matches!(cli.command, Some(Command::Preview(_)));
+    #[cfg(not(feature = "preview"))]
+    let headless = true;
+    if headless {
+        pathlab::gpu::cache::quiet_headless_loader();
+    }
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let result = match cli.command {
         None => pathlab::render::cli::run(default_render_args()),

@@ -173,6 +173,7 @@ impl Composition {
         self.def(name, Def::Bool(on))
     }
 
+    /// A short description: the root, the bound files and the defs (for messages and `info`).
     pub fn label(&self) -> String {
         let root = match &self.root {
             Root::File(p) => p.to_string(),

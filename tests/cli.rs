@@ -233,3 +233,127 @@ fn tiled_render_matches_the_untiled_image() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// What cannot work is refused before the first dispatch, naming the option: a render must not
+/// be lost at the end to a missing folder or a tone-mapping value without meaning, and options
+/// outside their range are errors, not slow or repeating renders.
+#[test]
+fn bad_options_and_outputs_are_refused_before_rendering() {
+    let missing = tmp("no-such-folder").join("x.png");
+    let folder = common::shared_temp_dir("cli");
+    let dir_png = tmp("a-folder.png");
+    std::fs::create_dir_all(&dir_png).unwrap();
+    let ok_png = tmp("never-written.png");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["-o".into(), missing.display().to_string()],
+            "does not exist",
+        ),
+        (
+            vec!["-o".into(), format!("{}/", folder.display())],
+            "no file extension",
+        ),
+        (
+            vec!["-o".into(), dir_png.display().to_string()],
+            "is a folder",
+        ),
+        (
+            vec![
+                "--exposure".into(),
+                "nan".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--exposure",
+        ),
+        (
+            vec![
+                "--pass-spp".into(),
+                "0".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--pass-spp",
+        ),
+        (
+            vec![
+                "--spp".into(),
+                "99999999999".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--spp",
+        ),
+        (
+            vec![
+                "--rr-depth".into(),
+                "0".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--no-rr",
+        ),
+        (
+            vec![
+                "--max-depth".into(),
+                "0".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--max-depth",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = pathlab().arg("render").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} must fail");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        // Refused before any render: no progress, no summary, no file.
+        assert!(
+            !err.contains("samples/s"),
+            "{args:?} rendered before failing: {err}"
+        );
+        assert!(
+            !ok_png.exists() && !missing.exists(),
+            "{args:?} wrote a file"
+        );
+    }
+    // --rr-depth 0 is fine with Russian roulette off.
+    let out = pathlab()
+        .args([
+            "render",
+            "--no-rr",
+            "--rr-depth",
+            "0",
+            "--spp",
+            "1",
+            "--width",
+            "8",
+            "-q",
+            "-o",
+        ])
+        .arg(&ok_png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_file(&ok_png);
+}
+
+/// Headless commands print nothing about the Vulkan loader's device-select layer: on a machine
+/// without a display it would print `XDG_RUNTIME_DIR is invalid` on every run.
+#[test]
+fn headless_commands_are_quiet_about_the_display() {
+    let out = pathlab()
+        .arg("adapters")
+        .env_remove("NODEVICE_SELECT")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    assert!(err.trim().is_empty(), "adapters printed to stderr: {err}");
+}

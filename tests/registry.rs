@@ -8,11 +8,19 @@ use pathlab::render::kernel::{kernel, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
 use pathlab::shader::{self, Composition};
 
+/// A family: its interface's import path, (name, WGSL file) per technique, the functions every
+/// implementation defines.
+type Family = (
+    &'static str,
+    Vec<(&'static str, &'static str)>,
+    &'static [&'static str],
+);
+
 /// Every technique's module exists, declares its family's interface path and defines the
 /// interface's entry functions; no two techniques of a family share a module.
 #[test]
 fn every_technique_module_implements_its_interface() {
-    let families: Vec<(&str, Vec<(&str, &str)>, &[&str])> = vec![
+    let families: Vec<Family> = vec![
         (
             "pathlab::sampler",
             SamplerKind::ALL

@@ -33,6 +33,18 @@ pub fn configure_mesa_shader_cache() {
     }
 }
 
+/// Turns off the Vulkan loader's implicit Mesa device-select layer (`NODEVICE_SELECT=1`, the
+/// layer's own switch) unless the user set that variable. pathlab picks its adapter itself
+/// (`--adapter`, `PATHLAB_ADAPTER`), and on a headless machine the layer probes Wayland and prints
+/// `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` twice on every run, though
+/// nothing is wrong. The preview window leaves it on. Call it at the start of `main`, before any
+/// thread exists (it sets an environment variable).
+pub fn quiet_headless_loader() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 /// wgpu's pipeline cache with the file it is loaded from and saved to.
 pub struct PipelineCacheFile {
     pub cache: wgpu::PipelineCache,

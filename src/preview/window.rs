@@ -50,6 +50,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             );
         }
     }
+    args.path.check()?;
     let estimator = args.technique.estimator()?;
     let scene = match &args.scene {
         Some(p) => scene::gltf::load(p)?,

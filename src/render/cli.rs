@@ -68,9 +68,34 @@ pub fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         args.output.clone()
     };
     for p in &paths {
-        output::OutputFormat::from_path(p)?;
+        output::OutputFormat::from_path(p).with_context(|| format!("-o {}", p.display()))?;
+        check_writable(p)?;
     }
     Ok(paths)
+}
+
+/// Refuses an output path whose folder is missing, is not a folder, or cannot be written, before
+/// anything is rendered (a long render must not be lost at the end).
+fn check_writable(path: &std::path::Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "-o {}: the folder {} does not exist (create it first)",
+            path.display(),
+            dir.display()
+        );
+    }
+    if path.is_dir() {
+        bail!("-o {}: is a folder, not a file", path.display());
+    }
+    let probe = dir.join(format!(".pathlab-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("-o {}: cannot write in {}", path.display(), dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }
 
 /// `pathlab render`.
@@ -83,6 +108,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if args.spp == Some(0) {
         bail!("--spp must be at least 1");
     }
+    // The kernels index a pixel's samples with a u32: beyond 2^32 the sequence would repeat.
+    if let Some(n) = args.spp.filter(|&n| n > super::MAX_SPP) {
+        bail!(
+            "--spp {n}: at most {} samples per pixel (2^32; the sample index is 32 bits)",
+            super::MAX_SPP
+        );
+    }
+    if args.pass_spp == Some(0) {
+        bail!("--pass-spp must be at least 1 (leave it out to size passes from the image)");
+    }
+    if !args.exposure.is_finite() {
+        bail!(
+            "--exposure must be a finite number of stops, not {}",
+            args.exposure
+        );
+    }
+    args.path.check()?;
     if args.technique.sampler.needs_total() && args.spp.is_none() && args.time.is_some() {
         bail!(
             "--sampler {} places a planned number of samples: give --spp (with or without --time)",

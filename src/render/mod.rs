@@ -53,6 +53,9 @@ pub const SLICE_PIXELS: u64 = 1 << 16;
 /// and short passes keep `--time` responsive.
 pub const MAX_PASS_SPP: u32 = 256;
 
+/// Most samples per pixel of one render: the kernels index a pixel's samples with a u32.
+pub const MAX_SPP: u64 = 1 << 32;
+
 /// Samples per pixel of one dispatch: a workgroup is 8 pixels × 8 samples, one path each.
 pub const DISPATCH_SPP: u32 = crate::shader::LANES;
 
@@ -604,12 +607,18 @@ impl<'a> Renderer<'a> {
         if stop.spp.is_none() && stop.time.is_none() {
             bail!("a render needs a stopping rule: a sample count, a time limit or both");
         }
+        if let Some(n) = stop.spp.filter(|&n| n > MAX_SPP) {
+            bail!(
+                "{n} samples per pixel: at most {MAX_SPP} (the kernels' sample index is 32 bits)"
+            );
+        }
         self.base_params.total_spp = stop.spp.map_or(0, |n| n.min(u32::MAX as u64) as u32);
         let start = Instant::now();
         let gpu_start = self.timer.as_ref().map(|t| t.seconds);
         loop {
             let remaining = stop.spp.map(|n| n.saturating_sub(self.samples_done));
-            if remaining == Some(0) {
+            // A time-limited render stops at the last sample index the kernels can address.
+            if remaining == Some(0) || self.samples_done >= MAX_SPP {
                 break;
             }
             if let Some(t) = stop.time {
