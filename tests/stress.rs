@@ -9,10 +9,11 @@ use common::ctx;
 use pathlab::stress::{run_case, table, Env};
 
 fn check(id: u32) {
-    let env = Env {
-        ctx: ctx(),
-        quick: false,
-    };
+    check_mode(id, false);
+}
+
+fn check_mode(id: u32, quick: bool) {
+    let env = Env { ctx: ctx(), quick };
     let t = std::time::Instant::now();
     let rows = run_case(&env, id).unwrap_or_else(|e| panic!("case {id} did not run: {e:#}"));
     let t = t.elapsed().as_secs_f64();
@@ -113,4 +114,13 @@ fn radiance_scale_is_a_power_of_two_near_the_largest_emission() {
         m.emission = glam::Vec3::ZERO;
     }
     assert_eq!(radiance_scale(&dark), 1.0);
+}
+
+/// `pathlab stress --quick` (smaller images, fewer samples) passes too: every case, so that the
+/// quick mode users run first cannot regress.
+#[test]
+fn quick_mode_passes_every_case() {
+    for case in pathlab::stress::CASES {
+        check_mode(case.id, true);
+    }
 }

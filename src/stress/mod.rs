@@ -866,16 +866,30 @@ fn case_dynamic_range(env: &Env) -> Result<Vec<Row>> {
             &sums,
             &report,
         ));
-        // The mean square is at least the squared mean; a flushed or overflowed square is not.
-        let ms =
-            sums.sum_sq.iter().map(|q| q[1]).sum::<f64>() / (sums.n as f64 * sums.sum.len() as f64);
-        let ratio = ms / (want * want);
+        // The mean square of a pixel's samples is at least the square of their mean (Cauchy–
+        // Schwarz: n Σx² ≥ (Σx)², exactly, whatever the samples); squares that overflowed or
+        // were flushed to zero break it. Against the sample mean, not the expected one: the
+        // sample mean's own noise (z ≈ −2 at --quick's 16 spp) would otherwise move the ratio
+        // below 1 with nothing wrong.
+        let worst = sums
+            .sum
+            .iter()
+            .zip(&sums.sum_sq)
+            .map(|(s, q)| {
+                let n = sums.n as f64;
+                if s[1] == 0.0 {
+                    f64::INFINITY
+                } else {
+                    n * q[1] / (s[1] * s[1])
+                }
+            })
+            .fold(f64::INFINITY, f64::min);
         rows.push(bool_row(
             9,
-            format!("emission {le:e}: mean square / mean²"),
-            "finite, ≥ 1 (squares neither overflow nor flush to zero)",
-            sci(ratio),
-            (1.0 - 1e-3..100.0).contains(&ratio),
+            format!("emission {le:e}: per-pixel mean square / mean², the least"),
+            "finite, ≥ 1 − 1e-6 (squares neither overflow nor flush to zero)",
+            sci(worst),
+            worst.is_finite() && worst >= 1.0 - 1e-6,
         ));
     }
     Ok(rows)
