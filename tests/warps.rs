@@ -1,6 +1,6 @@
-//! Warps (src/sampling): each draws from the density it claims (Pearson's χ² goodness of fit at
+//! Warps (src/warp.rs): each draws from the density it claims (Pearson's χ² goodness of fit at
 //! significance 10⁻³, fixed seeds), each density integrates to 1, every sample lies in its
-//! domain, and the WGSL twin (shaders/sampling/warp.wgsl) computes what the Rust twin computes.
+//! domain, and the WGSL twin (shaders/warp.wgsl) computes what the Rust twin computes.
 
 mod common;
 
