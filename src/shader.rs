@@ -23,7 +23,7 @@ use naga_oil::compose::{
     ComposableModuleDescriptor, Composer, NagaModuleDescriptor, ShaderDefValue, ShaderLanguage,
     ShaderType,
 };
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::LazyLock;
 
 mod files {
@@ -376,32 +376,10 @@ impl Kernel {
 /// the driver's debug names read as the source does. Names that would collide keep their
 /// decoration.
 fn readable(mut module: naga::Module) -> naga::Module {
-    use std::collections::HashSet;
     let mut taken: HashSet<String> = HashSet::new();
-    // Undecorated names already in use first (the root's own items), then the rest.
-    let plan = |names: Vec<Option<String>>, taken: &mut HashSet<String>| -> Vec<Option<String>> {
-        for n in names.iter().flatten() {
-            if undecorate(n) == n {
-                taken.insert(n.clone());
-            }
-        }
-        names
-            .into_iter()
-            .map(|n| {
-                n.map(|n| {
-                    let plain = undecorate(&n).to_string();
-                    if plain != n && taken.insert(plain.clone()) {
-                        plain
-                    } else {
-                        n
-                    }
-                })
-            })
-            .collect()
-    };
     // Types live in a UniqueArena: rebuild it in the same order (same handles; distinct names
     // keep distinct types from merging).
-    let type_names = plan(
+    let type_names = plan_names(
         module.types.iter().map(|(_, t)| t.name.clone()).collect(),
         &mut taken,
     );
@@ -420,40 +398,49 @@ fn readable(mut module: naga::Module) -> naga::Module {
     if types.len() == module.types.len() {
         module.types = types;
     }
-    let names = plan(
-        module
-            .constants
-            .iter()
-            .map(|(_, c)| c.name.clone())
-            .collect(),
-        &mut taken,
-    );
-    for ((_, c), n) in module.constants.iter_mut().zip(names) {
-        c.name = n;
-    }
-    let names = plan(
-        module
-            .global_variables
-            .iter()
-            .map(|(_, g)| g.name.clone())
-            .collect(),
-        &mut taken,
-    );
-    for ((_, g), n) in module.global_variables.iter_mut().zip(names) {
-        g.name = n;
-    }
-    let names = plan(
-        module
-            .functions
-            .iter()
-            .map(|(_, f)| f.name.clone())
-            .collect(),
-        &mut taken,
-    );
-    for ((_, f), n) in module.functions.iter_mut().zip(names) {
-        f.name = n;
-    }
+    rename_items(&mut module.constants, |c| &mut c.name, &mut taken);
+    rename_items(&mut module.global_variables, |g| &mut g.name, &mut taken);
+    rename_items(&mut module.functions, |f| &mut f.name, &mut taken);
     module
+}
+
+/// The undecorated name for each of `names` that stays unique among `taken` (which it extends);
+/// the decorated name otherwise. Undecorated names already present (the root's own items) are
+/// taken first.
+fn plan_names(names: Vec<Option<String>>, taken: &mut HashSet<String>) -> Vec<Option<String>> {
+    for n in names.iter().flatten() {
+        if undecorate(n) == n {
+            taken.insert(n.clone());
+        }
+    }
+    names
+        .into_iter()
+        .map(|n| {
+            n.map(|n| {
+                let plain = undecorate(&n).to_string();
+                if plain != n && taken.insert(plain.clone()) {
+                    plain
+                } else {
+                    n
+                }
+            })
+        })
+        .collect()
+}
+
+/// [`plan_names`] applied to the items of one arena.
+fn rename_items<T>(
+    arena: &mut naga::Arena<T>,
+    name: fn(&mut T) -> &mut Option<String>,
+    taken: &mut HashSet<String>,
+) {
+    let names = plan_names(
+        arena.iter_mut().map(|(_, x)| name(x).clone()).collect(),
+        taken,
+    );
+    for ((_, x), n) in arena.iter_mut().zip(names) {
+        *name(x) = n;
+    }
 }
 
 /// A composed item's name without the module decoration naga_oil adds (`nameX_naga_oil_mod_…X`).

@@ -24,14 +24,8 @@ use std::path::PathBuf;
 /// The options of `pathlab preview`.
 #[derive(clap::Args, Clone)]
 pub struct PreviewArgs {
-    /// A .gltf or .glb file; the built-in Cornell box when omitted.
-    pub scene: Option<PathBuf>,
-    /// Which of the file's cameras to use (0-based).
-    #[arg(long)]
-    pub camera: Option<usize>,
-    /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
-    #[arg(long)]
-    pub adapter: Option<String>,
+    #[command(flatten)]
+    pub scene: crate::cli::SceneArgs,
     /// Window (and image) width in pixels.
     #[arg(long, default_value_t = 256)]
     pub width: u32,
@@ -67,6 +61,7 @@ impl PreviewArgs {
     pub fn save_paths(&self, scene_name: &str) -> [PathBuf; 2] {
         let png = self.save.clone().unwrap_or_else(|| {
             let stem = self
+                .scene
                 .scene
                 .as_ref()
                 .and_then(|p| p.file_stem())

@@ -12,7 +12,7 @@ use crate::output::write_rgb8_png;
 use crate::output::{self, ImageMeta};
 use crate::render::interactive::Sweep;
 use crate::render::{PreparedScene, RenderSettings, Renderer, DISPATCH_SPP};
-use crate::scene::{self, Camera, Scene};
+use crate::scene::{Camera, Scene};
 use anyhow::{anyhow, bail, Context as _, Result};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -52,11 +52,8 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     }
     args.path.check()?;
     let estimator = args.technique.estimator()?;
-    let scene = match &args.scene {
-        Some(p) => scene::gltf::load(p)?,
-        None => scene::builtin::cornell_box(),
-    };
-    let camera = scene.camera(args.camera)?;
+    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    let camera = scene.camera(args.scene.camera)?;
     let height = args.height.unwrap_or_else(|| {
         let aspect = camera.aspect_ratio.unwrap_or(1.0);
         ((args.width as f32 / aspect).round() as u32).max(1)
@@ -238,7 +235,7 @@ impl App {
         );
         let gpu: &'static SurfaceContext<'static> = Box::leak(Box::new(SurfaceContext::new(
             window.clone(),
-            self.args.adapter.as_deref(),
+            self.args.scene.adapter.as_deref(),
         )?));
         let format = gpu.format()?;
         let size = window.inner_size();
