@@ -393,17 +393,13 @@ fn orientation_test_trs_and_matrix_nodes() {
     }
 }
 
+/// The Khronos sample with a million triangles (a copy in tests/data, CC0): every triangle, normal
+/// and material id loads, within a generous 2 s (it takes well under 0.1 s here).
 #[test]
-fn big_sample_loads_fast_if_present() {
-    let path = Path::new(
-        "/work/shared/gltf-samples/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
-    );
-    if !path.exists() {
-        eprintln!("note: {} not present; skipping", path.display());
-        return;
-    }
+fn big_sample_loads_every_triangle() {
+    let path = data("MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb");
     let start = std::time::Instant::now();
-    let s = load(path).unwrap();
+    let s = load(&path).unwrap();
     let seconds = start.elapsed().as_secs_f64();
     eprintln!(
         "MetalRoughSpheresNoTextures: {} triangles in {:.3} s",

@@ -847,7 +847,7 @@ mod tests {
         use super::plot_scene_name as name;
         assert_eq!(name("cornell-box (built-in)"), "cornell-box (built-in)");
         assert_eq!(name("scenes/cornell-box.gltf"), "cornell-box");
-        assert_eq!(name("/home/someone/models/room.v2.glb"), "room.v2");
+        assert_eq!(name("models/deep/room.v2.glb"), "room.v2");
         assert_eq!(name("room"), "room");
     }
 }
