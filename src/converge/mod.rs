@@ -380,11 +380,12 @@ fn settings(opts: &ConvergeOptions, sampler: SamplerKind, seed: u32) -> RenderSe
     }
 }
 
-/// The estimator that renders an integrator's reference (every integrator has `mis-power`).
+/// The estimator that renders an integrator's reference: its default strategy (mis-power, which
+/// every integrator takes).
 fn reference_estimator(integrator: Integrator) -> Estimator {
     Estimator {
         integrator,
-        strategy: Strategy::MisPower,
+        strategy: Strategy::default(),
     }
 }
 

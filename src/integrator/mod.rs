@@ -41,9 +41,6 @@ crate::registry! {
     }
 }
 
-/// Most light triangles the control-variate strategy sums Lambert's formula over per sample.
-pub const CV_MAX_LIGHTS: usize = 64;
-
 /// Refuses combinations that make no sense, with a message saying what would (from the
 /// integrator's and the strategy's descriptors).
 pub fn validate(integrator: Integrator, strategy: Strategy) -> Result<(), String> {

@@ -293,12 +293,10 @@ impl PreviewState {
                     return Effect::Nothing;
                 }
                 let integrator = next(Integrator::ALL, self.estimator.integrator);
-                let strategy = match integrator {
-                    Integrator::Path => Strategy::MisPower,
-                    _ if validate(integrator, self.estimator.strategy).is_ok() => {
-                        self.estimator.strategy
-                    }
-                    _ => Strategy::MisPower,
+                // Keep the strategy where the new integrator takes it, else its default.
+                let strategy = match validate(integrator, self.estimator.strategy) {
+                    Ok(()) => self.estimator.strategy,
+                    Err(_) => Strategy::default(),
                 };
                 self.estimator = Estimator {
                     integrator,

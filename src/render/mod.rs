@@ -24,7 +24,7 @@ pub use prepared::PreparedScene;
 
 use crate::gpu::util::{read_pod, storage_buffer_zeroed};
 use crate::gpu::GpuContext;
-use crate::integrator::{Estimator, Strategy, CV_MAX_LIGHTS};
+use crate::integrator::Estimator;
 use crate::sampler::SamplerKind;
 use crate::scene::Camera;
 use crate::stats::PixelSums;
@@ -235,6 +235,16 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         estimator: Estimator,
     ) -> Result<()> {
+        Self::checked_rect(prepared, settings, estimator).map(|_| ())
+    }
+
+    /// [`Renderer::check`], returning the scene's rectangular light when the strategy samples
+    /// it.
+    fn checked_rect(
+        prepared: &PreparedScene,
+        settings: &RenderSettings,
+        estimator: Estimator,
+    ) -> Result<Option<crate::scene::RectLight>> {
         let scene = &prepared.scene;
         crate::integrator::validate(estimator.integrator, estimator.strategy)
             .map_err(anyhow::Error::msg)?;
@@ -243,30 +253,34 @@ impl<'a> Renderer<'a> {
             .check_integrator(estimator.integrator)
             .map_err(anyhow::Error::msg)?;
         let takes_strategy = estimator.integrator.info().fixed_strategy.is_none();
-        if takes_strategy
-            && estimator.strategy == Strategy::Cv
-            && scene.area_lights.len() > CV_MAX_LIGHTS
+        let strategy = estimator.strategy.info();
+        if let Some(max) = strategy
+            .max_lights
+            .filter(|&m| takes_strategy && scene.area_lights.len() > m)
         {
             bail!(
-                "strategy 'cv' sums Lambert's formula over every light triangle per sample; {} \
-                 has {} light triangles, at most {CV_MAX_LIGHTS} are supported (use light-area)",
+                "strategy '{}' visits every light triangle per sample; {} has {} light triangles, \
+                 at most {max} are supported (use light-area)",
+                strategy.name,
                 scene.name,
                 scene.area_lights.len()
             );
         }
-        if takes_strategy && estimator.strategy.needs_rect_light() {
-            scene.rect_light().map_err(|e| {
+        let rect = if takes_strategy && estimator.strategy.needs_rect_light() {
+            Some(scene.rect_light().map_err(|e| {
                 anyhow::anyhow!(
                     "strategy '{}' samples one rectangular light: {e}",
                     estimator.strategy
                 )
-            })?;
-        }
+            })?)
+        } else {
+            None
+        };
         check_size(prepared.ctx, settings.width, settings.height)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
         }
-        Ok(())
+        Ok(rect)
     }
 
     /// [`Renderer::with_estimator`] with kernel options (NaN injection for tests, the
@@ -281,13 +295,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<Self> {
         let ctx = prepared.ctx;
         let scene = &prepared.scene;
-        Self::check(prepared, settings, estimator)?;
-        let takes_strategy = estimator.integrator.info().fixed_strategy.is_none();
-        let rect = if takes_strategy && estimator.strategy.needs_rect_light() {
-            Some(scene.rect_light().map_err(anyhow::Error::msg)?)
-        } else {
-            None
-        };
+        let rect = Self::checked_rect(prepared, settings, estimator)?;
         let features = KernelFeatures {
             sampler: settings.sampler,
             ..if settings.general_kernel {

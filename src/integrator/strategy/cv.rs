@@ -14,5 +14,6 @@ pub const STRATEGY: StrategyInfo = StrategyInfo {
     samples_lights: true,
     needs_rect_light: false,
     biased: false,
+    max_lights: Some(64),
     only_for: Some((Integrator::Irradiance, "(control variate by Lambert's formula) estimates irradiance")),
 };

@@ -14,5 +14,6 @@ pub const STRATEGY: StrategyInfo = StrategyInfo {
     samples_lights: true,
     needs_rect_light: true,
     biased: true,
+    max_lights: None,
     only_for: None,
 };

@@ -12,5 +12,6 @@ pub const STRATEGY: StrategyInfo = StrategyInfo {
     samples_lights: true,
     needs_rect_light: false,
     biased: false,
+    max_lights: None,
     only_for: None,
 };

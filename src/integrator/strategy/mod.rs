@@ -31,6 +31,8 @@ pub struct StrategyInfo {
     pub needs_rect_light: bool,
     /// Whether its expectation differs from the integral it estimates.
     pub biased: bool,
+    /// `Some(n)`: it visits every light triangle per sample, so it supports at most `n` of them.
+    pub max_lights: Option<usize>,
     /// `Some((integrator, why))`: it serves only that integrator, for this reason.
     pub only_for: Option<(Integrator, &'static str)>,
 }
