@@ -128,6 +128,8 @@ pub struct Composition {
 pub struct Kernel {
     pub label: String,
     pub module: naga::Module,
+    /// naga's analysis of the module, made once when it is composed.
+    info: naga::valid::ModuleInfo,
 }
 
 impl Composition {
@@ -285,30 +287,31 @@ impl Composition {
             Ok(m) => readable(m),
             Err(e) => bail!("{}", e.emit_to_string(&composer)),
         };
+        let label = self.label();
+        let info = analyse(&label, &module)?;
         Ok(Kernel {
-            label: self.label(),
+            label,
             module,
+            info,
         })
     }
 }
 
 impl Kernel {
     /// The module validated again (wgpu does the same when it builds the pipeline).
-    pub fn validate(&self) -> Result<naga::valid::ModuleInfo> {
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&self.module)
-        .map_err(|e| anyhow!("{}: {}", self.label, e.emit_to_string("")))
+    pub fn validate(&self) -> Result<()> {
+        analyse(&self.label, &self.module).map(|_| ())
     }
 
     /// The composed kernel written back as one WGSL source (what `bench` and `info` measure in
     /// bytes; without the comments of the modules).
     pub fn wgsl(&self) -> Result<String> {
-        let info = self.validate()?;
-        naga::back::wgsl::write_string(&self.module, &info, naga::back::wgsl::WriterFlags::empty())
-            .map_err(|e| anyhow!("{}: cannot write WGSL: {e}", self.label))
+        naga::back::wgsl::write_string(
+            &self.module,
+            &self.info,
+            naga::back::wgsl::WriterFlags::empty(),
+        )
+        .map_err(|e| anyhow!("{}: cannot write WGSL: {e}", self.label))
     }
 
     /// The struct type named `name` in the source (undecorated), with its members' (name,
@@ -335,14 +338,13 @@ impl Kernel {
     /// The (group, binding) pairs entry point `entry` uses: what wgpu's derived layout holds, so
     /// what a bind group for it must contain (no more: unused bindings are not in the layout).
     pub fn used_bindings(&self, entry: &str) -> Result<Vec<(u32, u32)>> {
-        let info = self.validate()?;
         let index = self
             .module
             .entry_points
             .iter()
             .position(|e| e.name == entry)
             .ok_or_else(|| anyhow!("{}: no entry point {entry}", self.label))?;
-        let ep = info.get_entry_point(index);
+        let ep = self.info.get_entry_point(index);
         let mut out: Vec<(u32, u32)> = self
             .module
             .global_variables
@@ -369,6 +371,16 @@ impl Kernel {
             .iter()
             .any(|(_, f)| f.name.as_deref().is_some_and(|n| undecorate(n) == name))
     }
+}
+
+/// Validates `module` (as wgpu will when it builds the pipeline) and returns naga's analysis.
+fn analyse(label: &str, module: &naga::Module) -> Result<naga::valid::ModuleInfo> {
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(module)
+    .map_err(|e| anyhow!("{label}: {}", e.emit_to_string("")))
 }
 
 /// The module with naga_oil's module decorations taken off every name that stays unique without
