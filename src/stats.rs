@@ -80,14 +80,9 @@ pub struct PixelStats {
 impl PixelSums {
     /// Copies `tile`'s sums into these with its top-left pixel at (`x`, `y`); the tile must fit.
     pub fn paste(&mut self, x: u32, y: u32, tile: &PixelSums) {
-        let w = self.width as usize;
-        let n = tile.width as usize;
-        for row in 0..tile.height as usize {
-            let src = row * n;
-            let dst = (y as usize + row) * w + x as usize;
-            self.sum[dst..dst + n].copy_from_slice(&tile.sum[src..src + n]);
-            self.sum_sq[dst..dst + n].copy_from_slice(&tile.sum_sq[src..src + n]);
-        }
+        let at = (self.width, x, y, tile.width, tile.height);
+        paste_rows(&mut self.sum, &tile.sum, at);
+        paste_rows(&mut self.sum_sq, &tile.sum_sq, at);
     }
 
     /// All-zero sums for a `width × height` image (n = 0).
@@ -252,18 +247,12 @@ impl PixelStats {
 
     /// Copies `tile` into this image with its top-left pixel at (`x`, `y`); the tile must fit.
     pub fn paste(&mut self, x: u32, y: u32, tile: &PixelStats) {
-        let w = self.width as usize;
-        let n = tile.width as usize;
-        for row in 0..tile.height as usize {
-            let src = row * n;
-            let dst = (y as usize + row) * w + x as usize;
-            self.mean[dst..dst + n].copy_from_slice(&tile.mean[src..src + n]);
-            self.variance[dst..dst + n].copy_from_slice(&tile.variance[src..src + n]);
-            self.std_error[dst..dst + n].copy_from_slice(&tile.std_error[src..src + n]);
-            self.luminance_mean[dst..dst + n].copy_from_slice(&tile.luminance_mean[src..src + n]);
-            self.luminance_variance[dst..dst + n]
-                .copy_from_slice(&tile.luminance_variance[src..src + n]);
-        }
+        let at = (self.width, x, y, tile.width, tile.height);
+        paste_rows(&mut self.mean, &tile.mean, at);
+        paste_rows(&mut self.variance, &tile.variance, at);
+        paste_rows(&mut self.std_error, &tile.std_error, at);
+        paste_rows(&mut self.luminance_mean, &tile.luminance_mean, at);
+        paste_rows(&mut self.luminance_variance, &tile.luminance_variance, at);
     }
 
     /// Mean over pixels of channel `c` (0–2 = R, G, B; 3 = luminance) and the standard error of
@@ -335,5 +324,21 @@ impl PixelStats {
         } else {
             f64::INFINITY
         }
+    }
+}
+
+/// Copies a `tile_width × tile_height` tile's per-pixel values into an image `width` wide with
+/// the tile's top-left pixel at (`x`, `y`): `at` = (width, x, y, tile_width, tile_height).
+fn paste_rows<T: Copy>(image: &mut [T], tile: &[T], at: (u32, u32, u32, u32, u32)) {
+    let (width, x, y, tw, th) = (
+        at.0 as usize,
+        at.1 as usize,
+        at.2 as usize,
+        at.3 as usize,
+        at.4,
+    );
+    for row in 0..th as usize {
+        let dst = (y + row) * width + x;
+        image[dst..dst + tw].copy_from_slice(&tile[row * tw..(row + 1) * tw]);
     }
 }
