@@ -5,7 +5,7 @@
 
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::sampler::SamplerKind;
-use crate::scene::{self, Scene};
+use crate::scene::{self, Camera, Scene};
 use anyhow::Result;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -89,5 +89,27 @@ impl TechniqueArgs {
     /// The integrator with its strategy, refused when the combination makes no sense.
     pub fn estimator(&self) -> Result<Estimator> {
         Estimator::new(self.integrator, self.strategy).map_err(anyhow::Error::msg)
+    }
+}
+
+/// The image's size, for `render` and `preview` (the window shows the image one to one).
+#[derive(Args, Clone)]
+pub struct SizeArgs {
+    /// Image (and window) width in pixels.
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    /// Default: the width divided by the camera's aspect ratio, else square.
+    #[arg(long)]
+    pub height: Option<u32>,
+}
+
+impl SizeArgs {
+    /// (width, height), the height from `camera`'s aspect ratio when not given.
+    pub fn resolve(&self, camera: &Camera) -> (u32, u32) {
+        let height = self.height.unwrap_or_else(|| {
+            let aspect = camera.aspect_ratio.unwrap_or(1.0);
+            ((self.width as f32 / aspect).round() as u32).max(1)
+        });
+        (self.width, height)
     }
 }

@@ -26,12 +26,8 @@ use std::path::PathBuf;
 pub struct PreviewArgs {
     #[command(flatten)]
     pub scene: crate::cli::SceneArgs,
-    /// Window (and image) width in pixels.
-    #[arg(long, default_value_t = 256)]
-    pub width: u32,
-    /// Default: the width divided by the camera's aspect ratio, else square.
-    #[arg(long)]
-    pub height: Option<u32>,
+    #[command(flatten)]
+    pub size: crate::cli::SizeArgs,
     #[command(flatten)]
     pub path: crate::cli::PathArgs,
     /// The starting techniques (keys S, I and M cycle sampler, integrator and strategy).

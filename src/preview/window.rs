@@ -54,15 +54,9 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     let estimator = args.technique.estimator()?;
     let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
     let camera = scene.camera(args.scene.camera)?;
-    let height = args.height.unwrap_or_else(|| {
-        let aspect = camera.aspect_ratio.unwrap_or(1.0);
-        ((args.width as f32 / aspect).round() as u32).max(1)
-    });
-    if args.width == 0 || height == 0 {
-        bail!(
-            "image size {}×{height}: both sides must be at least 1 pixel",
-            args.width
-        );
+    let (width, height) = args.size.resolve(&camera);
+    if width == 0 || height == 0 {
+        bail!("image size {width}×{height}: both sides must be at least 1 pixel");
     }
     let bounds = scene.bounds();
     let lights = crate::scene::SceneFeatures::of(&scene).area_lights;
@@ -74,7 +68,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
         ),
         sampler: args.technique.sampler,
         estimator,
-        width: args.width,
+        width,
         height,
         fixed_size: args.spp.is_some(),
         minimized: false,

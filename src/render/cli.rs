@@ -22,11 +22,8 @@ pub struct RenderArgs {
     /// Stop after this many seconds (with --spp: whichever comes first).
     #[arg(long)]
     pub time: Option<f64>,
-    #[arg(long, default_value_t = 256)]
-    pub width: u32,
-    /// Default: the width divided by the camera's aspect ratio, else square.
-    #[arg(long)]
-    pub height: Option<u32>,
+    #[command(flatten)]
+    pub size: crate::cli::SizeArgs,
     #[command(flatten)]
     pub path: crate::cli::PathArgs,
     /// Output files, .png (sRGB, tone mapped) and/or .exr (linear float, with variance layers).
@@ -146,13 +143,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         log::warn!("{}: {u}", scene.name);
     }
     let camera = scene.camera(args.scene.camera)?;
-    let height = args.height.unwrap_or_else(|| {
-        let aspect = camera.aspect_ratio.unwrap_or(1.0);
-        ((args.width as f32 / aspect).round() as u32).max(1)
-    });
+    let (width, height) = args.size.resolve(&camera);
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
     let settings = RenderSettings {
-        width: args.width,
+        width,
         height,
         max_depth: args.path.max_depth,
         seed: args.path.seed,
@@ -168,8 +162,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if args.tile_pixels.is_some()
         || height <= crate::render::MAX_HEIGHT
-            && args.width <= crate::render::MAX_WIDTH
-            && crate::render::check_size(&ctx, args.width, height).is_err()
+            && width <= crate::render::MAX_WIDTH
+            && crate::render::check_size(&ctx, width, height).is_err()
     {
         let prepared = PreparedScene::new(&ctx, scene)?;
         return render_in_tiles(&args, &prepared, &camera, &settings, estimator, &paths);
