@@ -302,6 +302,18 @@ fn bad_options_and_outputs_are_refused_before_rendering() {
             ],
             "--max-depth",
         ),
+        // 30 G pixels: its statistics alone need terabytes of host memory.
+        (
+            vec![
+                "--width".into(),
+                "500000".into(),
+                "--height".into(),
+                "60000".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "GiB of host memory",
+        ),
     ];
     for (args, needle) in cases {
         let out = pathlab().arg("render").args(&args).output().unwrap();

@@ -97,6 +97,7 @@ fn render(prepared: &PreparedScene, c: &Config) -> Golden {
         pass_spp: c.pass_spp,
         count_rays: false,
         general_kernel: c.general,
+        pacing: Default::default(),
         sampler: c.sampler,
     };
     let mut golden = Golden {

@@ -73,13 +73,16 @@ impl PipelineCacheFile {
         Some(PipelineCacheFile { cache, path })
     }
 
-    /// Writes the cache back (to a temporary file, then renamed). Failure only costs a
-    /// recompile next time, so it is logged, not returned.
+    /// Writes the cache back (to a temporary file of this process, then renamed, so that two
+    /// processes saving at once each replace the file whole and the last one wins). Failure
+    /// only costs a recompile next time, so it is logged, not returned.
     pub fn save(&self) {
         let Some(data) = self.cache.get_data() else {
             return;
         };
-        let tmp = self.path.with_extension("tmp");
+        let tmp = self
+            .path
+            .with_extension(format!("tmp-{}", std::process::id()));
         let result = self
             .path
             .parent()

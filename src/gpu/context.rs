@@ -163,13 +163,13 @@ impl GpuContext {
         }
         {
             let errors = errors.clone();
+            // A destroyed device is reported too: pathlab never destroys its own device while
+            // it renders, so whoever did (a driver reset, a test) ended the render.
             device.set_device_lost_callback(move |reason, msg| {
-                if reason != wgpu::DeviceLostReason::Destroyed {
-                    errors
-                        .lock()
-                        .unwrap()
-                        .push(format!("the GPU device was lost ({reason:?}): {msg}"));
-                }
+                errors
+                    .lock()
+                    .unwrap()
+                    .push(format!("the GPU device was lost ({reason:?}): {msg}"));
             });
         }
         let pipeline_cache = super::cache::PipelineCacheFile::open(&device, &adapter.get_info());

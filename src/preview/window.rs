@@ -292,6 +292,7 @@ impl App {
             pass_spp: None,
             count_rays: false,
             general_kernel: false,
+            pacing: Default::default(),
             sampler: state.sampler,
         };
         let camera: Camera = state.view.camera();

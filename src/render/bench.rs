@@ -63,6 +63,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             pass_spp: None,
             count_rays: true,
             general_kernel: general,
+            pacing: Default::default(),
             sampler: Default::default(),
         };
         let mut r = Renderer::new(&prepared, &camera, &settings)?;

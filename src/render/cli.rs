@@ -154,17 +154,20 @@ pub fn run(args: RenderArgs) -> Result<()> {
         pass_spp: args.pass_spp,
         count_rays: false,
         general_kernel: false,
+        pacing: Default::default(),
         sampler: args.technique.sampler,
     };
     // Images larger than one storage binding holds render in tiles.
     if args.tile_pixels == Some(0) {
         bail!("--tile-pixels must be at least 1");
     }
-    if args.tile_pixels.is_some()
+    let tiled = args.tile_pixels.is_some()
         || height <= crate::render::MAX_HEIGHT
             && width <= crate::render::MAX_WIDTH
-            && crate::render::check_size(&ctx, width, height).is_err()
-    {
+            && crate::render::check_size(&ctx, width, height).is_err();
+    // Before the BVH is built or anything rendered.
+    crate::render::check_host_memory(width, height, tiled)?;
+    if tiled {
         let prepared = PreparedScene::new(&ctx, scene)?;
         return render_in_tiles(&args, &prepared, &camera, &settings, estimator, &paths);
     }
@@ -204,17 +207,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
             bar.set_message(format!("{:.2} M samples/s", rate / 1e6));
         }
     };
-    let (report, outcome) = match target {
-        Some(t) => {
-            let o = super::target::render_to_target(&mut renderer, t, stop, progress)?;
-            (o.report.clone(), Some(o))
-        }
-        None => (renderer.render(stop, progress)?, None),
+    let result = match target {
+        Some(t) => super::target::render_to_target(&mut renderer, t, stop, progress)
+            .map(|o| (o.report.clone(), Some(o))),
+        None => renderer.render(stop, progress).map(|r| (r, None)),
     };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    let sums = renderer.sums()?;
+    // A failure while sampling (a lost device) still writes what was folded into the host's
+    // totals before it, so a long render is not lost whole.
+    let ((report, outcome), sums) = match result.and_then(|r| Ok((r, renderer.sums()?))) {
+        Ok(done) => done,
+        Err(e) => {
+            let meta = image_meta(&args, &prepared, estimator, None, vec![]);
+            return Err(salvage(&renderer, e, &paths, &meta, args.exposure));
+        }
+    };
     let stats = sums.stats();
     write_render(&args, &prepared, estimator, &report, &stats, &paths, vec![])?;
     if !args.quiet {
@@ -263,9 +272,29 @@ fn write_render(
     paths: &[PathBuf],
     extra: Vec<(String, String)>,
 ) -> Result<()> {
-    let meta = ImageMeta {
-        spp: report.spp,
-        seconds: report.seconds,
+    let meta = image_meta(args, prepared, estimator, Some(report), extra);
+    output::write_outputs(paths, stats, &meta, args.exposure)
+        .with_context(|| "writing the output failed")?;
+    if report.dropped_samples > 0 {
+        log::warn!(
+            "{} samples were not finite and were dropped",
+            report.dropped_samples
+        );
+    }
+    Ok(())
+}
+
+/// What the output files record about a render (`report`: its figures, when it finished).
+fn image_meta(
+    args: &RenderArgs,
+    prepared: &PreparedScene,
+    estimator: crate::integrator::Estimator,
+    report: Option<&crate::render::RenderReport>,
+    extra: Vec<(String, String)>,
+) -> ImageMeta {
+    ImageMeta {
+        spp: report.map_or(0, |r| r.spp),
+        seconds: report.map_or(0.0, |r| r.seconds),
         seed: args.path.seed as u64,
         adapter: prepared.ctx.info.name.clone(),
         scene: prepared.scene.name.clone(),
@@ -281,20 +310,56 @@ fn write_render(
         .chain(extra)
         .chain(
             report
-                .gpu_seconds
+                .and_then(|r| r.gpu_seconds)
                 .map(|g| ("gpu_seconds".to_string(), format!("{g:.6}"))),
         )
         .collect(),
-    };
-    output::write_outputs(paths, stats, &meta, args.exposure)
-        .with_context(|| "writing the output failed")?;
-    if report.dropped_samples > 0 {
-        log::warn!(
-            "{} samples were not finite and were dropped",
-            report.dropped_samples
-        );
     }
-    Ok(())
+}
+
+/// After a render failed with `error` (a lost device, say): writes the samples already folded
+/// into the host's f64 totals to `paths` and returns the error, now saying what was written.
+/// With nothing folded yet, nothing is written (an empty image would read as a black render).
+pub fn salvage(
+    renderer: &Renderer,
+    error: anyhow::Error,
+    paths: &[PathBuf],
+    meta: &ImageMeta,
+    exposure: f32,
+) -> anyhow::Error {
+    let sums = renderer.folded();
+    if sums.n == 0 {
+        return error.context(format!(
+            "the render failed after {} samples per pixel, none of them read back yet: no output \
+             was written",
+            renderer.samples_done()
+        ));
+    }
+    let meta = ImageMeta {
+        spp: sums.n,
+        extra: meta
+            .extra
+            .iter()
+            .cloned()
+            .chain([("incomplete".to_string(), "render failed".to_string())])
+            .collect(),
+        ..meta.clone()
+    };
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    match output::write_outputs(paths, &sums.stats(), &meta, exposure) {
+        Ok(()) => error.context(format!(
+            "the render failed after {} samples per pixel; the {} read back before the failure \
+             were written to {}",
+            renderer.samples_done(),
+            sums.n,
+            names.join(", ")
+        )),
+        Err(w) => error.context(format!(
+            "the render failed, and writing the {} samples per pixel read back before it failed \
+             too: {w:#}",
+            sums.n
+        )),
+    }
 }
 
 /// `render` of an image larger than one storage binding holds: tile after tile

@@ -189,6 +189,7 @@ impl<'a> Renderer<'a> {
         spp: u64,
         max_tile_pixels: Option<u64>,
     ) -> Result<(PixelStats, RenderReport, u32)> {
+        super::check_host_memory(settings.width, settings.height, true)?;
         let mut full = PixelStats::zeros(settings.width, settings.height, spp);
         let mut tiles = 0u32;
         let report = Self::render_tiled(

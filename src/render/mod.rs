@@ -14,12 +14,14 @@ pub mod cli;
 mod extreme;
 pub mod interactive;
 pub mod kernel;
+mod pacing;
 mod prepared;
 pub mod scene_data;
 pub mod target;
 mod timer;
 
 pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
+pub use pacing::{Pacer, Pacing, GPU_TARGET};
 pub use prepared::PreparedScene;
 
 use crate::gpu::util::{read_pod, storage_buffer_zeroed};
@@ -82,6 +84,9 @@ pub struct RenderSettings {
     /// Force the general kernel with every feature compiled in.
     pub general_kernel: bool,
     pub sampler: SamplerKind,
+    /// How submissions are sized (see `pacing.rs`): by default a GPU's take about
+    /// [`GPU_TARGET`] each, whatever the scene and image size.
+    pub pacing: Pacing,
 }
 
 impl Default for RenderSettings {
@@ -96,6 +101,7 @@ impl Default for RenderSettings {
             count_rays: false,
             general_kernel: false,
             sampler: SamplerKind::default(),
+            pacing: Pacing::Auto,
         }
     }
 }
@@ -161,6 +167,8 @@ pub struct Renderer<'a> {
     /// Emission is uploaded divided by this power of two ([`radiance_scale`]) and the sums are
     /// multiplied back in f64 when folded, so f32 samples and their squares stay in range.
     radiance_scale: f64,
+    /// Sizes submissions from their measured time.
+    pacer: Pacer,
 }
 
 /// Checks an image size before any buffer is made.
@@ -181,6 +189,60 @@ pub fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<()> {
             ctx.info.name,
             limit >> 20,
             limit / 16
+        );
+    }
+    Ok(())
+}
+
+/// Host bytes per pixel a render holds at its peak, measured (maximum resident size of a 2048²
+/// render at 1 spp minus a 16² one's, over 2048² pixels: 220 untiled, 68 tiled; `/usr/bin/time
+/// -f %M pathlab render --width 2048 --height 2048 --spp 1 --max-depth 1 -o x.exr -o x.png`,
+/// with `--tile-pixels 262144` for the tiled figure), rounded up. Untiled: the f64 totals
+/// (64), their copy for the output (64), the statistics (44), the f32 sums read back (32, plus
+/// the mapped staging copy); tiled: the whole image's statistics, the output's buffers and one
+/// tile.
+pub const HOST_BYTES_PER_PIXEL: u64 = 240;
+pub const HOST_BYTES_PER_PIXEL_TILED: u64 = 80;
+
+/// The memory the system can still give this process (`MemAvailable` of /proc/meminfo), or
+/// `None` where that is unknown.
+pub fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses an image whose host-side statistics would not fit in the memory available (before
+/// anything is built or rendered), naming the size, the bytes it needs and what is available.
+pub fn check_host_memory(width: u32, height: u32, tiled: bool) -> Result<()> {
+    let Some(available) = available_memory() else {
+        return Ok(());
+    };
+    check_host_memory_within(width, height, tiled, available)
+}
+
+/// [`check_host_memory`] against a given number of available bytes.
+pub fn check_host_memory_within(
+    width: u32,
+    height: u32,
+    tiled: bool,
+    available: u64,
+) -> Result<()> {
+    let per = if tiled {
+        HOST_BYTES_PER_PIXEL_TILED
+    } else {
+        HOST_BYTES_PER_PIXEL
+    };
+    let need = width as u64 * height as u64 * per;
+    if need > available {
+        const GIB: f64 = (1u64 << 30) as f64;
+        bail!(
+            "image size {width}×{height} needs about {:.1} GiB of host memory for its statistics \
+             ({per} bytes per pixel{}); {:.1} GiB is available: use a smaller --width/--height",
+            need as f64 / GIB,
+            if tiled { ", rendered in tiles" } else { "" },
+            available as f64 / GIB
         );
     }
     Ok(())
@@ -277,6 +339,7 @@ impl<'a> Renderer<'a> {
             None
         };
         check_size(prepared.ctx, settings.width, settings.height)?;
+        check_host_memory(settings.width, settings.height, false)?;
         if settings.max_depth == 0 {
             bail!("--max-depth must be at least 1 (1 = only emitters seen directly)");
         }
@@ -468,6 +531,7 @@ impl<'a> Renderer<'a> {
             slices,
             pixel_major,
             radiance_scale,
+            pacer: Pacer::new(settings.pacing.target(ctx.is_cpu())),
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -519,6 +583,48 @@ impl<'a> Renderer<'a> {
     /// dispatch per [`DISPATCH_SPP`] × slices samples, each after a copy of its own parameters.
     fn dispatch(&mut self, spp: u32) -> Result<()> {
         self.submit(spp, 0, self.base_params.height, true)?;
+        self.samples_done += spp as u64;
+        Ok(())
+    }
+
+    /// The submissions' pacer (its measured history).
+    pub fn pacer(&self) -> &Pacer {
+        &self.pacer
+    }
+
+    /// Most samples per pixel the next pass may take: whole dispatches the pacer allows.
+    fn paced_spp(&self) -> u64 {
+        if self.pacer.target().is_none() {
+            return u64::MAX;
+        }
+        let per = self.per_dispatch();
+        let d = self.pass_spp.div_ceil(per);
+        let (w, h) = (self.base_params.width, self.base_params.height);
+        self.pacer.next(d, per, w, h).dispatches as u64 * per as u64
+    }
+
+    /// A pass of `spp` samples per pixel as the pacer sizes it: tiles of rows, each submitted
+    /// and waited for and timed. Unpaced, the one submission of [`Renderer::dispatch`].
+    fn paced_dispatch(&mut self, spp: u32) -> Result<()> {
+        if self.pacer.target().is_none() {
+            return self.dispatch(spp);
+        }
+        let per = self.per_dispatch();
+        let d = spp.div_ceil(per).max(1);
+        let (w, h) = (self.base_params.width, self.base_params.height);
+        let mut first = 0;
+        while first < h {
+            let n = self.pacer.next(d, per, w, h).rows.min(h - first);
+            let t = Instant::now();
+            self.submit(spp, first, n, true)?;
+            self.ctx.wait()?;
+            self.pacer
+                .record(d as f64 * n as f64, t.elapsed().as_secs_f64());
+            if let Some(t) = self.timer.as_mut() {
+                t.collect(self.ctx)?;
+            }
+            first += n;
+        }
         self.samples_done += spp as u64;
         Ok(())
     }
@@ -637,8 +743,9 @@ impl<'a> Renderer<'a> {
             let room = self.fold_spp() - self.unfolded;
             let k = remaining
                 .map_or(self.pass_spp as u64, |r| r.min(self.pass_spp as u64))
-                .min(room);
-            self.dispatch(k as u32)?;
+                .min(room)
+                .min(self.paced_spp());
+            self.paced_dispatch(k as u32)?;
             self.unfolded += k;
             if self.fold_due() {
                 self.fold()?;
