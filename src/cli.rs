@@ -20,6 +20,131 @@ pub struct SceneArgs {
     /// Vulkan adapter to use, by part of its name (also PATHLAB_ADAPTER).
     #[arg(long)]
     pub adapter: Option<String>,
+    #[command(flatten)]
+    pub env: EnvArgs,
+}
+
+impl SceneArgs {
+    /// Loads the scene (or the built-in Cornell box) and sets its environment from the options.
+    pub fn load(&self) -> Result<Scene> {
+        let mut scene = load_scene(self.scene.as_deref())?;
+        self.env.apply(&mut scene)?;
+        Ok(scene)
+    }
+}
+
+/// The light from outside the scene.
+#[derive(Args, Clone, Default)]
+pub struct EnvArgs {
+    /// Environment light: an equirectangular .hdr or .exr image, or `none` (black). Default: none
+    /// for scenes with lights; a uniform white environment (radiance 1) for a scene with no
+    /// light at all, so that any model renders meaningfully.
+    #[arg(long, value_name = "FILE|none")]
+    pub env: Option<String>,
+    /// A constant environment of this linear RGB radiance, e.g. `0.5,0.7,1` (or one number).
+    #[arg(long, value_name = "R,G,B")]
+    pub env_color: Option<String>,
+    /// Multiplies the environment's radiance.
+    #[arg(long, default_value_t = 1.0)]
+    pub env_scale: f32,
+    /// Turns the environment map about the up (+Y) axis, in degrees.
+    #[arg(long, default_value_t = 0.0)]
+    pub env_rotate: f32,
+    /// Camera rays that leave the scene see black; the environment still lights the scene.
+    #[arg(long)]
+    pub no_env_background: bool,
+}
+
+/// Parses `R,G,B` or one number for all three: finite, not negative.
+pub fn parse_color(s: &str, option: &str) -> Result<glam::Vec3> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let values: Vec<f32> = parts
+        .iter()
+        .map(|p| p.parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            anyhow::anyhow!("{option} `{s}`: expected R,G,B (three numbers) or one number")
+        })?;
+    let c = match values[..] {
+        [v] => glam::Vec3::splat(v),
+        [r, g, b] => glam::Vec3::new(r, g, b),
+        _ => anyhow::bail!("{option} `{s}`: expected R,G,B (three numbers) or one number"),
+    };
+    if !c.is_finite() || c.min_element() < 0.0 {
+        anyhow::bail!("{option} `{s}`: each component must be finite and not negative");
+    }
+    Ok(c)
+}
+
+impl EnvArgs {
+    /// Refuses values without a meaning (before anything is loaded).
+    pub fn check(&self) -> Result<()> {
+        if !(self.env_scale.is_finite() && self.env_scale >= 0.0) {
+            anyhow::bail!(
+                "--env-scale must be a finite number, not negative, not {}",
+                self.env_scale
+            );
+        }
+        if !self.env_rotate.is_finite() {
+            anyhow::bail!(
+                "--env-rotate must be a finite number of degrees, not {}",
+                self.env_rotate
+            );
+        }
+        if let (Some(e), Some(_)) = (&self.env, &self.env_color) {
+            anyhow::bail!("--env {e} and --env-color: give one of them");
+        }
+        if let Some(c) = &self.env_color {
+            parse_color(c, "--env-color")?;
+        }
+        Ok(())
+    }
+
+    /// The environment these options ask for on `scene`, and whether it is the default light of
+    /// a scene without one.
+    pub fn environment(&self, scene: &Scene) -> Result<(Option<crate::light::Environment>, bool)> {
+        use crate::light::{EnvMap, EnvSource, Environment};
+        self.check()?;
+        let source = match (&self.env, &self.env_color) {
+            (Some(e), _) if e.eq_ignore_ascii_case("none") => return Ok((None, false)),
+            (Some(file), _) => EnvSource::Map(EnvMap::load(Path::new(file))?),
+            (None, Some(c)) => EnvSource::Constant(parse_color(c, "--env-color")?),
+            (None, None) if scene.area_lights.is_empty() => {
+                let env = Environment {
+                    scale: self.env_scale,
+                    background: !self.no_env_background,
+                    ..Environment::constant(glam::Vec3::ONE)
+                };
+                return Ok((Some(env), true));
+            }
+            (None, None) => return Ok((None, false)),
+        };
+        Ok((
+            Some(Environment {
+                source,
+                scale: self.env_scale,
+                rotate_degrees: self.env_rotate,
+                background: !self.no_env_background,
+            }),
+            false,
+        ))
+    }
+
+    /// Sets `scene`'s environment, saying so in one line when a scene without lights gets the
+    /// default white one.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        let (env, default) = self.environment(scene)?;
+        if default {
+            eprintln!(
+                "{}: the scene has no light; it is lit by a uniform white environment (radiance \
+                 1). --env none renders it black, --env FILE or --env-color R,G,B lights it \
+                 otherwise",
+                scene.name
+            );
+        }
+        scene.environment = env;
+        Ok(())
+    }
 }
 
 /// The scene at `path`, or the built-in Cornell box.

@@ -12,6 +12,7 @@ pub mod figures;
 pub mod geometry;
 pub mod gpu;
 pub mod integrator;
+pub mod light;
 pub mod output;
 pub mod plot;
 pub mod preview;

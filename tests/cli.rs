@@ -302,6 +302,81 @@ fn bad_options_and_outputs_are_refused_before_rendering() {
             ],
             "--max-depth",
         ),
+        (
+            vec![
+                "--env-scale".into(),
+                "nan".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--env-scale",
+        ),
+        (
+            vec![
+                "--env-rotate".into(),
+                "inf".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--env-rotate",
+        ),
+        (
+            vec![
+                "--env".into(),
+                "/nonexistent/sky.hdr".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "/nonexistent/sky.hdr",
+        ),
+        (
+            vec![
+                "--env".into(),
+                "sky.png".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            ".hdr or .exr",
+        ),
+        (
+            vec![
+                "--env".into(),
+                "sky.hdr".into(),
+                "--env-color".into(),
+                "1".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "give one of them",
+        ),
+        (
+            vec![
+                "--env-color".into(),
+                "1,2".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "--env-color",
+        ),
+        (
+            vec![
+                "--env-color=-1".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "not negative",
+        ),
+        (
+            vec![
+                "--env-color".into(),
+                "1".into(),
+                "--integrator".into(),
+                "direct".into(),
+                "-o".into(),
+                ok_png.display().to_string(),
+            ],
+            "environment",
+        ),
         // 30 G pixels: its statistics alone need terabytes of host memory.
         (
             vec![
@@ -368,4 +443,58 @@ fn headless_commands_are_quiet_about_the_display() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
     assert!(err.trim().is_empty(), "adapters printed to stderr: {err}");
+}
+
+/// A model without any light is lit by the default white environment (and says so in one line);
+/// `--env none` renders it black on purpose; `--env-color` and `--no-env-background` do what they
+/// say to the pixels.
+#[test]
+fn a_scene_without_lights_gets_the_default_environment() {
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/Box/glTF-Embedded/Box.gltf"
+    );
+    let run = |extra: &[&str], name: &str| {
+        let png = tmp(name);
+        let out = pathlab()
+            .args([
+                "render", model, "--width", "32", "--height", "32", "--spp", "8", "-o",
+            ])
+            .arg(&png)
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{extra:?}: {err}");
+        let img = image::open(&png).unwrap().to_rgb8();
+        (img, err)
+    };
+    let (lit, err) = run(&[], "env-default.png");
+    let notes: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("uniform white environment"))
+        .collect();
+    assert_eq!(notes.len(), 1, "one line says how the scene is lit: {err}");
+    // The corner sees the sky (radiance 1: white), the centre the (red) box, lit but not white.
+    assert_eq!(lit.get_pixel(0, 0).0, [255, 255, 255]);
+    let centre = lit.get_pixel(16, 16).0;
+    assert!(centre[0] > 20 && centre[0] < 255, "box pixel {centre:?}");
+
+    let (black, err) = run(&["--env", "none"], "env-none.png");
+    assert!(!err.contains("uniform white environment"), "{err}");
+    assert!(
+        black.pixels().all(|p| p.0 == [0, 0, 0]),
+        "--env none must render black"
+    );
+
+    let (half, _) = run(
+        &["--env-color", "0.2", "--no-env-background"],
+        "env-dim.png",
+    );
+    assert_eq!(half.get_pixel(0, 0).0, [0, 0, 0], "the background is off");
+    let dim = half.get_pixel(16, 16).0;
+    assert!(
+        dim[0] > 0 && dim[0] < centre[0],
+        "a dimmer sky lights the box less: {dim:?}"
+    );
 }

@@ -92,6 +92,7 @@ fn every_estimator_kernel_validates() {
                     area_lights: true,
                     sampler,
                     brute_force,
+                    env: Default::default(),
                 };
                 if let Err(err) = compose(&f, e).validate() {
                     panic!("{} {}: {err:#}", f.name(), e.name());

@@ -2,7 +2,7 @@
 //! out what a scene does not need.
 
 use pathlab::integrator::Estimator;
-use pathlab::render::kernel::{kernel, KernelFeatures, KernelOptions};
+use pathlab::render::kernel::{kernel, EnvFeature, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
 
 fn compose(f: &KernelFeatures, e: &Estimator, o: &KernelOptions) -> pathlab::shader::Kernel {
@@ -19,21 +19,48 @@ fn every_path_kernel_variant_validates() {
         for &sampler in SamplerKind::ALL {
             for brute_force in [None, Some(1), Some(32), Some(256)] {
                 for pixel_major in [false, true] {
-                    let f = KernelFeatures {
-                        area_lights,
-                        sampler,
-                        brute_force,
-                    };
-                    let o = KernelOptions {
-                        count_rays: brute_force == Some(32),
-                        nan_every: if pixel_major { 4 } else { 0 },
-                        pixel_major,
-                    };
-                    compose(&f, &Estimator::default(), &o);
+                    for env in [EnvFeature::None, EnvFeature::Constant, EnvFeature::Map] {
+                        let f = KernelFeatures {
+                            area_lights,
+                            sampler,
+                            brute_force,
+                            env,
+                        };
+                        let o = KernelOptions {
+                            count_rays: brute_force == Some(32),
+                            nan_every: if pixel_major { 4 } else { 0 },
+                            pixel_major,
+                        };
+                        compose(&f, &Estimator::default(), &o);
+                    }
                 }
             }
         }
     }
+}
+
+#[test]
+fn environment_code_is_left_out_where_the_scene_has_none() {
+    let with = |env| {
+        compose(
+            &KernelFeatures {
+                env,
+                ..KernelFeatures::ALL
+            },
+            &Estimator::default(),
+            &KernelOptions::default(),
+        )
+    };
+    let none = with(EnvFeature::None);
+    assert!(!none.has_function("env_radiance") && !none.has_global("env_texels"));
+    let constant = with(EnvFeature::Constant);
+    assert!(constant.has_function("env_radiance") && !constant.has_global("env_texels"));
+    assert!(!constant.has_function("env_sample"));
+    let map = with(EnvFeature::Map);
+    assert!(map.has_global("env_texels") && map.has_function("env_sample"));
+    // The map's texel table is binding 5 of group 0, and only its kernels use it.
+    assert!(map.used_bindings("render").unwrap().contains(&(0, 5)));
+    assert!(!constant.used_bindings("render").unwrap().contains(&(0, 5)));
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Host and shader structs must not drift: every struct the host uploads is compared, field by
 //! field, with its WGSL twin as naga lays it out.
 
+use pathlab::light::environment::GpuEnvTexel;
 use pathlab::render::kernel::{self, KernelFeatures, Params};
 use pathlab::render::scene_data::{GpuLight, GpuMaterial, ShadeTri};
 use pathlab::shader::Kernel;
@@ -34,7 +35,10 @@ macro_rules! fields {
 #[test]
 fn render_structs_match_their_wgsl_twins() {
     let module = kernel::kernel(
-        &KernelFeatures::ALL,
+        &KernelFeatures {
+            env: kernel::EnvFeature::Map,
+            ..KernelFeatures::ALL
+        },
         &Default::default(),
         &Default::default(),
     )
@@ -47,7 +51,14 @@ fn render_structs_match_their_wgsl_twins() {
             rr_depth, width, height, spp, sample_base, seed, light_count, scene_scale, total_spp,
             rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, rect_pad_a,
             rect_normal, rect_pad_b, rect_emission, rect_pad_c, row_offset,
-            slices),
+            slices, env_width, env_height, env_radiance, env_rotation, env_light_prob,
+            env_background, env_pad_a, env_pad_b),
+    );
+    check(
+        &module,
+        "EnvTexel",
+        size_of::<GpuEnvTexel>(),
+        fields!(GpuEnvTexel: radiance, pmf, threshold, alias_index, pad_a, pad_b),
     );
     check(
         &module,

@@ -1,7 +1,9 @@
 // ---------------------------------------------------------------------------------------------
 // Unidirectional path tracer: Lambertian surfaces, emission, next-event estimation on area
-// lights, cosine (BSDF) sampling, combined by multiple importance sampling with the power
-// heuristic; Russian roulette that keeps the estimate unbiased.
+// lights and the environment map, cosine (BSDF) sampling, combined by multiple importance
+// sampling with the power heuristic; paths that leave the scene see the environment (shader
+// defs ENV, ENV_MAP; shaders/light/environment.wgsl); Russian roulette that keeps the estimate
+// unbiased.
 //
 // Depth counts path segments (Mitsuba's convention): max_depth 1 shows emitters seen directly,
 // 2 is direct lighting, D allows D − 1 bounces. Rust side: src/integrator/path.rs.
@@ -11,7 +13,13 @@
 #import pathlab::render::common::{params, F32_MAX, MISS, INV_PI, max3, offset_ray, power_heuristic, sample_cosine}
 #import pathlab::render::camera::camera_ray_dir
 #import pathlab::render::scene::{shade_tris, materials, surface_frame}
-#import pathlab::render::lights::{direct_light, light_pdf}
+#import pathlab::render::lights::{next_event, has_lights, light_pdf}
+#ifdef ENV
+#import pathlab::light::environment::env_radiance
+#endif
+#ifdef ENV_MAP
+#import pathlab::light::environment::env_pdf
+#endif
 #import pathlab::sampler::{Sampler, sampler_next_1d, sampler_next_2d}
 #import pathlab::trace::trace_closest
 
@@ -27,6 +35,19 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         *rays += 1u;
         let hit = trace_closest(origin, dir, F32_MAX);
         if hit.tri == MISS {
+#ifdef ENV
+            // The environment, weighted against its own sampling when that could have found
+            // it; camera rays see it unless the background is off.
+            if depth > 1u || params.env_background != 0u {
+                var w = 1.0;
+#ifdef ENV_MAP
+                if bsdf_pdf > 0.0 {
+                    w = power_heuristic(bsdf_pdf, env_pdf(dir));
+                }
+#endif
+                radiance += throughput * env_radiance(dir) * w;
+            }
+#endif
             break;
         }
         let st = shade_tris[hit.tri];
@@ -55,8 +76,8 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
 
         // Next-event estimation: a path of depth + 1 segments ending on a light.
         let u_light = vec4<f32>(sampler_next_2d(s), sampler_next_2d(s));
-        if params.light_count > 0u {
-            radiance += throughput * albedo * direct_light(x, ns, ng, u_light, rays);
+        if has_lights() {
+            radiance += throughput * albedo * next_event(x, ns, ng, u_light, rays);
         }
 
         // BSDF sampling: f cos / pdf = (ρ/π) cos / (cos/π) = ρ.

@@ -47,6 +47,17 @@ struct Params {
     // Copies of the image in the accumulators: samples 8j..8j+7 (absolute index) go to copy
     // j mod slices, so a pass split into tiles or smaller dispatches sums as a whole one does.
     slices: u32,
+    // The environment (shaders/light/environment.wgsl): the map's size in texels, the constant
+    // radiance (without a map), the map's turn about +Y in radians, the probability that
+    // next-event estimation picks the map over the area lights, and whether camera rays see it.
+    env_width: u32,
+    env_height: u32,
+    env_radiance: vec3<f32>,
+    env_rotation: f32,
+    env_light_prob: f32,
+    env_background: u32,
+    env_pad_a: u32,
+    env_pad_b: u32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

@@ -8,9 +8,12 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::render::lights
 
-#import pathlab::render::common::{params, offset_ray, power_heuristic, INV_PI}
+#import pathlab::render::common::{params, offset_ray, power_heuristic, INV_PI, F32_MAX}
 #import pathlab::render::scene::{ShadeTri, shade_tris, materials}
 #import pathlab::trace::trace_any
+#ifdef ENV_MAP
+#import pathlab::light::environment::{env_sample, EnvSample}
+#endif
 
 #ifdef AREA_LIGHTS
 struct Light {
@@ -29,7 +32,12 @@ struct Light {
 // Solid-angle pdf of light sampling having produced the emitter point hit at distance `dist`
 // along a unit direction, where `cos_l` is the cosine at the emitter.
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
+#ifdef ENV_MAP
+    // Next-event estimation picks the area lights with probability 1 − env_light_prob.
+    return (1.0 - params.env_light_prob) * st.light_pmf * dist * dist / (cos_l * st.area);
+#else
     return st.light_pmf * dist * dist / (cos_l * st.area);
+#endif
 }
 
 // A light by power from two uniforms (the alias method).
@@ -86,3 +94,47 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
     return vec3<f32>(0.0);
 }
 #endif
+
+#ifdef ENV_MAP
+// Light from the environment map at `x` by one sample of its distribution, weighted by the
+// power heuristic against cosine sampling; Le · (cos/π) · w / pdf as `direct_light` returns it.
+fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+    let e = env_sample(u);
+    let cos_x = dot(ns, e.dir);
+    if e.pdf <= 0.0 || cos_x <= 0.0 || dot(ng, e.dir) <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    *rays += 1u;
+    if trace_any(x, e.dir, F32_MAX) {
+        return vec3<f32>(0.0);
+    }
+    let pdf_l = params.env_light_prob * e.pdf;
+    let pdf_b = cos_x * INV_PI;
+    let w = power_heuristic(pdf_l, pdf_b);
+    return e.radiance * (cos_x * INV_PI * w / pdf_l);
+}
+#endif
+
+// Next-event estimation over every light the kernel has: the environment map with probability
+// env_light_prob (by power; 1 without area lights), else an area light; the first uniform
+// picks and is reused, rescaled, by the light chosen.
+fn next_event(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+#ifdef ENV_MAP
+    let pe = params.env_light_prob;
+    if u.x < pe {
+        return direct_env(x, ns, ng, vec4<f32>(u.x / pe, u.yzw), rays);
+    }
+    return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe) / (1.0 - pe), 0.99999994), u.yzw), rays);
+#else
+    return direct_light(x, ns, ng, u, rays);
+#endif
+}
+
+// Whether the kernel has any light to sample.
+fn has_lights() -> bool {
+#ifdef ENV_MAP
+    return true;
+#else
+    return params.light_count > 0u;
+#endif
+}

@@ -57,7 +57,7 @@ pub fn run_cli(args: ConvergeArgs) -> Result<()> {
                 .map_err(|m| anyhow::anyhow!("--estimator {e}: {m}"))
         })
         .collect::<Result<Vec<_>>>()?;
-    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    let scene = args.scene.load()?;
     let camera = scene.camera(args.scene.camera)?;
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
     let prepared = PreparedScene::new(&ctx, scene)?;

@@ -29,6 +29,8 @@ pub struct IntegratorInfo {
     /// Whether it estimates light arriving straight from emissive triangles (it samples the
     /// light table, so the scene needs area lights).
     pub needs_area_lights: bool,
+    /// Whether it adds the light of the environment (`--env`, shaders/light/).
+    pub samples_environment: bool,
 }
 
 crate::registry! {

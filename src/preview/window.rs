@@ -52,7 +52,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
     }
     args.path.check()?;
     let estimator = args.technique.estimator()?;
-    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    let scene = args.scene.load()?;
     let camera = scene.camera(args.scene.camera)?;
     let (width, height) = args.size.resolve(&camera);
     if width == 0 || height == 0 {

@@ -30,7 +30,7 @@ pub struct BenchArgs {
 
 /// `pathlab bench`: the scene's specialised kernel and the general one, side by side.
 pub fn run(args: BenchArgs) -> Result<()> {
-    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    let scene = args.scene.load()?;
     let camera = scene.camera(args.scene.camera)?;
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
     let prepared = PreparedScene::new(&ctx, scene)?;

@@ -138,7 +138,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let paths = output_paths(&args)?;
     let estimator = args.technique.estimator()?;
-    let scene = crate::cli::load_scene(args.scene.scene.as_deref())?;
+    let scene = args.scene.load()?;
     for u in crate::scene::SceneFeatures::of(&scene).unsupported() {
         log::warn!("{}: {u}", scene.name);
     }

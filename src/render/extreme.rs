@@ -10,7 +10,8 @@ use crate::stats::{PixelStats, PixelSums};
 use anyhow::{bail, Result};
 use glam::Vec3;
 
-/// The power of two nearest the scene's largest emitted radiance component (1 without emitters).
+/// The power of two nearest the scene's largest emitted radiance component, the environment's
+/// included (1 without emitters).
 /// The renderer uploads emission divided by it and multiplies the sums back in f64, so that
 /// samples of order one reach the f32 accumulators: emission 1e20 would square to 1e40 (f32
 /// overflows past 3.4e38) and 1e-20 to 1e-40 (below f32's normal range; llvmpipe flushes
@@ -21,8 +22,15 @@ pub fn radiance_scale(scene: &Scene) -> f64 {
         .iter()
         .flat_map(|m| m.emission.to_array())
         .filter(|e| e.is_finite() && *e > 0.0)
-        .fold(0.0f32, f32::max);
-    if max > 0.0 {
+        .fold(0.0f32, f32::max)
+        .max(
+            scene
+                .environment
+                .as_ref()
+                .map_or(0.0, |e| e.max_radiance())
+                .min(f32::MAX),
+        );
+    if max > 0.0 && max.is_finite() {
         2f64.powi((max as f64).log2().round() as i32)
     } else {
         1.0

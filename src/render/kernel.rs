@@ -44,7 +44,16 @@ pub struct Params {
     pub row_offset: u32,
     /// Sample slices of the accumulators (see `render::MAX_SLICES`).
     pub slices: u32,
-    pub _pad: [u32; 2],
+    /// The environment (shaders/light/environment.wgsl): map size, constant radiance, turn
+    /// about +Y (radians), probability that next-event estimation picks it, camera sees it.
+    pub env_width: u32,
+    pub env_height: u32,
+    pub env_radiance: [f32; 3],
+    pub env_rotation: f32,
+    pub env_light_prob: f32,
+    pub env_background: u32,
+    pub env_pad_a: u32,
+    pub env_pad_b: u32,
 }
 
 /// Scenes with at most this many triangles are traced by brute force from a uniform buffer
@@ -63,6 +72,30 @@ pub struct KernelFeatures {
     /// `Some(n)`: the scene's `n` triangles are tested by brute force (small scenes); `None`:
     /// BVH traversal.
     pub brute_force: Option<u32>,
+    /// What lights the scene from outside (shader defs ENV and ENV_MAP).
+    pub env: EnvFeature,
+}
+
+/// The environment a kernel compiles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EnvFeature {
+    /// No environment: paths that leave the scene end in black.
+    #[default]
+    None,
+    /// One radiance from every direction.
+    Constant,
+    /// An equirectangular map, importance-sampled.
+    Map,
+}
+
+impl EnvFeature {
+    pub fn of(env: Option<&crate::light::Environment>) -> Self {
+        match env {
+            None => EnvFeature::None,
+            Some(e) if e.map().is_some() => EnvFeature::Map,
+            Some(_) => EnvFeature::Constant,
+        }
+    }
 }
 
 impl KernelFeatures {
@@ -71,6 +104,7 @@ impl KernelFeatures {
         area_lights: true,
         sampler: SamplerKind::Independent,
         brute_force: None,
+        env: EnvFeature::None,
     };
 
     /// The smallest kernel for `scene` with the default options.
@@ -80,6 +114,7 @@ impl KernelFeatures {
             sampler: SamplerKind::default(),
             brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
                 .then_some(scene.triangle_count() as u32),
+            env: EnvFeature::of(scene.environment.as_ref()),
         }
     }
 
@@ -94,6 +129,11 @@ impl KernelFeatures {
         match self.brute_force {
             Some(n) => s.push_str(&format!("+brute_force({n})")),
             None => s.push_str("+bvh"),
+        }
+        match self.env {
+            EnvFeature::None => {}
+            EnvFeature::Constant => s.push_str("+env"),
+            EnvFeature::Map => s.push_str("+env_map"),
         }
         s
     }
@@ -132,12 +172,21 @@ pub fn composition(
             estimator.integrator
         ));
     }
+    if features.env != EnvFeature::None && !integrator.samples_environment {
+        return Err(format!(
+            "integrator '{}' does not include light from the environment; use the path \
+             integrator, or --env none",
+            estimator.integrator
+        ));
+    }
     let mut c = Composition::new(ENTRY)
         .bind("pathlab::integrator", integrator.wgsl)
         .bind("pathlab::sampler", features.sampler.wgsl())
         .flag("AREA_LIGHTS", features.area_lights)
         .flag("COUNT_RAYS", options.count_rays)
-        .flag("PIXEL_MAJOR", options.pixel_major);
+        .flag("PIXEL_MAJOR", options.pixel_major)
+        .flag("ENV", features.env != EnvFeature::None)
+        .flag("ENV_MAP", features.env == EnvFeature::Map);
     if integrator.fixed_strategy.is_none() {
         c = c.bind("pathlab::strategy", estimator.strategy.info().wgsl);
     }

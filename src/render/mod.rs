@@ -392,13 +392,14 @@ impl<'a> Renderer<'a> {
         let used = kernel.used_bindings("render")?;
         let b = &prepared.buffers;
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
-        let candidates: [(u32, Option<&wgpu::Buffer>); 5] = match features.brute_force {
+        let candidates: [(u32, Option<&wgpu::Buffer>); 6] = match features.brute_force {
             Some(_) => [
                 (0, b.brute_force.as_ref()),
                 (1, None),
                 (2, Some(&b.shade)),
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),
+                (5, b.env_texels.as_ref()),
             ],
             None => [
                 (0, Some(&b.bvh_nodes)),
@@ -406,6 +407,7 @@ impl<'a> Renderer<'a> {
                 (2, Some(&b.shade)),
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),
+                (5, b.env_texels.as_ref()),
             ],
         };
         for (binding, buffer) in candidates {
@@ -480,6 +482,17 @@ impl<'a> Renderer<'a> {
         base_params.light_count = prepared.light_count;
         base_params.slices = slices;
         base_params.scene_scale = bounds.extent().max_element().max(f32::MIN_POSITIVE);
+        if let Some(env) = &scene.environment {
+            if let crate::light::EnvSource::Constant(c) = &env.source {
+                base_params.env_radiance = (*c * env.scale)
+                    .to_array()
+                    .map(|e| (e as f64 / radiance_scale) as f32);
+            }
+            base_params.env_rotation = env.rotation();
+            base_params.env_background = env.background as u32;
+            (base_params.env_width, base_params.env_height) = prepared.env_size;
+            base_params.env_light_prob = prepared.env_light_prob;
+        }
         if let Some(r) = rect {
             base_params.rect_corner = r.corner.to_array();
             base_params.rect_edge_u = r.edge_u.to_array();

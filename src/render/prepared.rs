@@ -23,6 +23,8 @@ pub(crate) struct SceneBuffers {
     pub bvh_triangles: wgpu::Buffer,
     /// Every triangle in one uniform buffer, for the brute-force kernel of small scenes.
     pub brute_force: Option<wgpu::Buffer>,
+    /// The environment map's texel table (shaders/light/environment.wgsl), when it has one.
+    pub env_texels: Option<wgpu::Buffer>,
 }
 
 /// A scene ready to render on one GPU context.
@@ -35,6 +37,11 @@ pub struct PreparedScene<'a> {
     pub radiance_scale: f64,
     /// Emissive triangles in the light table.
     pub light_count: u32,
+    /// Probability that next-event estimation picks the environment map over the area lights
+    /// (by their power; 1 without area lights, 0 without a map).
+    pub env_light_prob: f32,
+    /// The uploaded map's size in texels (after any halving); (0, 0) without a map.
+    pub env_size: (u32, u32),
     pub(crate) buffers: SceneBuffers,
 }
 
@@ -60,7 +67,54 @@ impl<'a> PreparedScene<'a> {
         let mut brute = scene_data::brute_force_triangles(&scene);
         brute.resize(brute.len().max(3), [0.0; 4]);
         let features = SceneFeatures::of(&scene);
+        let mut env_light_prob = 0.0;
+        let env_map = scene
+            .environment
+            .as_ref()
+            .and_then(|e| e.map().map(|m| (e, m)));
+        let env_texels = match env_map {
+            Some((env, map)) => {
+                let mut map = map.clone();
+                let max = crate::light::environment::max_texels(
+                    ctx.limits.max_storage_buffer_binding_size,
+                );
+                let (w, h) = (map.width, map.height);
+                let halved = map.fit(max);
+                if halved > 0 {
+                    log::warn!(
+                        "environment {}: {w}×{h} texels do not fit one storage binding of {}; \
+                         halved {halved}× to {}×{}",
+                        map.name,
+                        ctx.info.name,
+                        map.width,
+                        map.height
+                    );
+                }
+                let scale = (env.scale as f64 / radiance_scale) as f32;
+                let texels = map.gpu_texels(scale);
+                let area_power: f64 = scene.area_lights.iter().map(|l| l.power as f64).sum();
+                let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
+                let env_power = crate::light::environment::power(env, radius);
+                env_light_prob = if area_power > 0.0 {
+                    (env_power / (env_power + area_power)).clamp(0.05, 0.95) as f32
+                } else {
+                    1.0
+                };
+                if texels.iter().all(|t| t.pmf == 0.0) {
+                    // A black map: never pick it.
+                    env_light_prob = 0.0;
+                }
+                Some((
+                    storage_buffer(ctx, "environment map", bytemuck::cast_slice(&texels), usage)?,
+                    map.width,
+                    map.height,
+                ))
+            }
+            None => None,
+        };
+        let env_size = env_texels.as_ref().map_or((0, 0), |e| (e.1, e.2));
         let buffers = SceneBuffers {
+            env_texels: env_texels.map(|e| e.0),
             shade: storage_buffer(
                 ctx,
                 "triangle shading data",
@@ -94,6 +148,8 @@ impl<'a> PreparedScene<'a> {
         Ok(PreparedScene {
             ctx,
             light_count: data.lights.len() as u32,
+            env_light_prob,
+            env_size,
             scene,
             bvh,
             features,

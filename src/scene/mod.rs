@@ -231,6 +231,8 @@ pub struct Scene {
     /// scene far from the world origin keeps its f32 precision (one within 256 units keeps its
     /// world coordinates); built-in scenes use zero.
     pub origin: DVec3,
+    /// The light from outside the scene (`--env`; a file never sets it): `None` is black.
+    pub environment: Option<crate::light::Environment>,
 }
 
 /// Luminance of linear Rec.709 RGB.
