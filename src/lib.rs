@@ -4,6 +4,7 @@
 //! wgpu on Vulkan. Each module here has its kernels beside it under `shaders/` at the mirrored
 //! path (`src/sampler/sobol.rs` ↔ `shaders/sampler/sobol.wgsl`); `shader` composes them.
 
+pub mod bsdf;
 pub mod bvh;
 pub mod cli;
 pub mod closed_form;

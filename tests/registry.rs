@@ -3,6 +3,7 @@
 //! registered techniques with their help lines, and composed kernels read like their sources.
 
 use clap::ValueEnum;
+use pathlab::bsdf::BsdfKind;
 use pathlab::integrator::{Estimator, Integrator, Strategy};
 use pathlab::render::kernel::{kernel, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
@@ -48,6 +49,14 @@ fn every_technique_module_implements_its_interface() {
                 .map(|k| (k.name(), k.info().wgsl))
                 .collect(),
             &["fn incident("],
+        ),
+        (
+            "pathlab::bsdf",
+            BsdfKind::ALL
+                .iter()
+                .map(|k| (k.name(), k.info().wgsl))
+                .collect(),
+            &["fn bsdf_eval(", "fn bsdf_pdf(", "fn bsdf_sample("],
         ),
     ];
     for (interface, members, functions) in families {
@@ -124,6 +133,7 @@ fn command_line_values_come_from_the_registries() {
     check(SamplerKind::ALL, |k| k.name(), |k| k.info().help);
     check(Integrator::ALL, |k| k.name(), |k| k.info().help);
     check(Strategy::ALL, |k| k.name(), |k| k.info().help);
+    check(BsdfKind::ALL, |k| k.name(), |k| k.info().help);
     assert_eq!(SamplerKind::default(), SamplerKind::Independent);
     assert_eq!(Estimator::default().name(), "path/mis-power");
 }

@@ -1,0 +1,168 @@
+// ---------------------------------------------------------------------------------------------
+// The glTF 2.0 metallic-roughness BRDF (glTF 2.0 spec, Appendix B), interface pathlab::bsdf
+// (see src/bsdf/mod.rs), twin of src/bsdf/metal_rough.rs (same formulas, same order, f32; the
+// formulas, the lobe choice and the references are in that file's header). Local shading
+// frame, normal +Z, V = wo, L = wi, H = normalize(V + L), α = max(roughness², 1e-3):
+//   f = mix(mix(base_color/π, D·Vis, Fd), D·Vis·(base_color + (1 − base_color)(1 − |V·H|)⁵),
+//           metallic),   Fd = 0.04 + 0.96 (1 − |V·H|)⁵,
+//   D   = 1 / (π α² ((Hx² + Hy²)/α² + Hz²)²)            (GGX / Trowbridge–Reitz),
+//   Vis = 0.5 / (N·L √((N·V)²(1−α²)+α²) + N·V √((N·L)²(1−α²)+α²))   (height-correlated Smith).
+// Sampling: u.x picks the specular lobe with probability p_s (visible normals by the spherical
+// cap of Dupuy & Benyoub 2023, reflected; density D/(2(N·V + √(…)))) or the diffuse lobe
+// (cosine); pdf = p_s·pdf_spec + (1 − p_s)·pdf_diffuse; reflections below the horizon are no
+// sample. Single scattering only (no energy compensation).
+// ---------------------------------------------------------------------------------------------
+#define_import_path pathlab::bsdf
+
+#import pathlab::render::common::{PI, INV_PI}
+#import pathlab::warp::warp_cosine_hemisphere
+
+// A surface's parameters (32 bytes in storage: base_color at 0, metallic at 12, roughness at
+// 16). base_color: linear RGB, the diffuse albedo of the dielectric and F0 of the metal;
+// metallic: the mix of the two in [0, 1]; roughness: glTF perceptual roughness, α = roughness².
+struct BsdfParams {
+    base_color: vec3<f32>,
+    metallic: f32,
+    roughness: f32,
+}
+
+// A sampled direction: weight = f·cos θi / pdf; pdf = 0 means no sample.
+struct BsdfSample {
+    wi: vec3<f32>,
+    weight: vec3<f32>,
+    pdf: f32,
+}
+
+// F0 of the dielectric (ior 1.5), the floor of α, the floor of the specular lobe's probability.
+const F0_DIELECTRIC: f32 = 0.04;
+const ALPHA_MIN: f32 = 1e-3;
+const MIN_SPECULAR_PROBABILITY: f32 = 0.1;
+
+fn bsdf_alpha(m: BsdfParams) -> f32 {
+    return max(m.roughness * m.roughness, ALPHA_MIN);
+}
+
+// Schlick's Fresnel weight (1 − c)⁵.
+fn schlick_weight(c: f32) -> f32 {
+    let t = clamp(1.0 - c, 0.0, 1.0);
+    let t_sq = t * t;
+    return t_sq * t_sq * t;
+}
+
+fn ggx_d(alpha: f32, h: vec3<f32>) -> f32 {
+    let a_sq = alpha * alpha;
+    let t = (h.x * h.x + h.y * h.y) / a_sq + h.z * h.z;
+    return 1.0 / (PI * a_sq * t * t);
+}
+
+// √(c²(1 − α²) + α²).
+fn smith_root(alpha: f32, c: f32) -> f32 {
+    let a_sq = alpha * alpha;
+    return sqrt(c * c * (1.0 - a_sq) + a_sq);
+}
+
+fn specular_probability(m: BsdfParams, nv: f32) -> f32 {
+    let base = m.base_color;
+    let w = schlick_weight(nv);
+    let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
+    let fm = base + (vec3<f32>(1.0) - base) * w;
+    let s = (1.0 - m.metallic) * fd + m.metallic * ((fm.x + fm.y + fm.z) / 3.0);
+    let d = (1.0 - m.metallic) * (1.0 - fd) * ((base.x + base.y + base.z) / 3.0);
+    if s + d > 0.0 {
+        return clamp(s / (s + d), MIN_SPECULAR_PROBABILITY, 1.0);
+    }
+    return 1.0;
+}
+
+// f·cos θi (xyz) and the mixture pdf (w) at (wo, wi) with half vector h.
+fn bsdf_terms(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>, h: vec3<f32>) -> vec4<f32> {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return vec4<f32>(0.0);
+    }
+    let base = m.base_color;
+    let a = bsdf_alpha(m);
+    let nv = wo.z;
+    let nl = wi.z;
+    let w = schlick_weight(abs(dot(wo, h)));
+    let d = ggx_d(a, h);
+    let root_v = smith_root(a, nv);
+    let root_l = smith_root(a, nl);
+    let spec = d * (0.5 / (nl * root_v + nv * root_l));
+    let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
+    let dielectric = base * (INV_PI * (1.0 - fd)) + vec3<f32>(spec * fd);
+    let metal = (base + (vec3<f32>(1.0) - base) * w) * spec;
+    let f = dielectric * (1.0 - m.metallic) + metal * m.metallic;
+    let ps = specular_probability(m, nv);
+    let pdf_spec = d * 0.5 / (nv + root_v);
+    let pdf_diffuse = nl * INV_PI;
+    return vec4<f32>(f * nl, ps * pdf_spec + (1.0 - ps) * pdf_diffuse);
+}
+
+fn bsdf_half(wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    let h = wo + wi;
+    return h / length(h);
+}
+
+// f(wo, wi)·cos θi.
+fn bsdf_eval(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    return bsdf_terms(m, wo, wi, bsdf_half(wo, wi)).xyz;
+}
+
+// The solid-angle (mixture) density of bsdf_sample.
+fn bsdf_pdf(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return 0.0;
+    }
+    return bsdf_terms(m, wo, wi, bsdf_half(wo, wi)).w;
+}
+
+// A visible GGX normal seen from wo (Dupuy & Benyoub 2023, spherical cap); w = 0 in the
+// measure-zero case where the stretched half vector vanishes.
+fn sample_vndf(alpha: f32, wo: vec3<f32>, u: vec2<f32>) -> vec4<f32> {
+    let wsu = vec3<f32>(alpha * wo.x, alpha * wo.y, wo.z);
+    let ws = wsu / length(wsu);
+    let phi = 2.0 * PI * u.x;
+    let z = (1.0 - u.y) * (1.0 + ws.z) - ws.z;
+    let sin_t = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
+    let c = vec3<f32>(sin_t * cos(phi), sin_t * sin(phi), z);
+    let hs = c + ws;
+    let hh = vec3<f32>(alpha * hs.x, alpha * hs.y, hs.z);
+    let l = length(hh);
+    if l > 0.0 {
+        return vec4<f32>(hh / l, 1.0);
+    }
+    return vec4<f32>(0.0);
+}
+
+fn bsdf_sample(m: BsdfParams, wo: vec3<f32>, u: vec3<f32>) -> BsdfSample {
+    var none: BsdfSample;
+    if wo.z <= 0.0 {
+        return none;
+    }
+    let a = bsdf_alpha(m);
+    let ps = specular_probability(m, wo.z);
+    var wi: vec3<f32>;
+    var h: vec3<f32>;
+    if u.x < ps {
+        let hv = sample_vndf(a, wo, u.yz);
+        if hv.w == 0.0 {
+            return none;
+        }
+        h = hv.xyz;
+        wi = h * (2.0 * dot(wo, h)) - wo;
+    } else {
+        wi = warp_cosine_hemisphere(u.yz);
+        h = bsdf_half(wo, wi);
+    }
+    if wi.z <= 0.0 {
+        return none;
+    }
+    let t = bsdf_terms(m, wo, wi, h);
+    if !(t.w > 0.0) {
+        return none;
+    }
+    return BsdfSample(wi, t.xyz / t.w, t.w);
+}
