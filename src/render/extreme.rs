@@ -188,8 +188,8 @@ impl<'a> Renderer<'a> {
     }
 
     /// [`Renderer::render_tiled`] stitched into one image: each finished tile's statistics are
-    /// pasted into the full image's (44 bytes per pixel on the host). Returns the image, the
-    /// totals and the number of tiles.
+    /// pasted into the full image's (see [`super::HOST_BYTES_PER_PIXEL_TILED`]). Returns the
+    /// image, the totals and the number of tiles.
     pub fn render_tiled_stats(
         prepared: &'a PreparedScene<'a>,
         camera: &Camera,
