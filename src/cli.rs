@@ -109,7 +109,7 @@ impl EnvArgs {
             (Some(e), _) if e.eq_ignore_ascii_case("none") => return Ok((None, false)),
             (Some(file), _) => EnvSource::Map(EnvMap::load(Path::new(file))?),
             (None, Some(c)) => EnvSource::Constant(parse_color(c, "--env-color")?),
-            (None, None) if scene.area_lights.is_empty() => {
+            (None, None) if scene.area_lights.is_empty() && scene.punctual_lights.is_empty() => {
                 let env = Environment {
                     scale: self.env_scale,
                     background: !self.no_env_background,

@@ -93,6 +93,7 @@ fn every_estimator_kernel_validates() {
                     sampler,
                     brute_force,
                     env: Default::default(),
+                    punctual: false,
                 };
                 if let Err(err) = compose(&f, e).validate() {
                     panic!("{} {}: {err:#}", f.name(), e.name());

@@ -19,12 +19,18 @@ fn every_path_kernel_variant_validates() {
         for &sampler in SamplerKind::ALL {
             for brute_force in [None, Some(1), Some(32), Some(256)] {
                 for pixel_major in [false, true] {
-                    for env in [EnvFeature::None, EnvFeature::Constant, EnvFeature::Map] {
+                    for (env, punctual) in [
+                        (EnvFeature::None, false),
+                        (EnvFeature::Constant, true),
+                        (EnvFeature::Map, false),
+                        (EnvFeature::Map, true),
+                    ] {
                         let f = KernelFeatures {
                             area_lights,
                             sampler,
                             brute_force,
                             env,
+                            punctual,
                         };
                         let o = KernelOptions {
                             count_rays: brute_force == Some(32),
@@ -61,6 +67,19 @@ fn environment_code_is_left_out_where_the_scene_has_none() {
     // The map's texel table is binding 5 of group 0, and only its kernels use it.
     assert!(map.used_bindings("render").unwrap().contains(&(0, 5)));
     assert!(!constant.used_bindings("render").unwrap().contains(&(0, 5)));
+    // Punctual lights: their code and their table (binding 6) only where the scene has them.
+    assert!(!map.has_function("direct_punctual") && !map.has_global("punctual_lights"));
+    let punctual = compose(
+        &KernelFeatures {
+            punctual: true,
+            ..KernelFeatures::ALL
+        },
+        &Estimator::default(),
+        &KernelOptions::default(),
+    );
+    assert!(punctual.has_function("direct_punctual"));
+    assert!(punctual.used_bindings("render").unwrap().contains(&(0, 6)));
+    assert!(!punctual.has_global("env_texels"));
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! field, with its WGSL twin as naga lays it out.
 
 use pathlab::light::environment::GpuEnvTexel;
+use pathlab::light::punctual::GpuPunctual;
 use pathlab::render::kernel::{self, KernelFeatures, Params};
 use pathlab::render::scene_data::{GpuLight, GpuMaterial, ShadeTri};
 use pathlab::shader::Kernel;
@@ -37,6 +38,7 @@ fn render_structs_match_their_wgsl_twins() {
     let module = kernel::kernel(
         &KernelFeatures {
             env: kernel::EnvFeature::Map,
+            punctual: true,
             ..KernelFeatures::ALL
         },
         &Default::default(),
@@ -52,7 +54,14 @@ fn render_structs_match_their_wgsl_twins() {
             rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, rect_pad_a,
             rect_normal, rect_pad_b, rect_emission, rect_pad_c, row_offset,
             slices, env_width, env_height, env_radiance, env_rotation, env_light_prob,
-            env_background, env_pad_a, env_pad_b),
+            env_background, punctual_count, punctual_prob),
+    );
+    check(
+        &module,
+        "Punctual",
+        size_of::<GpuPunctual>(),
+        fields!(GpuPunctual: position, kind, direction, range, intensity, pmf, angle_scale,
+            angle_offset, threshold, alias_index),
     );
     check(
         &module,

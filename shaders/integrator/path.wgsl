@@ -77,7 +77,7 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         // Next-event estimation: a path of depth + 1 segments ending on a light.
         let u_light = vec4<f32>(sampler_next_2d(s), sampler_next_2d(s));
         if has_lights() {
-            radiance += throughput * albedo * next_event(x, ns, ng, u_light, rays);
+            radiance += throughput * albedo * next_event(x, p, ns, ng, u_light, rays);
         }
 
         // BSDF sampling: f cos / pdf = (ρ/π) cos / (cos/π) = ρ.

@@ -56,8 +56,10 @@ struct Params {
     env_rotation: f32,
     env_light_prob: f32,
     env_background: u32,
-    env_pad_a: u32,
-    env_pad_b: u32,
+    // Punctual lights (shaders/light/punctual.wgsl) and the probability that next-event
+    // estimation picks them.
+    punctual_count: u32,
+    punctual_prob: f32,
 }
 
 @group(1) @binding(0) var<uniform> params: Params;

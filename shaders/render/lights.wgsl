@@ -14,6 +14,9 @@
 #ifdef ENV_MAP
 #import pathlab::light::environment::{env_sample, EnvSample}
 #endif
+#ifdef PUNCTUAL
+#import pathlab::light::punctual::direct_punctual
+#endif
 
 #ifdef AREA_LIGHTS
 struct Light {
@@ -32,9 +35,9 @@ struct Light {
 // Solid-angle pdf of light sampling having produced the emitter point hit at distance `dist`
 // along a unit direction, where `cos_l` is the cosine at the emitter.
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
-#ifdef ENV_MAP
-    // Next-event estimation picks the area lights with probability 1 − env_light_prob.
-    return (1.0 - params.env_light_prob) * st.light_pmf * dist * dist / (cos_l * st.area);
+#ifdef LIGHT_CHOICE
+    // Next-event estimation picks the area lights with the probability the other kinds leave.
+    return (1.0 - params.env_light_prob - params.punctual_prob) * st.light_pmf * dist * dist / (cos_l * st.area);
 #else
     return st.light_pmf * dist * dist / (cos_l * st.area);
 #endif
@@ -115,16 +118,29 @@ fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: pt
 }
 #endif
 
-// Next-event estimation over every light the kernel has: the environment map with probability
-// env_light_prob (by power; 1 without area lights), else an area light; the first uniform
-// picks and is reused, rescaled, by the light chosen.
-fn next_event(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
-#ifdef ENV_MAP
+// Next-event estimation over every light the kernel has. With several kinds (shader def
+// LIGHT_CHOICE: an environment map or punctual lights), the first uniform picks the map with
+// probability env_light_prob, the punctual lights with punctual_prob, else the area lights (by
+// power, src/light/mod.rs), and is reused, rescaled, by the kind chosen.
+fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+#ifdef LIGHT_CHOICE
     let pe = params.env_light_prob;
+    let pp = params.punctual_prob;
+#ifdef ENV_MAP
     if u.x < pe {
         return direct_env(x, ns, ng, vec4<f32>(u.x / pe, u.yzw), rays);
     }
-    return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe) / (1.0 - pe), 0.99999994), u.yzw), rays);
+#endif
+#ifdef PUNCTUAL
+    if u.x < pe + pp {
+        return direct_punctual(x, p, ns, ng, vec2<f32>(min((u.x - pe) / pp, 0.99999994), u.y), rays);
+    }
+#endif
+#ifdef AREA_LIGHTS
+    return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe - pp) / (1.0 - pe - pp), 0.99999994), u.yzw), rays);
+#else
+    return vec3<f32>(0.0);
+#endif
 #else
     return direct_light(x, ns, ng, u, rays);
 #endif
@@ -132,7 +148,7 @@ fn next_event(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: pt
 
 // Whether the kernel has any light to sample.
 fn has_lights() -> bool {
-#ifdef ENV_MAP
+#ifdef LIGHT_CHOICE
     return true;
 #else
     return params.light_count > 0u;

@@ -10,5 +10,5 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     wgsl: "integrator/irradiance.wgsl",
     fixed_strategy: None,
     needs_area_lights: true,
-    samples_environment: false,
+    all_lights: false,
 };

@@ -29,8 +29,9 @@ pub struct IntegratorInfo {
     /// Whether it estimates light arriving straight from emissive triangles (it samples the
     /// light table, so the scene needs area lights).
     pub needs_area_lights: bool,
-    /// Whether it adds the light of the environment (`--env`, shaders/light/).
-    pub samples_environment: bool,
+    /// Whether it adds every kind of light: the environment (`--env`) and punctual lights too
+    /// (shaders/light/), not only the area lights.
+    pub all_lights: bool,
 }
 
 crate::registry! {

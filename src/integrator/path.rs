@@ -11,5 +11,5 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     wgsl: "integrator/path.wgsl",
     fixed_strategy: Some("always combines light and BSDF sampling with the power heuristic"),
     needs_area_lights: false,
-    samples_environment: true,
+    all_lights: true,
 };

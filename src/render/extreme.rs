@@ -29,6 +29,14 @@ pub fn radiance_scale(scene: &Scene) -> f64 {
                 .as_ref()
                 .map_or(0.0, |e| e.max_radiance())
                 .min(f32::MAX),
+        )
+        .max(
+            scene
+                .punctual_lights
+                .iter()
+                .flat_map(|l| l.intensity.to_array())
+                .filter(|e| e.is_finite())
+                .fold(0.0f32, f32::max),
         );
     if max > 0.0 && max.is_finite() {
         2f64.powi((max as f64).log2().round() as i32)

@@ -52,8 +52,10 @@ pub struct Params {
     pub env_rotation: f32,
     pub env_light_prob: f32,
     pub env_background: u32,
-    pub env_pad_a: u32,
-    pub env_pad_b: u32,
+    /// Punctual lights (shaders/light/punctual.wgsl) and the probability that next-event
+    /// estimation picks them.
+    pub punctual_count: u32,
+    pub punctual_prob: f32,
 }
 
 /// Scenes with at most this many triangles are traced by brute force from a uniform buffer
@@ -74,6 +76,8 @@ pub struct KernelFeatures {
     pub brute_force: Option<u32>,
     /// What lights the scene from outside (shader defs ENV and ENV_MAP).
     pub env: EnvFeature,
+    /// `KHR_lights_punctual` lights (shader def PUNCTUAL).
+    pub punctual: bool,
 }
 
 /// The environment a kernel compiles.
@@ -99,12 +103,15 @@ impl EnvFeature {
 }
 
 impl KernelFeatures {
-    /// Every feature on: the general kernel.
+    /// Every feature on: the general kernel. The lights a scene brings from outside its
+    /// triangles (environment, punctual lights) stay off: they need their own buffers and
+    /// change how light samples are shared, so a kernel has them only when its scene does.
     pub const ALL: KernelFeatures = KernelFeatures {
         area_lights: true,
         sampler: SamplerKind::Independent,
         brute_force: None,
         env: EnvFeature::None,
+        punctual: false,
     };
 
     /// The smallest kernel for `scene` with the default options.
@@ -115,6 +122,7 @@ impl KernelFeatures {
             brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
                 .then_some(scene.triangle_count() as u32),
             env: EnvFeature::of(scene.environment.as_ref()),
+            punctual: !scene.punctual_lights.is_empty(),
         }
     }
 
@@ -134,6 +142,9 @@ impl KernelFeatures {
             EnvFeature::None => {}
             EnvFeature::Constant => s.push_str("+env"),
             EnvFeature::Map => s.push_str("+env_map"),
+        }
+        if self.punctual {
+            s.push_str("+punctual");
         }
         s
     }
@@ -172,7 +183,14 @@ pub fn composition(
             estimator.integrator
         ));
     }
-    if features.env != EnvFeature::None && !integrator.samples_environment {
+    if features.punctual && !integrator.all_lights {
+        return Err(format!(
+            "integrator '{}' does not include punctual lights (KHR_lights_punctual); use the \
+             path integrator",
+            estimator.integrator
+        ));
+    }
+    if features.env != EnvFeature::None && !integrator.all_lights {
         return Err(format!(
             "integrator '{}' does not include light from the environment; use the path \
              integrator, or --env none",
@@ -186,7 +204,12 @@ pub fn composition(
         .flag("COUNT_RAYS", options.count_rays)
         .flag("PIXEL_MAJOR", options.pixel_major)
         .flag("ENV", features.env != EnvFeature::None)
-        .flag("ENV_MAP", features.env == EnvFeature::Map);
+        .flag("ENV_MAP", features.env == EnvFeature::Map)
+        .flag("PUNCTUAL", features.punctual)
+        .flag(
+            "LIGHT_CHOICE",
+            features.env == EnvFeature::Map || features.punctual,
+        );
     if integrator.fixed_strategy.is_none() {
         c = c.bind("pathlab::strategy", estimator.strategy.info().wgsl);
     }

@@ -392,7 +392,7 @@ impl<'a> Renderer<'a> {
         let used = kernel.used_bindings("render")?;
         let b = &prepared.buffers;
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
-        let candidates: [(u32, Option<&wgpu::Buffer>); 6] = match features.brute_force {
+        let candidates: [(u32, Option<&wgpu::Buffer>); 7] = match features.brute_force {
             Some(_) => [
                 (0, b.brute_force.as_ref()),
                 (1, None),
@@ -400,6 +400,7 @@ impl<'a> Renderer<'a> {
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),
                 (5, b.env_texels.as_ref()),
+                (6, b.punctual.as_ref()),
             ],
             None => [
                 (0, Some(&b.bvh_nodes)),
@@ -408,6 +409,7 @@ impl<'a> Renderer<'a> {
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),
                 (5, b.env_texels.as_ref()),
+                (6, b.punctual.as_ref()),
             ],
         };
         for (binding, buffer) in candidates {
@@ -491,8 +493,10 @@ impl<'a> Renderer<'a> {
             base_params.env_rotation = env.rotation();
             base_params.env_background = env.background as u32;
             (base_params.env_width, base_params.env_height) = prepared.env_size;
-            base_params.env_light_prob = prepared.env_light_prob;
         }
+        base_params.env_light_prob = prepared.light_choice.env;
+        base_params.punctual_prob = prepared.light_choice.punctual;
+        base_params.punctual_count = prepared.punctual_count;
         if let Some(r) = rect {
             base_params.rect_corner = r.corner.to_array();
             base_params.rect_edge_u = r.edge_u.to_array();

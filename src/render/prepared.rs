@@ -25,6 +25,8 @@ pub(crate) struct SceneBuffers {
     pub brute_force: Option<wgpu::Buffer>,
     /// The environment map's texel table (shaders/light/environment.wgsl), when it has one.
     pub env_texels: Option<wgpu::Buffer>,
+    /// The punctual lights' table (shaders/light/punctual.wgsl), when the scene has any.
+    pub punctual: Option<wgpu::Buffer>,
 }
 
 /// A scene ready to render on one GPU context.
@@ -37,9 +39,11 @@ pub struct PreparedScene<'a> {
     pub radiance_scale: f64,
     /// Emissive triangles in the light table.
     pub light_count: u32,
-    /// Probability that next-event estimation picks the environment map over the area lights
-    /// (by their power; 1 without area lights, 0 without a map).
-    pub env_light_prob: f32,
+    /// How next-event estimation shares its samples among the environment map, the punctual
+    /// lights and the area lights (by power, `light::light_choice`).
+    pub light_choice: crate::light::LightChoice,
+    /// Punctual lights in their table.
+    pub punctual_count: u32,
     /// The uploaded map's size in texels (after any halving); (0, 0) without a map.
     pub env_size: (u32, u32),
     pub(crate) buffers: SceneBuffers,
@@ -67,7 +71,8 @@ impl<'a> PreparedScene<'a> {
         let mut brute = scene_data::brute_force_triangles(&scene);
         brute.resize(brute.len().max(3), [0.0; 4]);
         let features = SceneFeatures::of(&scene);
-        let mut env_light_prob = 0.0;
+        let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
+        let mut env_power = None;
         let env_map = scene
             .environment
             .as_ref()
@@ -92,17 +97,9 @@ impl<'a> PreparedScene<'a> {
                 }
                 let scale = (env.scale as f64 / radiance_scale) as f32;
                 let texels = map.gpu_texels(scale);
-                let area_power: f64 = scene.area_lights.iter().map(|l| l.power as f64).sum();
-                let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
-                let env_power = crate::light::environment::power(env, radius);
-                env_light_prob = if area_power > 0.0 {
-                    (env_power / (env_power + area_power)).clamp(0.05, 0.95) as f32
-                } else {
-                    1.0
-                };
-                if texels.iter().all(|t| t.pmf == 0.0) {
-                    // A black map: never pick it.
-                    env_light_prob = 0.0;
+                // A black map is never picked.
+                if texels.iter().any(|t| t.pmf > 0.0) {
+                    env_power = Some(crate::light::environment::power(env, radius));
                 }
                 Some((
                     storage_buffer(ctx, "environment map", bytemuck::cast_slice(&texels), usage)?,
@@ -113,8 +110,35 @@ impl<'a> PreparedScene<'a> {
             None => None,
         };
         let env_size = env_texels.as_ref().map_or((0, 0), |e| (e.1, e.2));
+        let punctual =
+            crate::light::punctual::gpu_lights(&scene.punctual_lights, radius, radiance_scale);
+        let area_power = (!data.lights.is_empty()).then(|| {
+            scene
+                .area_lights
+                .iter()
+                .map(|l| l.power as f64)
+                .sum::<f64>()
+        });
+        let punctual_power = (!punctual.is_empty()).then(|| {
+            scene
+                .punctual_lights
+                .iter()
+                .map(|l| crate::light::punctual::power(l, radius))
+                .sum::<f64>()
+        });
+        let light_choice = crate::light::light_choice(area_power, env_power, punctual_power);
         let buffers = SceneBuffers {
             env_texels: env_texels.map(|e| e.0),
+            punctual: if punctual.is_empty() {
+                None
+            } else {
+                Some(storage_buffer(
+                    ctx,
+                    "punctual lights",
+                    bytemuck::cast_slice(&punctual),
+                    usage,
+                )?)
+            },
             shade: storage_buffer(
                 ctx,
                 "triangle shading data",
@@ -148,7 +172,8 @@ impl<'a> PreparedScene<'a> {
         Ok(PreparedScene {
             ctx,
             light_count: data.lights.len() as u32,
-            env_light_prob,
+            light_choice,
+            punctual_count: punctual.len() as u32,
             env_size,
             scene,
             bvh,

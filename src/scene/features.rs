@@ -8,7 +8,7 @@ use super::Scene;
 pub struct SceneFeatures {
     /// Emissive triangles: next-event estimation and the light table.
     pub area_lights: bool,
-    /// KHR_lights_punctual lights (loaded; not yet rendered by the kernels).
+    /// KHR_lights_punctual lights.
     pub punctual_lights: bool,
     /// Materials that reference a base-colour texture (not yet sampled by the kernels).
     pub textures: bool,
@@ -50,7 +50,6 @@ impl SceneFeatures {
     /// What the scene has that the kernels do not render yet, for a warning.
     pub fn unsupported(&self) -> Vec<&'static str> {
         let all = [
-            (self.punctual_lights, "punctual lights are ignored"),
             (
                 self.textures,
                 "textures are ignored (base colour factors are used)",
