@@ -34,7 +34,7 @@ impl SceneArgs {
 }
 
 /// The light from outside the scene.
-#[derive(Args, Clone, Default)]
+#[derive(Args, Clone)]
 pub struct EnvArgs {
     /// Environment light: an equirectangular .hdr or .exr image, or `none` (black). Default: none
     /// for scenes with lights; a uniform white environment (radiance 1) for a scene with no
@@ -74,6 +74,19 @@ pub fn parse_color(s: &str, option: &str) -> Result<glam::Vec3> {
         anyhow::bail!("{option} `{s}`: each component must be finite and not negative");
     }
     Ok(c)
+}
+
+impl Default for EnvArgs {
+    /// No option given: the command line's defaults.
+    fn default() -> Self {
+        EnvArgs {
+            env: None,
+            env_color: None,
+            env_scale: 1.0,
+            env_rotate: 0.0,
+            no_env_background: false,
+        }
+    }
 }
 
 impl EnvArgs {

@@ -57,6 +57,18 @@ pub fn run(path: Option<&Path>) -> Result<()> {
             names.join(", ")
         }
     );
+    // The environment `render` gives the scene without options (a scene with no light gets the
+    // default white one).
+    let (env, _) = crate::cli::EnvArgs::default().environment(&scene)?;
+    println!(
+        "environment:  {}",
+        env.as_ref().map_or("none".to_string(), |e| format!(
+            "{} (the default for a scene without lights; --env none turns it off)",
+            e.describe()
+        ))
+    );
+    let mut scene = scene;
+    scene.environment = env;
     let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
     let composed =
         crate::render::kernel::kernel(&kernel, &Default::default(), &Default::default())?;
