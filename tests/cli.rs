@@ -45,9 +45,11 @@ fn render_writes_png_and_exr_that_read_back() {
     assert_eq!(meta.seed, 3);
     assert!(meta.scene.contains("cornell-box"));
     assert!(e.variance.is_some() && e.std_error.is_some());
-    // The PNG shows the EXR's mean (sRGB-encoded, clamped).
+    // The PNG shows the EXR's mean through the default curve (Khronos PBR Neutral), sRGB-encoded.
     let i = 10 * 24 + 12;
-    let want = e.mean[i].map(pathlab::output::encode_srgb8);
+    let want = pathlab::output::Tonemap::Neutral
+        .apply(e.mean[i])
+        .map(pathlab::output::encode_srgb8);
     assert_eq!(img.get_pixel(12, 10).0, want);
 }
 
@@ -458,8 +460,10 @@ fn a_scene_without_lights_gets_the_default_environment() {
         let png = tmp(name);
         let out = pathlab()
             .args([
-                "render", model, "--width", "32", "--height", "32", "--spp", "8", "-o",
+                "render", model, "--width", "32", "--height", "32", "--spp", "8",
             ])
+            // No curve: radiance 1 is white (255), 0 black.
+            .args(["--tonemap", "clamp", "-o"])
             .arg(&png)
             .args(extra)
             .output()

@@ -63,7 +63,7 @@ fn a_lost_device_ends_the_render_with_an_error_and_keeps_what_was_folded() {
         scene: "cornell-box".into(),
         ..Default::default()
     };
-    let err = pathlab::render::cli::salvage(&r, err, &paths, &meta, 0.0);
+    let err = pathlab::render::cli::salvage(&r, err, &paths, &meta, (0.0, Default::default()));
     let msg = format!("{err:#}");
     assert!(msg.contains("partial.exr") && msg.contains("16"), "{msg}");
     let exr = pathlab::output::read_exr(&paths[0]).unwrap();

@@ -2,7 +2,7 @@
 //! no NaN/Inf in files, and no file at all when a write cannot succeed.
 
 use pathlab::output::{
-    encode_srgb8, read_exr, write_exr, write_outputs, write_png, ImageMeta, EXR_META_KEYS,
+    encode_srgb8, read_exr, write_exr, write_outputs, write_png, ImageMeta, Tonemap, EXR_META_KEYS,
 };
 use pathlab::stats::PixelStats;
 use std::fs;
@@ -414,7 +414,7 @@ fn write_outputs_dispatches_by_extension() {
     let dir = scratch("dispatch");
     let stats = synthetic_stats(16);
     let paths = [dir.join("a.png"), dir.join("b.EXR")];
-    write_outputs(&paths, &stats, &synthetic_meta(), 0.0).unwrap();
+    write_outputs(&paths, &stats, &synthetic_meta(), 0.0, Tonemap::Clamp).unwrap();
     assert_eq!(listing(&dir), ["a.png", "b.EXR"]);
     let png = image::open(&paths[0]).unwrap().to_rgb8();
     for (i, mean) in stats.mean.iter().enumerate() {
@@ -434,7 +434,8 @@ fn unknown_extension_errors_and_writes_nothing() {
     let stats = synthetic_stats(16);
     for bad in ["image.tiff", "image", "image.png.bak"] {
         let paths = [dir.join("first.png"), dir.join("second.exr"), dir.join(bad)];
-        let err = write_outputs(&paths, &stats, &synthetic_meta(), 0.0).unwrap_err();
+        let err =
+            write_outputs(&paths, &stats, &synthetic_meta(), 0.0, Tonemap::Clamp).unwrap_err();
         assert!(format!("{err:#}").contains(bad), "{err:#}");
         assert!(
             listing(&dir).is_empty(),
@@ -457,7 +458,7 @@ fn unwritable_paths_are_errors_naming_the_path() {
     // Missing directory: named in the error, checked before any other file is written.
     let missing = dir.join("no_such_dir").join("out.exr");
     let paths = [dir.join("ok.png"), missing.clone()];
-    let err = write_outputs(&paths, &stats, &meta, 0.0).unwrap_err();
+    let err = write_outputs(&paths, &stats, &meta, 0.0, Tonemap::Clamp).unwrap_err();
     let message = format!("{err:#}");
     assert!(
         message.contains("no_such_dir") && message.contains("out.exr"),

@@ -1,6 +1,6 @@
 // ---------------------------------------------------------------------------------------------
-// The preview's display pass: the running mean of the accumulator, tone mapped exactly as the
-// PNG writer does (scale by 2^exposure, clamp to [0, 1], the sRGB transfer function), drawn
+// The preview's display pass: the running mean of the accumulator, tone mapped as the PNG
+// writer does (scale by 2^exposure, the --tonemap curve, the sRGB transfer function), drawn
 // over the whole target with one triangle. The mean is the host's folded sums plus the GPU's
 // unfolded ones, over the samples per pixel; each target pixel shows the accumulator pixel under
 // it (nearest), so a window of the accumulator's size shows it one to one. While a pass runs as
@@ -10,6 +10,8 @@
 // src/preview/overlay.rs): a one-channel image, 0 for the box (the frame darkened there) and 1
 // for a lit font pixel (white), one texel per target pixel. Saved images never go through this.
 // ---------------------------------------------------------------------------------------------
+
+#import pathlab::output::tonemap::tonemap
 
 struct Display {
     // Accumulator size in pixels.
@@ -30,6 +32,9 @@ struct Display {
     unfolded_scale: f32,
     // Overlay size in target pixels; 0×0 when it is hidden or empty.
     overlay: vec2<u32>,
+    // The tone-mapping curve (`Tonemap::index`; shaders/output/tonemap.wgsl).
+    curve: u32,
+    curve_pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> display: Display;
@@ -69,7 +74,8 @@ fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
         u += unfolded[i + z * display.image.x * display.image.y].rgb;
     }
     let mean = (u * display.unfolded_scale + folded[i].rgb) * inv_n * display.scale;
-    var rgb = vec3<f32>(srgb(mean.r), srgb(mean.g), srgb(mean.b));
+    let shown = tonemap(display.curve, mean);
+    var rgb = vec3<f32>(srgb(shown.r), srgb(shown.g), srgb(shown.b));
     let t = vec2<u32>(pos.xy);
     if all(t < display.overlay) {
         let ink = textureLoad(overlay, t, 0).r;

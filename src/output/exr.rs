@@ -238,14 +238,69 @@ fn find<'l>(
 /// Reads an EXR file: the first layer with `R`, `G`, `B` (or `Y`) channels, the pathlab error
 /// layers and `spp` channel where present, and the layer's custom attributes.
 pub fn read_exr(path: &Path) -> anyhow::Result<ExrImage> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("cannot read EXR image {}", path.display()))?;
+    read_exr_bytes(&bytes, &path.display().to_string())
+}
+
+/// The most bytes of decoded samples an EXR file may declare per byte of file. Above what any
+/// compression the `exr` crate reads achieves (deflate's 1032:1 for ZIP, stretched by 4/3 when
+/// PXR24 widens 24-bit floats back to 32; RLE 64:1, B44A 32:3), so only headers whose pixel
+/// data cannot be in the file are refused.
+const MAX_EXPANSION: u64 = 2048;
+
+/// Refuses headers that declare more pixel data than the file can hold, before the `exr` crate
+/// allocates every channel of every layer at its full declared size (it does so before reading
+/// a single chunk, so a 300-byte file could ask for terabytes).
+fn check_declared_size(bytes: &[u8], file: &str) -> anyhow::Result<()> {
+    let meta = ::exr::meta::MetaData::read_from_buffered(bytes, false)
+        .with_context(|| format!("cannot read EXR image {file}"))?;
+    let len = bytes.len() as u64;
+    let budget = len.saturating_mul(MAX_EXPANSION);
+    let mut total: u64 = 0;
+    for (i, header) in meta.headers.iter().enumerate() {
+        let layer = match &header.own_attributes.layer_name {
+            Some(name) => format!("layer {i} (\"{name}\")"),
+            None => format!("layer {i}"),
+        };
+        let (width, height) = (header.layer_size.width(), header.layer_size.height());
+        // Every chunk has an 8-byte entry in the offset table.
+        let table = (header.chunk_count as u64).saturating_mul(8);
+        anyhow::ensure!(
+            table <= len,
+            "EXR image {file}: {layer}: its {width}x{height} data window needs {} chunks, whose \
+             offset table alone would be {table} bytes, but the file has {len} bytes",
+            header.chunk_count
+        );
+        let pixels = (width as u64).saturating_mul(height as u64);
+        for channel in &header.channels.list {
+            let size = channel.sample_type.bytes_per_sample() as u64;
+            total = total.saturating_add(pixels.saturating_mul(size));
+        }
+        anyhow::ensure!(
+            total <= budget,
+            "EXR image {file}: {layer}: its {width}x{height} data window of {} channel(s) \
+             brings the decoded samples to {total} bytes, more than a {len}-byte file can hold \
+             (at most {MAX_EXPANSION} times its size)",
+            header.channels.list.len()
+        );
+    }
+    Ok(())
+}
+
+/// [`read_exr`] for an EXR file already in memory; `name` is the file name used in error
+/// messages.
+pub fn read_exr_bytes(bytes: &[u8], name: &str) -> anyhow::Result<ExrImage> {
+    let file = name;
+    check_declared_size(bytes, file)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .all_layers()
         .all_attributes()
-        .from_file(path)
-        .with_context(|| format!("cannot read EXR image {}", path.display()))?;
+        .from_buffered(std::io::Cursor::new(bytes))
+        .with_context(|| format!("cannot read EXR image {file}"))?;
 
     let layer = image
         .layer_data
@@ -261,12 +316,7 @@ pub fn read_exr(path: &Path) -> anyhow::Result<ExrImage> {
                 .iter()
                 .find(|layer| find(layer, "Y").is_some())
         })
-        .with_context(|| {
-            format!(
-                "EXR image {} has no layer with R, G, B (or Y) channels",
-                path.display()
-            )
-        })?;
+        .with_context(|| format!("EXR image {file} has no layer with R, G, B (or Y) channels"))?;
 
     let (width, height) = (layer.size.width(), layer.size.height());
     let count = width * height;
@@ -277,9 +327,8 @@ pub fn read_exr(path: &Path) -> anyhow::Result<ExrImage> {
         let values: Vec<f32> = channel.sample_data.values_as_f32().collect();
         anyhow::ensure!(
             values.len() == count,
-            "EXR image {}: channel `{name}` has {} samples for {width}x{height} pixels \
+            "EXR image {file}: channel `{name}` has {} samples for {width}x{height} pixels \
              (subsampled channels are not supported)",
-            path.display(),
             values.len()
         );
         Ok(Some(values))
@@ -312,8 +361,7 @@ pub fn read_exr(path: &Path) -> anyhow::Result<ExrImage> {
             };
             anyhow::ensure!(
                 values.len() == count,
-                "EXR image {}: channel `spp` has {} samples for {width}x{height} pixels",
-                path.display(),
+                "EXR image {file}: channel `spp` has {} samples for {width}x{height} pixels",
                 values.len()
             );
             Some(values)
@@ -337,8 +385,10 @@ pub fn read_exr(path: &Path) -> anyhow::Result<ExrImage> {
     }
 
     Ok(ExrImage {
-        width: u32::try_from(width).context("EXR image width overflows u32")?,
-        height: u32::try_from(height).context("EXR image height overflows u32")?,
+        width: u32::try_from(width)
+            .with_context(|| format!("EXR image {file}: width {width} overflows u32"))?,
+        height: u32::try_from(height)
+            .with_context(|| format!("EXR image {file}: height {height} overflows u32"))?,
         mean,
         variance: rgb("variance.")?,
         std_error: rgb("stderr.")?,

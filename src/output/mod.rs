@@ -10,9 +10,13 @@
 
 mod exr;
 mod png;
+pub mod tonemap;
 
-pub use self::exr::{read_exr, write_exr, ExrImage, EXR_META_KEYS};
-pub use self::png::{encode_srgb8, linear_to_srgb, write_png, write_rgb8_png};
+pub use self::exr::{read_exr, read_exr_bytes, write_exr, ExrImage, EXR_META_KEYS};
+pub use self::png::{
+    encode_srgb8, linear_to_srgb, write_png, write_png_tonemapped, write_rgb8_png,
+};
+pub use self::tonemap::Tonemap;
 
 use crate::stats::PixelStats;
 use anyhow::Context;
@@ -69,14 +73,16 @@ impl OutputFormat {
 
 /// Writes `stats` to every path, the format chosen by each path's extension.
 ///
-/// PNG files get the mean tone-mapped at `exposure` stops ([`write_png`]); EXR files get the
-/// mean, error layers and `meta` ([`write_exr`]). All paths are checked (extension, parent
-/// directory) before the first file is written, so a typo in the last path writes nothing.
+/// PNG files get the mean at `exposure` stops through `tonemap` ([`write_png_tonemapped`]); EXR
+/// files get the linear mean, error layers and `meta` ([`write_exr`]). All paths are checked
+/// (extension, parent directory) before the first file is written, so a typo in the last path
+/// writes nothing.
 pub fn write_outputs(
     paths: &[PathBuf],
     stats: &PixelStats,
     meta: &ImageMeta,
     exposure: f32,
+    tonemap: Tonemap,
 ) -> anyhow::Result<()> {
     let mut formats = Vec::with_capacity(paths.len());
     for path in paths {
@@ -86,7 +92,14 @@ pub fn write_outputs(
     for (path, format) in paths.iter().zip(formats) {
         match format {
             OutputFormat::Png => {
-                write_png(path, stats.width, stats.height, &stats.mean, exposure)?;
+                write_png_tonemapped(
+                    path,
+                    stats.width,
+                    stats.height,
+                    &stats.mean,
+                    exposure,
+                    tonemap,
+                )?;
             }
             OutputFormat::Exr => write_exr(path, stats, meta)?,
         }

@@ -2,7 +2,9 @@
 //!
 //! # Tone mapping
 //!
-//! Linear RGB is scaled by 2^exposure, then clamped to [0, 1] per channel and encoded with the
+//! `render` and `preview` write through a tone-mapping curve (`--tonemap`, default `neutral`;
+//! src/output/tonemap.rs). Without one (`clamp`, and every `figures` image):
+//! linear RGB is scaled by 2^exposure, then clamped to [0, 1] per channel and encoded with the
 //! exact sRGB transfer function (IEC 61966-2-1: 12.92·v below 0.0031308, else
 //! 1.055·v^(1/2.4) − 0.055), rounded to the nearest of 256 levels. The clamp is deliberate: values
 //! inside [0, 1] stay exactly linear, so the PNG is a faithful picture of the estimate wherever it
@@ -10,7 +12,7 @@
 //! rather than being compressed by a curve that would change every mid-tone too. Negative values
 //! (from signed estimators) clamp to black. Non-finite values are written as 0 and counted.
 
-use super::{sanitize, warn_non_finite, write_atomically, OutputFormat};
+use super::{sanitize, warn_non_finite, write_atomically, OutputFormat, Tonemap};
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 use std::path::Path;
@@ -41,13 +43,26 @@ fn srgb_encode(linear: f32) -> f64 {
     }
 }
 
-/// Writes linear `rgb` (row-major, top row first) as an 8-bit sRGB PNG at `exposure_stops`.
+/// Writes linear `rgb` (row-major, top row first) as an 8-bit sRGB PNG at `exposure_stops`,
+/// clamped (the laboratory's faithful picture; see [`write_png_tonemapped`] for the curves).
 pub fn write_png(
     path: &Path,
     width: u32,
     height: u32,
     rgb: &[[f32; 3]],
     exposure_stops: f32,
+) -> anyhow::Result<()> {
+    write_png_tonemapped(path, width, height, rgb, exposure_stops, Tonemap::Clamp)
+}
+
+/// [`write_png`] through `tonemap` (src/output/tonemap.rs) after the exposure.
+pub fn write_png_tonemapped(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[[f32; 3]],
+    exposure_stops: f32,
+    tonemap: Tonemap,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         OutputFormat::from_path(path)? == OutputFormat::Png,
@@ -78,10 +93,13 @@ pub fn write_png(
     let mut non_finite = 0u64;
     let mut bytes = Vec::with_capacity(rgb.len() * 3);
     for pixel in rgb {
-        for &value in pixel {
-            let value = sanitize(value, &mut non_finite);
-            bytes.push(encode_srgb8((value as f64 * scale) as f32));
-        }
+        let exposed = pixel.map(|v| (sanitize(v, &mut non_finite) as f64 * scale) as f32);
+        let shown = match tonemap {
+            // Clamping is what encode_srgb8 does: keep its exact path (no f32 round trip).
+            Tonemap::Clamp => exposed,
+            t => t.apply(exposed),
+        };
+        bytes.extend(shown.map(encode_srgb8));
     }
     warn_non_finite(path, "pixel", non_finite);
     write_rgb8_png(path, width, height, &bytes)

@@ -28,6 +28,9 @@ struct DisplayParams {
     slices: u32,
     unfolded_scale: f32,
     overlay: [u32; 2],
+    /// `Tonemap::index` of the curve (shaders/output/tonemap.wgsl).
+    curve: u32,
+    curve_pad: u32,
 }
 
 /// The display pipeline and what it reads of one renderer.
@@ -164,7 +167,7 @@ impl Display {
         ctx: &GpuContext,
         renderer: &Renderer,
         view: (u32, u32),
-        exposure: f32,
+        (exposure, tonemap): (f32, crate::output::Tonemap),
         sweep: Option<Sweep>,
         show_overlay: bool,
     ) {
@@ -193,6 +196,8 @@ impl Display {
             } else {
                 [0, 0]
             },
+            curve: tonemap.index(),
+            curve_pad: 0,
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
@@ -385,6 +390,8 @@ mod layout_tests {
             ("slices", offset_of!(DisplayParams, slices)),
             ("unfolded_scale", offset_of!(DisplayParams, unfolded_scale)),
             ("overlay", offset_of!(DisplayParams, overlay)),
+            ("curve", offset_of!(DisplayParams, curve)),
+            ("curve_pad", offset_of!(DisplayParams, curve_pad)),
         ]
         .iter()
         .map(|(n, o)| (n.to_string(), *o))

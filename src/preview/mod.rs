@@ -36,6 +36,9 @@ pub struct PreviewArgs {
     /// Exposure in stops, for the window and the PNG.
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,
+    /// Tone mapping for the window and the PNG, as `render --tonemap`.
+    #[arg(long, value_enum, default_value_t = crate::output::Tonemap::Neutral)]
+    pub tonemap: crate::output::Tonemap,
     /// Stop sampling at this many samples per pixel; with --save or --screenshot, write them
     /// and close the window (the image is then `render`'s with the same options, bit for bit).
     #[arg(long)]

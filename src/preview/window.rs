@@ -385,8 +385,14 @@ impl App {
             ],
         };
         let paths = self.args.save_paths(&self.name).to_vec();
-        output::write_outputs(&paths, &stats, &meta, live.state.exposure)
-            .context("saving the preview image failed")?;
+        output::write_outputs(
+            &paths,
+            &stats,
+            &meta,
+            live.state.exposure,
+            self.args.tonemap,
+        )
+        .context("saving the preview image failed")?;
         Ok(paths)
     }
 
@@ -407,7 +413,7 @@ impl App {
                 &live.gpu.gpu,
                 &live.renderer,
                 (w, h),
-                live.state.exposure,
+                (live.state.exposure, self.args.tonemap),
                 None,
                 live.state.overlay,
             );
@@ -477,6 +483,7 @@ impl App {
 
     /// Draws the running mean into the window and refreshes the title line.
     fn draw(&mut self) -> Result<()> {
+        let tonemap = self.args.tonemap;
         let live = self.live.as_mut().context("no window")?;
         let gpu = live.gpu;
         let frame = match gpu.surface.get_current_texture() {
@@ -494,7 +501,7 @@ impl App {
             &gpu.gpu,
             &live.renderer,
             live.surface_size,
-            live.state.exposure,
+            (live.state.exposure, tonemap),
             live.sweep,
             live.state.overlay,
         );

@@ -33,6 +33,10 @@ pub struct RenderArgs {
     /// Exposure in stops for the PNG.
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,
+    /// Tone mapping for the PNG (EXR stays linear): neutral (Khronos PBR Neutral: base colours
+    /// as authored), agx, aces, or clamp (no curve: values in [0, 1] exactly linear).
+    #[arg(long, value_enum, default_value_t = crate::output::Tonemap::Neutral)]
+    pub tonemap: crate::output::Tonemap,
     /// Samples per pixel per GPU pass (default: chosen from the image size).
     #[arg(long)]
     pub pass_spp: Option<u32>,
@@ -221,7 +225,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Ok(done) => done,
         Err(e) => {
             let meta = image_meta(&args, &prepared, estimator, None, vec![]);
-            return Err(salvage(&renderer, e, &paths, &meta, args.exposure));
+            return Err(salvage(
+                &renderer,
+                e,
+                &paths,
+                &meta,
+                (args.exposure, args.tonemap),
+            ));
         }
     };
     let stats = sums.stats();
@@ -273,7 +283,7 @@ fn write_render(
     extra: Vec<(String, String)>,
 ) -> Result<()> {
     let meta = image_meta(args, prepared, estimator, Some(report), extra);
-    output::write_outputs(paths, stats, &meta, args.exposure)
+    output::write_outputs(paths, stats, &meta, args.exposure, args.tonemap)
         .with_context(|| "writing the output failed")?;
     if report.dropped_samples > 0 {
         log::warn!(
@@ -325,7 +335,7 @@ pub fn salvage(
     error: anyhow::Error,
     paths: &[PathBuf],
     meta: &ImageMeta,
-    exposure: f32,
+    (exposure, tonemap): (f32, crate::output::Tonemap),
 ) -> anyhow::Error {
     let sums = renderer.folded();
     if sums.n == 0 {
@@ -346,7 +356,7 @@ pub fn salvage(
         ..meta.clone()
     };
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-    match output::write_outputs(paths, &sums.stats(), &meta, exposure) {
+    match output::write_outputs(paths, &sums.stats(), &meta, exposure, tonemap) {
         Ok(()) => error.context(format!(
             "the render failed after {} samples per pixel; the {} read back before the failure \
              were written to {}",

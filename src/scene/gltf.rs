@@ -33,8 +33,9 @@
 //! ## Limits
 //! The loader refuses scenes of more than [`MAX_TRIANGLES`] triangles (counted from the
 //! accessors before anything is allocated), and accessors without a buffer view (all zeros,
-//! optionally sparse) of more than [`MAX_UNBACKED_ELEMENTS`] elements. Accessors backed by data
-//! are bounded by the data itself.
+//! optionally sparse) of more than [`MAX_UNBACKED_ELEMENTS`] elements, alone or all together
+//! (each instance of a mesh counting again). Accessors backed by data are bounded by the data
+//! itself.
 //!
 //! The node hierarchy must be a forest, as the glTF specification requires: a node with two
 //! parents, a node listed twice as a scene root, or a cycle is an error naming the node. (This
@@ -55,9 +56,12 @@ use std::path::{Path, PathBuf};
 /// of host arrays.
 pub const MAX_TRIANGLES: usize = 1 << 25;
 
-/// The most elements an accessor without a buffer view may declare (its elements are zeros, so
-/// nothing in the file bounds its size).
-pub const MAX_UNBACKED_ELEMENTS: u64 = 1 << 24;
+/// The most elements that accessors without a buffer view (zeros, optionally sparse) may supply
+/// to a scene: per accessor, and in all, counting each instance of their mesh. Nothing in the
+/// file bounds their size, so the limit is what keeps a few hundred bytes from declaring
+/// gigabytes of geometry. Exporters do not write such accessors for geometry; 2^20 elements
+/// is about 350 k triangles.
+pub const MAX_UNBACKED_ELEMENTS: u64 = 1 << 20;
 
 // ---------------------------------------------------------------------------------------------
 // Entry points
@@ -1525,10 +1529,40 @@ impl<'a> Loader<'a> {
     fn meshes(&mut self, instances: &[MeshInstances]) -> Result<(), LoadError> {
         let mut plans = Vec::with_capacity(instances.len());
         let mut total: usize = 0;
+        // Zero-filled elements (accessors without a buffer view) the scene would be built from,
+        // counting every instance: nothing in the file backs them, so they have a budget of
+        // their own, far below MAX_TRIANGLES.
+        let mut unbacked: u64 = 0;
         for inst in instances {
             let plan = self.plan_mesh(inst.mesh)?;
             let per_instance: usize = plan.iter().map(|p| p.triangles).sum();
             total = total.saturating_add(per_instance.saturating_mul(inst.nodes.len()));
+            for prim in plan.iter().filter(|p| p.triangles > 0) {
+                let used = [
+                    ("POSITION", Some(&prim.positions)),
+                    ("NORMAL", prim.normals.as_ref()),
+                    ("TEXCOORD_0", prim.texcoords.as_ref()),
+                    ("indices", prim.indices.as_ref()),
+                ];
+                for (usage, acc) in used {
+                    let Some(acc) = acc.filter(|a| a.bytes.is_empty()) else {
+                        continue;
+                    };
+                    let copies = inst.nodes.len() as u64;
+                    unbacked = unbacked.saturating_add((acc.count as u64).saturating_mul(copies));
+                    if unbacked > MAX_UNBACKED_ELEMENTS {
+                        return Err(self.ctx.err(
+                            format!("accessors[{}]", acc.index),
+                            format!(
+                                "{} elements without a bufferView, used as {usage} of {} in {copies} \
+                                 instance(s), bring the scene's zero-filled elements to {unbacked}; \
+                                 the limit is {MAX_UNBACKED_ELEMENTS}",
+                                acc.count, prim.element
+                            ),
+                        ));
+                    }
+                }
+            }
             plans.push(plan);
         }
         if total > MAX_TRIANGLES {
