@@ -2,7 +2,8 @@
 //! from the density `bsdf_pdf` claims (Pearson's χ² at significance α = 10⁻³, fixed seeds) and
 //! the test rejects wrong densities; the density integrates to one (less the reflections below
 //! the horizon that sampling drops) and vanishes below the horizon; the BRDF is reciprocal;
-//! directional albedos are at most one; the mean sample weight is the albedo (within 4 standard
+//! directional albedos are at most one (and, with the energy compensation, close to one for
+//! white surfaces); the albedo table is current and matches fresh quadrature; the mean sample weight is the albedo (within 4 standard
 //! errors plus the quadrature's tolerance); Lambert's weight is its base colour exactly.
 //!
 //! Integrals over the hemisphere are by `pathlab::bsdf::hemisphere_quadrature` (deterministic,
@@ -11,6 +12,7 @@
 mod common;
 
 use glam::Vec3;
+use pathlab::bsdf::albedo_table::{self, AlbedoTable};
 use pathlab::bsdf::metal_rough::{self, alpha, ggx_d, smith_root, specular_probability};
 use pathlab::bsdf::{hemisphere_quadrature, BsdfKind, BsdfParams};
 use pathlab::gpu::util::{
@@ -182,11 +184,22 @@ fn wgsl_twins_match_rust_twins() {
             wgpu::BufferUsages::COPY_SRC,
         )
         .unwrap();
+        let table_buf = storage_buffer(
+            ctx,
+            "albedo table",
+            bytemuck::cast_slice(&albedo_table::TABLE.buffer_data()),
+            wgpu::BufferUsages::empty(),
+        )
+        .unwrap();
+        let mut bindings = vec![(0, &m_buf), (1, &d_buf), (2, &out_buf)];
+        if kind == MR {
+            bindings.push((albedo_table::BINDING, &table_buf));
+        }
         run_once(
             ctx,
             &pipeline,
             0,
-            &[(0, &m_buf), (1, &d_buf), (2, &out_buf)],
+            &bindings,
             [cases.len().div_ceil(64) as u32, 1, 1],
         )
         .unwrap();
@@ -625,21 +638,20 @@ fn quadrature_is_accurate() {
 }
 
 /// Directional albedos A(μ) = ∫ f cos dωi (by the quadrature) on the grid μ = cos θo ∈ {1, 0.7,
-/// 0.5, 0.3, 0.1, 0.03} × roughness ∈ {0, 0.05, 0.25, 0.5, 0.75, 1} × metallic ∈ {0, 0.5, 1},
-/// base_color 1 (the table is printed):
-/// - the metal (metallic 1) and the dielectric's specular layer alone (base_color 0, metallic
-///   0) reflect at most 1 + QUAD_TOL everywhere, and every material does at normal incidence;
-/// - the glTF `fresnel_mix` itself is not energy conserving: its diffuse base is weighted by
-///   1 − F(V·H) per direction, while the specular layer near the mirror direction takes F at the
-///   small V·H of a grazing view, so the two add up to more than one at grazing angles. The
-///   test pins that (white dielectric, roughness 0, μ = 0.1: A > 1.5; measured 1.547) so that it
-///   is seen, not hidden; an energy-conserving layering (albedo scaling) is not part of the
-///   spec's Appendix B and is not implemented.
+/// 0.5, 0.3, 0.1, 0.03, 0.01} × roughness ∈ {0, 0.05, 0.1, 0.25, 0.5, 0.75, 1} × metallic ∈
+/// {0, 0.5, 1}, base_color 1 (the tables are printed, with the dielectric's specular layer
+/// alone, base_color 0, for reference):
+/// - every one reflects at most 1 + QUAD_TOL (the albedo-scaled layering of the dielectric and
+///   the multiple-scattering compensation of the metal, src/bsdf/metal_rough.rs);
+/// - and, with the compensation, at least 1 − ENVELOPE_LOSS: the white surfaces reflect what
+///   they receive but for what the table's lower envelope gives away (the single-scattering
+///   metal alone reflected 0.307 at roughness 1, μ 1).
 #[test]
 fn directional_albedo_bounds() {
-    let mus = [1.0, 0.7, 0.5, 0.3, 0.1, 0.03];
-    let roughs = [0.0, 0.05, 0.25, 0.5, 0.75, 1.0];
+    let mus = [1.0, 0.7, 0.5, 0.3, 0.1, 0.03, 0.01];
+    let roughs = [0.0, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
     let mut failures = Vec::new();
+    let (mut worst, mut least) = ((0.0f64, String::new()), (2.0f64, String::new()));
     for (label, base, metallic) in [
         ("metal", 1.0, 1.0),
         ("half metal", 1.0, 0.5),
@@ -663,17 +675,47 @@ fn directional_albedo_bounds() {
                     .join("  ")
             );
             for (a, mu) in row.iter().zip(mus) {
-                let bounded = metallic == 1.0 || base == 0.0 || mu == 1.0;
-                if bounded && *a > 1.0 + QUAD_TOL {
-                    failures.push(format!("{label} r {rough} μ {mu}: {a:.5}"));
+                let what = format!("{label} r {rough} μ {mu}: {a:.5}");
+                if *a > 1.0 + QUAD_TOL {
+                    failures.push(what.clone());
+                }
+                if base == 1.0 {
+                    if *a > worst.0 {
+                        worst = (*a, what.clone());
+                    }
+                    if *a < least.0 {
+                        least = (*a, what.clone());
+                    }
+                    if *a < 1.0 - ENVELOPE_LOSS {
+                        failures.push(format!("below 1 − {ENVELOPE_LOSS}: {what}"));
+                    }
                 }
             }
         }
     }
-    assert!(failures.is_empty(), "albedo above 1: {failures:?}");
-    let gain = MR.albedo(&params(1.0, 0.0, 0.0), dir(0.1, 0.0), QN).x;
-    assert!(gain > 1.5, "white dielectric, roughness 0, μ 0.1: {gain}");
+    println!("largest albedo (base 1): {}; least: {}", worst.1, least.1);
+    println!("summary (μ = 1 / 0.5 / 0.1):");
+    for (label, metallic, rough) in [
+        ("metal r 0.05", 1.0, 0.05),
+        ("metal r 0.5", 1.0, 0.5),
+        ("metal r 1", 1.0, 1.0),
+        ("white dielectric r 0.5", 0.0, 0.5),
+    ] {
+        let a: Vec<String> = [1.0, 0.5, 0.1]
+            .iter()
+            .map(|&mu| {
+                let a = MR.albedo(&params(1.0, metallic, rough), dir(mu, 0.0), QN).x;
+                format!("{a:.4}")
+            })
+            .collect();
+        println!("  {label:24}: {}", a.join(" / "));
+    }
+    assert!(failures.is_empty(), "albedo out of bounds: {failures:?}");
 }
+
+/// How far below 1 a white surface's albedo may fall on `directional_albedo_bounds`' grid: the
+/// energy the table's lower envelope gives away.
+const ENVELOPE_LOSS: f64 = 0.02;
 
 /// The expected-value identity E[weight] = ∫ f cos dωi: the mean of 200 000 sample weights
 /// (per channel, no-samples counting 0) is within 4 standard errors (the weights' sample
@@ -748,3 +790,162 @@ fn lambert_weight_is_base_color_exactly() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// 7. The albedo table (src/bsdf/albedo_table.rs)
+// ---------------------------------------------------------------------------------------------
+
+/// Quadrature nodes per side for generating the table: the tests' own QN, so that the
+/// envelope holds against the quadrature the albedo tests use.
+const TABLE_QN: usize = 512;
+
+/// The committed `shaders/bsdf/albedo_table.wgsl` is what `albedo_table::generate` makes now:
+/// its numbers equal the regenerated ones (to one unit in the 6th significant digit, for libm
+/// differences between machines), the file is exactly what `AlbedoTable::wgsl` writes of its
+/// own numbers (no hand edits), and the embedded copy the twins use is that file. With
+/// `PATHLAB_REGENERATE=1` it rewrites the file instead.
+#[test]
+fn albedo_table_is_current() {
+    assert_eq!(metal_rough::ALPHA_MIN.sqrt(), albedo_table::SQRT_ALPHA_MIN);
+    let start = std::time::Instant::now();
+    let g = albedo_table::generate(TABLE_QN);
+    println!(
+        "generated the albedo table in {:.1} s; the envelope lowered a complement by at most \
+         {:.2e}",
+        start.elapsed().as_secs_f64(),
+        g.largest_lowering
+    );
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("shaders")
+        .join(albedo_table::WGSL);
+    if std::env::var("PATHLAB_REGENERATE").as_deref() == Ok("1") {
+        std::fs::write(&path, g.table.wgsl()).unwrap();
+        println!("wrote {}", path.display());
+        return;
+    }
+    let committed = std::fs::read_to_string(&path).unwrap();
+    let parsed = AlbedoTable::parse(&committed).unwrap();
+    assert!(
+        parsed.wgsl() == committed,
+        "{} is not what AlbedoTable::wgsl writes (edited by hand?); regenerate it with \
+         PATHLAB_REGENERATE=1 cargo test --release --test bsdf albedo_table_is_current",
+        path.display()
+    );
+    assert_eq!(
+        *albedo_table::TABLE,
+        parsed,
+        "the embedded table is not the file (rebuild)"
+    );
+    let near = |a: f32, b: f32| (a - b).abs() <= 1.5e-5 * a.abs().max(b.abs()) + 1e-12;
+    for (k, (a, b)) in parsed
+        .complement
+        .iter()
+        .zip(&g.table.complement)
+        .chain(parsed.average.iter().zip(&g.table.average))
+        .enumerate()
+    {
+        assert!(
+            near(a[0], b[0]) && near(a[1], b[1]),
+            "entry {k}: committed {a:?}, regenerated {b:?}: the table is stale; regenerate it \
+             with PATHLAB_REGENERATE=1 cargo test --release --test bsdf albedo_table_is_current"
+        );
+    }
+}
+
+/// The table against fresh quadrature (QN = 512, f64) at points between the nodes: the cell
+/// centres and the midpoints of the cells' edges (in (√μ, y)) of every 3rd cell row and
+/// column, plus the first two cell columns (the most grazing) throughout. The table's
+/// complement is a lower envelope: it exceeds the true complement by at most ENVELOPE_SLACK
+/// (quadrature noise), and falls below it by at most INTERPOLATION_ERROR for μ ≥ 0.01 and
+/// GRAZING_INTERPOLATION_ERROR below. Also: the tabulated average is the cosine-weighted
+/// average of the interpolated table at off-grid α (the identity the energy balance rests on).
+#[test]
+fn albedo_table_matches_quadrature_off_grid() {
+    let t = &*albedo_table::TABLE;
+    let mut worst = [
+        (0.0f64, String::new()),
+        (0.0f64, String::new()),
+        (0.0f64, String::new()),
+    ];
+    let mut points = Vec::new();
+    for j in 0..31 {
+        for i in 0..31 {
+            if (i % 3 == 0 && j % 3 == 0) || i < 2 {
+                for (a, b) in [(0.5, 0.5), (0.5, 0.0), (0.0, 0.5)] {
+                    points.push((i as f64 + a, j as f64 + b));
+                }
+            }
+        }
+    }
+    for (x, y) in points {
+        let mu = albedo_table::node_mu(x).max(albedo_table::MU_LIMIT);
+        let alpha = albedo_table::node_alpha(y);
+        let e = albedo_table::specular_albedos(mu, alpha, QN);
+        let c = t.complement(mu as f32, alpha as f32);
+        for k in 0..2 {
+            let d = c[k] as f64 - (1.0 - e[k]);
+            let what = format!(
+                "layer {k} μ {mu:.5} α {alpha:.5}: table {:.5}, quadrature {:.5}",
+                c[k],
+                1.0 - e[k]
+            );
+            let (slot, bound, slack) = if mu >= 0.01 {
+                (0, INTERPOLATION_ERROR, ENVELOPE_SLACK)
+            } else {
+                (1, GRAZING_INTERPOLATION_ERROR, GRAZING_ENVELOPE_SLACK)
+            };
+            assert!(d <= slack, "above the envelope: {what}");
+            assert!(-d <= bound, "{what}: error {d:.2e}");
+            if -d > worst[slot].0 {
+                worst[slot] = (-d, what.clone());
+            }
+            if d > worst[2].0 {
+                worst[2] = (d, what);
+            }
+        }
+    }
+    println!(
+        "largest interpolation error, μ ≥ 0.01: {:.2e} ({})",
+        worst[0].0, worst[0].1
+    );
+    println!(
+        "largest interpolation error, μ < 0.01: {:.2e} ({})",
+        worst[1].0, worst[1].1
+    );
+    println!(
+        "largest excess over the truth: {:.2e} ({})",
+        worst[2].0, worst[2].1
+    );
+    // 4 ∫ C(x) x³ dx of the interpolated table at off-grid α, by 3-point Gauss–Legendre per
+    // segment (exact for the interpolant), against the interpolated average.
+    for k in 0..40 {
+        let alpha = albedo_table::node_alpha(0.37 + 0.77 * k as f64) as f32;
+        let mut s = glam::DVec2::ZERO;
+        for i in 0..31 {
+            for (g, w) in [
+                (-(0.6f64.sqrt()), 5.0 / 9.0),
+                (0.0, 8.0 / 9.0),
+                (0.6f64.sqrt(), 5.0 / 9.0),
+            ] {
+                let x = (i as f64 + 0.5 * (g + 1.0)) / 31.0;
+                let c = t.complement((x * x) as f32, alpha).as_dvec2();
+                s += c * (4.0 * x * x * x * w * 0.5 / 31.0);
+            }
+        }
+        let avg = t.average_complement(alpha).as_dvec2();
+        assert!(
+            (s - avg).abs().max_element() < 2e-6,
+            "α {alpha}: ∫ {s} vs average {avg}"
+        );
+    }
+}
+
+/// The interpolation error bounds `albedo_table_matches_quadrature_off_grid` states and checks
+/// (measured: 1.21e-2 for μ ≥ 0.01, at μ 0.0128, α 0.001; 5.5e-2 below; excess over the truth
+/// at most 4.9e-4, at the μ → 0⁺ column).
+const INTERPOLATION_ERROR: f64 = 1.5e-2;
+const GRAZING_INTERPOLATION_ERROR: f64 = 0.07;
+const ENVELOPE_SLACK: f64 = 2e-4;
+/// Below μ = 0.01 at small α the quadrature itself is uncertain (at 256 nodes it gave 0.0316
+/// where 512 give 0.0235 at μ 0.00026, α 0.0022), so the envelope is only checked to that.
+const GRAZING_ENVELOPE_SLACK: f64 = 2e-2;

@@ -1,21 +1,30 @@
 // ---------------------------------------------------------------------------------------------
-// The glTF 2.0 metallic-roughness BRDF (glTF 2.0 spec, Appendix B), interface pathlab::bsdf
-// (see src/bsdf/mod.rs), twin of src/bsdf/metal_rough.rs (same formulas, same order, f32; the
-// formulas, the lobe choice and the references are in that file's header). Local shading
-// frame, normal +Z, V = wo, L = wi, H = normalize(V + L), α = max(roughness², 1e-3):
-//   f = mix(mix(base_color/π, D·Vis, Fd), D·Vis·(base_color + (1 − base_color)(1 − |V·H|)⁵),
-//           metallic),   Fd = 0.04 + 0.96 (1 − |V·H|)⁵,
+// The glTF 2.0 metallic-roughness BRDF (glTF 2.0 spec, Appendix B) made energy conserving,
+// interface pathlab::bsdf (see src/bsdf/mod.rs), twin of src/bsdf/metal_rough.rs (same formulas,
+// same order, f32; the formulas, what pathlab does beyond the spec and why, the lobe choice and
+// the references are in that file's header). Local shading frame, normal +Z, V = wo, L = wi,
+// H = normalize(V + L), α = max(roughness², 1e-3), μo = N·V, μi = N·L:
+//   f = mix(Fd·D·Vis + base_color/π·(1 − E_s(μo))(1 − E_s(μi))/(1 − Ē_s),
+//           D·Vis·(base_color + (1 − base_color)(1 − |V·H|)⁵)
+//             + F_ms·(1 − E(μo))(1 − E(μi))/(π(1 − Ē)),   metallic),
+//   Fd = 0.04 + 0.96 (1 − |V·H|)⁵, F_ms = F_avg² Ē/(1 − F_avg(1 − Ē)),
+//   F_avg = base_color + (1 − base_color)/21,
 //   D   = 1 / (π α² ((Hx² + Hy²)/α² + Hz²)²)            (GGX / Trowbridge–Reitz),
 //   Vis = 0.5 / (N·L √((N·V)²(1−α²)+α²) + N·V √((N·L)²(1−α²)+α²))   (height-correlated Smith).
+// The spec's fresnel_mix is replaced by albedo-scaled layering (it reflected up to 1.8× what
+// it received at grazing angles) and the metal gets Kulla–Conty multiple scattering; E, E_s and
+// their averages are looked up in pathlab::bsdf::albedo_table (a storage buffer at group 0,
+// binding 15, that a kernel using this BSDF must bind: AlbedoTable::buffer_data).
 // Sampling: u.x picks the specular lobe with probability p_s (visible normals by the spherical
 // cap of Dupuy & Benyoub 2023, reflected; density D/(2(N·V + √(…)))) or the diffuse lobe
-// (cosine); pdf = p_s·pdf_spec + (1 − p_s)·pdf_diffuse; reflections below the horizon are no
-// sample. Single scattering only (no energy compensation).
+// (cosine, for the base and the multiple-scattering lobe); pdf = p_s·pdf_spec +
+// (1 − p_s)·pdf_diffuse; reflections below the horizon are no sample.
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::bsdf
 
 #import pathlab::render::common::{PI, INV_PI}
 #import pathlab::warp::warp_cosine_hemisphere
+#import pathlab::bsdf::albedo_table::{albedo_complement, albedo_average_complement}
 
 // A surface's parameters (32 bytes in storage: base_color at 0, metallic at 12, roughness at
 // 16). base_color: linear RGB, the diffuse albedo of the dielectric and F0 of the metal;
@@ -61,17 +70,38 @@ fn smith_root(alpha: f32, c: f32) -> f32 {
     return sqrt(c * c * (1.0 - a_sq) + a_sq);
 }
 
-fn specular_probability(m: BsdfParams, nv: f32) -> f32 {
+// Kulla–Conty's Fresnel factor of the multiply scattered energy, avg_c = 1 − Ē.
+fn multiple_scattering_fresnel(f0: vec3<f32>, avg_c: f32) -> vec3<f32> {
+    let f_avg = f0 + (vec3<f32>(1.0) - f0) * (1.0 / 21.0);
+    return f_avg * f_avg * (1.0 - avg_c) / (vec3<f32>(1.0) - f_avg * avg_c);
+}
+
+// p_s from the complements c = (1 − E, 1 − E_s) at the viewing cosine and the averages'.
+fn lobe_probability(m: BsdfParams, nv: f32, c: vec2<f32>, avg_c: vec2<f32>) -> f32 {
     let base = m.base_color;
     let w = schlick_weight(nv);
-    let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
     let fm = base + (vec3<f32>(1.0) - base) * w;
-    let s = (1.0 - m.metallic) * fd + m.metallic * ((fm.x + fm.y + fm.z) / 3.0);
-    let d = (1.0 - m.metallic) * (1.0 - fd) * ((base.x + base.y + base.z) / 3.0);
+    let fms = multiple_scattering_fresnel(base, avg_c.x);
+    let s = (1.0 - m.metallic) * (1.0 - c.y) + m.metallic * (1.0 - c.x) * ((fm.x + fm.y + fm.z) / 3.0);
+    let d = (1.0 - m.metallic) * c.y * ((base.x + base.y + base.z) / 3.0)
+        + m.metallic * c.x * ((fms.x + fms.y + fms.z) / 3.0);
     if s + d > 0.0 {
         return clamp(s / (s + d), MIN_SPECULAR_PROBABILITY, 1.0);
     }
     return 1.0;
+}
+
+fn specular_probability(m: BsdfParams, nv: f32) -> f32 {
+    let a = bsdf_alpha(m);
+    return lobe_probability(m, nv, albedo_complement(nv, a), albedo_average_complement(a));
+}
+
+// (1 − E(μo))(1 − E(μi)) / (1 − Ē), 0 where 1 − Ē is 0.
+fn escaped(co: f32, ci: f32, avg_c: f32) -> f32 {
+    if avg_c > 0.0 {
+        return co * ci / avg_c;
+    }
+    return 0.0;
 }
 
 // f·cos θi (xyz) and the mixture pdf (w) at (wo, wi) with half vector h.
@@ -89,10 +119,14 @@ fn bsdf_terms(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>, h: vec3<f32>) -> vec4
     let root_l = smith_root(a, nl);
     let spec = d * (0.5 / (nl * root_v + nv * root_l));
     let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
-    let dielectric = base * (INV_PI * (1.0 - fd)) + vec3<f32>(spec * fd);
-    let metal = (base + (vec3<f32>(1.0) - base) * w) * spec;
+    let co = albedo_complement(nv, a);
+    let ci = albedo_complement(nl, a);
+    let avg_c = albedo_average_complement(a);
+    let dielectric = base * (INV_PI * escaped(co.y, ci.y, avg_c.y)) + vec3<f32>(spec * fd);
+    let metal = (base + (vec3<f32>(1.0) - base) * w) * spec
+        + multiple_scattering_fresnel(base, avg_c.x) * (INV_PI * escaped(co.x, ci.x, avg_c.x));
     let f = dielectric * (1.0 - m.metallic) + metal * m.metallic;
-    let ps = specular_probability(m, nv);
+    let ps = lobe_probability(m, nv, co, avg_c);
     let pdf_spec = d * 0.5 / (nv + root_v);
     let pdf_diffuse = nl * INV_PI;
     return vec4<f32>(f * nl, ps * pdf_spec + (1.0 - ps) * pdf_diffuse);

@@ -4,19 +4,60 @@
 //!
 //! # The BRDF
 //! In the local frame (N = +Z), V = wo, L = wi, H = normalize(V + L), α = roughness²
-//! (floored at [`ALPHA_MIN`]):
+//! (floored at [`ALPHA_MIN`]), μo = N·V, μi = N·L:
 //!
 //! ```text
-//! material       = mix(dielectric_brdf, metal_brdf, metallic)
-//! dielectric_brdf = fresnel_mix(ior 1.5, base = base_color / π, layer = specular_brdf(α))
-//!                 = mix(base_color / π, specular_brdf, Fd),   Fd = 0.04 + 0.96 (1 − |V·H|)⁵
-//! metal_brdf      = conductor_fresnel(f0 = base_color, specular_brdf(α))
-//!                 = specular_brdf · (base_color + (1 − base_color)(1 − |V·H|)⁵)
-//! specular_brdf   = V_GGX · D_GGX
+//! material        = mix(dielectric_brdf, metal_brdf, metallic)                  (spec)
+//! dielectric_brdf = Fd · specular_brdf                                           (spec)
+//!                 + base_color/π · (1 − E_s(μo)) (1 − E_s(μi)) / (1 − Ē_s)       (pathlab)
+//!                   Fd = 0.04 + 0.96 (1 − |V·H|)⁵
+//! metal_brdf      = specular_brdf · (base_color + (1 − base_color)(1 − |V·H|)⁵)  (spec)
+//!                 + F_ms · (1 − E(μo)) (1 − E(μi)) / (π (1 − Ē))                 (pathlab)
+//!                   F_ms = F_avg² Ē / (1 − F_avg (1 − Ē)), F_avg = base_color + (1 − base_color)/21
+//! specular_brdf   = V_GGX · D_GGX                                                (spec)
 //! D_GGX           = α² / (π ((N·H)² (α² − 1) + 1)²)
 //! V_GGX           = G2 / (4 |N·L| |N·V|)        (height-correlated Smith, Heitz 2014)
 //!                 = 0.5 / (N·L √((N·V)²(1 − α²) + α²) + N·V √((N·L)²(1 − α²) + α²))
 //! ```
+//!
+//! E(μ, α) is the directional albedo of specular_brdf alone (a white metal's single
+//! scattering), E_s(μ, α) that of Fd·specular_brdf (the dielectric's specular layer), Ē and Ē_s
+//! their cosine-weighted averages 2∫E μ dμ; all four come from [`super::albedo_table`]
+//! (precomputed by f64 quadrature, bilinear lookup in f32, the same in both twins).
+//!
+//! # What pathlab does beyond the spec, and why
+//! The spec's terms marked (spec) are kept exactly. Two things differ:
+//!
+//! 1. **The dielectric's base is layered by albedo scaling** (Kelemen & Szirmay-Kalos 2001;
+//!    the layering of Enterprise PBR, OpenPBR, Kulla & Conty 2017) in place of the spec's
+//!    `fresnel_mix`, which weights the base by 1 − F(V·H) per direction pair. That weighting is
+//!    not energy conserving: near the mirror direction of a grazing view the specular layer
+//!    takes F at the small V·H while the base, spread over all L, keeps 1 − F at the larger
+//!    V·H of most pairs, so a white dielectric reflected more than it received: 1.025 at μ 0.5
+//!    and 1.547 at μ 0.1 (roughness 0), up to 1.80 at μ 0.03, half-metals 1.40. With albedo
+//!    scaling the base gets exactly what the layer does not reflect: a white dielectric's
+//!    albedo is E_s(μo) + (1 − E_s(μo))·2∫(1 − E_s(μi)) μi dμi / (1 − Ē_s) = 1, for any
+//!    base_color it is E_s(μo) + base_color (1 − E_s(μo)) ≤ 1, and the term is symmetric in
+//!    (μo, μi), hence reciprocal. The specular layer is the spec's.
+//! 2. **The metal gets Kulla & Conty's (2017) multiple-scattering lobe**: single-scattering
+//!    microfacet models lose the light that bounces between microfacets (a white metal
+//!    reflected only 0.307 at roughness 1, μ 1). The lobe returns it with the reciprocal shape
+//!    (1 − E(μo))(1 − E(μi))/(π(1 − Ē)), whose albedo is 1 − E(μo), times F_ms, the Fresnel
+//!    of the average multiply scattered path; F_ms = 1 for base_color 1, F_ms ≤ F_avg ≤ 1 in
+//!    general, so the metal's albedo is at most E(μo) + (1 − E(μo)) = 1. The dielectric's
+//!    specular layer gets no such lobe: what its single scattering loses goes into the base
+//!    by the layering above (so only its colour, base_color in place of white, differs).
+//!
+//! Both identities hold for the tabulated E exactly (the averages are the exact integrals of
+//! the interpolated table, see [`super::albedo_table`]); what remains is the difference between
+//! the true single-scattering albedo and the table's, E(μo) − E_tab(μo). The table is a lower
+//! envelope of 1 − E, so that difference is ≤ 0 (albedo ≤ 1) up to the quadrature's noise, and
+//! it is the only energy lost. Measured (tests/bsdf.rs `directional_albedo_bounds`, μ from 1
+//! to 0.01, roughness 0 to 1, metallic 0 / 0.5 / 1, base_color 1): every albedo within
+//! [0.9867, 1.0001] (the quadrature's tolerance is 2·10⁻⁴; the least is the white dielectric
+//! at roughness 0, μ 0.01); white metal at μ 1 / 0.5 / 0.1: 1.0000 / 1.0000 / 0.9997 at
+//! roughness 0.05, 0.9995 / 0.9998 / 0.9998 at roughness 0.5, 1.0000 / 1.0000 / 1.0000 at
+//! roughness 1; white dielectric at roughness 0.5: 1.0000 / 0.9999 / 1.0000.
 //!
 //! F0 = ((1 − ior)/(1 + ior))² = 0.04 for ior 1.5. D is computed in the algebraically equal
 //! form 1 / (π α² ((Hx² + Hy²)/α² + Hz²)²), which does not cancel (N·H)²(α² − 1) + 1 against
@@ -38,31 +79,19 @@
 //! `bsdf_pdf` is the mixture p_s·pdf_spec + (1 − p_s)·pdf_diffuse (one-sample MIS over the lobes,
 //! balance heuristic), and the weight is material·N·L / pdf_mixture whichever lobe drew L.
 //!
-//! The lobe probability estimates each lobe's albedo from the Fresnel factor at the viewing
-//! angle, w = (1 − N·V)⁵: specular s = (1 − metallic)(0.04 + 0.96 w) + metallic·mean(base_color +
-//! (1 − base_color) w), diffuse d = (1 − metallic)(1 − 0.04 − 0.96 w)·mean(base_color), and
+//! The lobe probability estimates each lobe's albedo at the viewing angle from the table
+//! (c = 1 − E(μo), c_s = 1 − E_s(μo)) and the Fresnel weight w = (1 − N·V)⁵: specular
+//! s = (1 − metallic)(1 − c_s) + metallic (1 − c)·mean(base_color + (1 − base_color) w), diffuse
+//! (the base and the metal's multiple-scattering lobe, both cosine-like and sampled by the
+//! cosine lobe) d = (1 − metallic) c_s·mean(base_color) + metallic c·mean(F_ms), and
 //! p_s = clamp(s / (s + d), 0.1, 1) (1 where s + d = 0). The floor 0.1 keeps the specular peak
-//! sampled on bright diffuse surfaces; p_s reaches 1 only where d = 0, i.e. where there is no
-//! diffuse reflection, so the diffuse lobe is never left unsampled where it is not zero.
+//! sampled on bright diffuse surfaces; p_s reaches 1 only where d = 0, i.e. where both
+//! cosine-like terms vanish at this μo, so they are never left unsampled where they are not
+//! zero.
 //!
 //! Where the specular lobe drew L, `bsdf_sample` evaluates D at the sampled H rather than at
 //! normalize(V + L) (the same direction up to rounding): at small α, H recomputed from an f32 L
 //! carries a relative error of ~10⁻⁴ in D; with the sampled H, D cancels between f and the pdf.
-//!
-//! # What it loses, and where it gains
-//! Single scattering only (no energy compensation): the microfacet model drops the light that
-//! scatters more than once between microfacets, which grows with roughness. Measured by
-//! [`super::BsdfKind::albedo`] (quadrature error < 2·10⁻⁴; tests/bsdf.rs prints the tables), a
-//! white metal (base_color 1, metallic 1) reflects, at N·V = 1 / 0.5 / 0.1:
-//! 1.000 / 1.000 / 1.000 at roughness 0.05, 0.916 / 0.857 / 0.892 at roughness 0.5 and
-//! 0.307 / 0.451 / 0.760 at roughness 1 (at α = 1 and N·V = 1 the closed form is 1 − ln 2 ≈ 0.307).
-//!
-//! The spec's `fresnel_mix` is not energy conserving either way: the diffuse base is weighted by
-//! 1 − F(V·H) per direction, while the specular layer near the mirror direction takes F at the
-//! small V·H of a grazing view, so a white dielectric reflects more than it receives at grazing
-//! angles: 0.997 / 1.011 / 1.110 at roughness 0.5 and 1.000 / 1.025 / 1.547 at roughness 0
-//! (N·V = 1 / 0.5 / 0.1), up to 1.80 at N·V = 0.03. This is the formula of Appendix B, kept as
-//! written; an albedo-scaling layering would bound it but is not part of the spec.
 //!
 //! # References
 //! - The Khronos Group, glTF 2.0 Specification, Appendix B: BRDF Implementation.
@@ -70,10 +99,15 @@
 //!   3(2), 2014 (height-correlated Smith G2).
 //! - E. Heitz, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), 2018.
 //! - J. Dupuy, A. Benyoub, "Sampling Visible GGX Normals with Spherical Caps", HPG 2023.
+//! - C. Kelemen, L. Szirmay-Kalos, "A Microfacet Based Coupled Specular-Matte BRDF Model with
+//!   Importance Sampling", Eurographics 2001 (albedo-scaled layering).
+//! - C. Kulla, A. Conty, "Revisiting Physically Based Shading at Imageworks", SIGGRAPH 2017
+//!   course notes (multiple-scattering compensation, F_ms).
 
+use super::albedo_table::TABLE;
 use super::{BsdfInfo, BsdfParams, BsdfSample};
 use crate::warp::cosine_hemisphere;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI as INV_PI, PI};
 
 /// F0 of the dielectric: ((1 − ior)/(1 + ior))² for ior 1.5.
@@ -114,16 +148,47 @@ pub fn smith_root(alpha: f32, c: f32) -> f32 {
 
 /// The probability p_s of the specular lobe at viewing cosine `nv` (see the module header).
 pub fn specular_probability(m: &BsdfParams, nv: f32) -> f32 {
+    lobe_probability(
+        m,
+        nv,
+        TABLE.complement(nv, alpha(m)),
+        TABLE.average_complement(alpha(m)),
+    )
+}
+
+/// Kulla and Conty's Fresnel factor of the multiply scattered energy, per channel:
+/// F_ms = F_avg² Ē / (1 − F_avg (1 − Ē)), F_avg = f0 + (1 − f0)/21 (Schlick's cosine-weighted
+/// average), from `avg_c` = 1 − Ē.
+pub fn multiple_scattering_fresnel(f0: Vec3, avg_c: f32) -> Vec3 {
+    let f_avg = f0 + (Vec3::ONE - f0) * (1.0 / 21.0);
+    f_avg * f_avg * (1.0 - avg_c) / (Vec3::ONE - f_avg * avg_c)
+}
+
+/// p_s from the table's complements at the viewing cosine (`c` = (1 − E, 1 − E_s)) and the
+/// averages' (`avg_c`).
+pub fn lobe_probability(m: &BsdfParams, nv: f32, c: Vec2, avg_c: Vec2) -> f32 {
     let base = m.base();
     let w = schlick_weight(nv);
-    let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
     let fm = base + (Vec3::ONE - base) * w;
-    let s = (1.0 - m.metallic) * fd + m.metallic * ((fm.x + fm.y + fm.z) / 3.0);
-    let d = (1.0 - m.metallic) * (1.0 - fd) * ((base.x + base.y + base.z) / 3.0);
+    let fms = multiple_scattering_fresnel(base, avg_c.x);
+    let s =
+        (1.0 - m.metallic) * (1.0 - c.y) + m.metallic * (1.0 - c.x) * ((fm.x + fm.y + fm.z) / 3.0);
+    let d = (1.0 - m.metallic) * c.y * ((base.x + base.y + base.z) / 3.0)
+        + m.metallic * c.x * ((fms.x + fms.y + fms.z) / 3.0);
     if s + d > 0.0 {
         (s / (s + d)).clamp(MIN_SPECULAR_PROBABILITY, 1.0)
     } else {
         1.0
+    }
+}
+
+/// (1 − E(μo))(1 − E(μi)) / (1 − Ē) per layer: the reciprocal shape of the energy the specular
+/// layer does not reflect, 0 where 1 − Ē is 0.
+fn escaped(co: f32, ci: f32, avg_c: f32) -> f32 {
+    if avg_c > 0.0 {
+        co * ci / avg_c
+    } else {
+        0.0
     }
 }
 
@@ -143,10 +208,14 @@ pub fn terms(m: &BsdfParams, wo: Vec3, wi: Vec3, h: Vec3) -> (Vec3, f32) {
     let root_l = smith_root(a, nl);
     let spec = d * (0.5 / (nl * root_v + nv * root_l));
     let fd = F0_DIELECTRIC + (1.0 - F0_DIELECTRIC) * w;
-    let dielectric = base * (INV_PI * (1.0 - fd)) + Vec3::splat(spec * fd);
-    let metal = (base + (Vec3::ONE - base) * w) * spec;
+    let co = TABLE.complement(nv, a);
+    let ci = TABLE.complement(nl, a);
+    let avg_c = TABLE.average_complement(a);
+    let dielectric = base * (INV_PI * escaped(co.y, ci.y, avg_c.y)) + Vec3::splat(spec * fd);
+    let metal = (base + (Vec3::ONE - base) * w) * spec
+        + multiple_scattering_fresnel(base, avg_c.x) * (INV_PI * escaped(co.x, ci.x, avg_c.x));
     let f = dielectric * (1.0 - m.metallic) + metal * m.metallic;
-    let ps = specular_probability(m, nv);
+    let ps = lobe_probability(m, nv, co, avg_c);
     let pdf_spec = d * 0.5 / (nv + root_v);
     let pdf_diffuse = nl * INV_PI;
     (f * nl, ps * pdf_spec + (1.0 - ps) * pdf_diffuse)

@@ -33,6 +33,7 @@
 //! the specular peak, deterministically, in f64: directional albedos (`∫ f cos dωi`, the furnace
 //! tests), the normalisation of the densities and the χ² tests' expected counts.
 
+pub mod albedo_table;
 pub mod lambert;
 pub mod metal_rough;
 
