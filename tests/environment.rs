@@ -454,3 +454,34 @@ fn direct_and_irradiance_integrators_refuse_an_environment() {
         assert!(format!("{err:#}").contains("environment"), "{err:#}");
     }
 }
+
+#[test]
+fn a_map_header_that_declares_too_much_is_refused_before_decoding() {
+    let dir = common::shared_temp_dir("environment");
+    let cases: [(&str, &[u8], &str); 4] = [
+        // 8000² texels claimed by a 60-byte file, and 30000² beyond any file.
+        (
+            "huge.hdr",
+            b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8000 +X 8000\n\x01\x02",
+            "texels per byte",
+        ),
+        (
+            "vast.hdr",
+            b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 30000 +X 30000\n",
+            "at most",
+        ),
+        (
+            "wide.hdr",
+            b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 40000\n",
+            "each side",
+        ),
+        ("garbage.exr", b"not an exr at all", "--env"),
+    ];
+    for (name, bytes, needle) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let err = EnvMap::load(&path).expect_err(name);
+        let msg = format!("{err:#}");
+        assert!(msg.contains(needle) && msg.contains(name), "{name}: {msg}");
+    }
+}

@@ -133,6 +133,12 @@ pub fn max_texels(binding_bytes: u64) -> u64 {
 /// Largest side of a map pathlab reads; beyond it the file is refused before decoding.
 pub const MAX_SIDE: u32 = 32_768;
 
+/// Most texels of a map pathlab decodes (2^26: 768 MiB of f32 RGB), and the most texels per
+/// byte of the file (no image format compresses radiance 2048:1; a header that claims more is
+/// refused before anything is allocated).
+pub const MAX_TEXELS: u64 = 1 << 26;
+pub const MAX_TEXELS_PER_BYTE: u64 = 2048;
+
 impl EnvMap {
     /// Reads a Radiance `.hdr` or OpenEXR `.exr` file (its first RGB(A) layer).
     pub fn load(path: &Path) -> Result<Self> {
@@ -164,9 +170,21 @@ impl EnvMap {
         Ok(map)
     }
 
-    fn checked_size(width: u32, height: u32) -> Result<()> {
+    /// Refuses a declared size before decoding: sides, texel count, texels per byte of the file.
+    fn checked_size(width: u32, height: u32, path: &Path) -> Result<()> {
         if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
             bail!("image size {width}×{height}: each side must be 1 to {MAX_SIDE} texels");
+        }
+        let texels = width as u64 * height as u64;
+        if texels > MAX_TEXELS {
+            bail!("image size {width}×{height}: at most {MAX_TEXELS} texels");
+        }
+        let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        if texels > bytes.saturating_mul(MAX_TEXELS_PER_BYTE) {
+            bail!(
+                "image size {width}×{height} declared by a file of {bytes} bytes: more than \
+                 {MAX_TEXELS_PER_BYTE} texels per byte, the header is corrupt"
+            );
         }
         Ok(())
     }
@@ -176,7 +194,7 @@ impl EnvMap {
         let decoder = image::codecs::hdr::HdrDecoder::new(std::io::BufReader::new(file))
             .context("not a Radiance HDR image")?;
         let meta = decoder.metadata();
-        Self::checked_size(meta.width, meta.height)?;
+        Self::checked_size(meta.width, meta.height, path)?;
         let img = image::DynamicImage::from_decoder(decoder).context("cannot decode it")?;
         let rgb = img.to_rgb32f();
         Ok(EnvMap {
@@ -192,7 +210,8 @@ impl EnvMap {
         let meta = MetaData::read_from_file(path, false).context("not an OpenEXR image")?;
         let header = meta.headers.first().context("no layer")?;
         let size = header.layer_size;
-        Self::checked_size(size.width() as u32, size.height() as u32)?;
+        let side = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
+        Self::checked_size(side(size.width()), side(size.height()), path)?;
         let image = read_first_rgba_layer_from_file(
             path,
             |res, _| (vec![Vec3::ZERO; res.width() * res.height()], res.width()),
