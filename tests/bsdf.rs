@@ -263,61 +263,9 @@ const PB: usize = 32;
 /// Quadrature nodes per side for the expected counts.
 const CHI_QN: usize = 1024;
 
-/// Upper critical value of χ² with `k` degrees of freedom at the significance whose one-sided
-/// normal quantile is `z` (Wilson–Hilferty, within 1.5% for k ≥ 4).
-fn chi2_critical(k: f64, z: f64) -> f64 {
-    let c = 2.0 / (9.0 * k);
-    k * (1.0 - c + z * c.sqrt()).powi(3)
-}
-
-/// z for α = 10⁻³ (one-sided).
-const Z_1E3: f64 = 3.090_232;
-
-/// Pearson's statistic over bins with `observed` and `expected` counts (summing to N), after
-/// pooling bins whose expectation is below 5 (smallest first, until the pool reaches 5).
-/// Asserts it is below the 10⁻³ critical value for the degrees of freedom left.
+/// [`common::chi2::chi2_test`] over this file's `N` samples.
 fn chi2_test(name: &str, observed: &[u64], expected: &[f64]) {
-    let total: f64 = expected.iter().sum();
-    assert!(
-        (total - N as f64).abs() < 1e-3 * N as f64,
-        "{name}: expected counts sum to {total}, not {N}"
-    );
-    let mut order: Vec<usize> = (0..observed.len()).collect();
-    order.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]));
-    let mut bins: Vec<(f64, f64)> = Vec::new();
-    let (mut po, mut pe) = (0.0, 0.0);
-    for &i in &order {
-        if expected[i] < 5.0 || pe > 0.0 && pe < 5.0 {
-            po += observed[i] as f64;
-            pe += expected[i];
-            if pe >= 5.0 {
-                bins.push((po, pe));
-                po = 0.0;
-                pe = 0.0;
-            }
-        } else {
-            bins.push((observed[i] as f64, expected[i]));
-        }
-    }
-    if pe > 0.0 {
-        let last = bins.last_mut().expect("at least one bin");
-        last.0 += po;
-        last.1 += pe;
-    } else if po > 0.0 {
-        panic!("{name}: {po} samples fell where the density is zero");
-    }
-    let stat: f64 = bins.iter().map(|&(o, e)| (o - e).powi(2) / e).sum();
-    let dof = (bins.len() - 1) as f64;
-    let crit = chi2_critical(dof, Z_1E3);
-    println!(
-        "{name}: χ² = {stat:.1} over {} bins (10⁻³ critical value {crit:.1})",
-        bins.len()
-    );
-    assert!(
-        stat < crit,
-        "{name}: χ² = {stat:.1} over {} bins exceeds the 10⁻³ critical value {crit:.1}",
-        bins.len()
-    );
+    common::chi2::chi2_test(name, N, observed, expected);
 }
 
 fn bin_of(d: Vec3) -> usize {

@@ -53,17 +53,6 @@ fn plane(lit: bool) -> Scene {
     s
 }
 
-/// The plane alone (the light's quad removed: nothing above it occludes the sky).
-fn bare_plane() -> Scene {
-    let mut s = plane(false);
-    s.positions.truncate(2);
-    s.normals.truncate(2);
-    s.texcoords.truncate(2);
-    s.material_ids.truncate(2);
-    s.collect_area_lights();
-    s
-}
-
 fn with_env(mut scene: Scene, env: Environment) -> Scene {
     scene.environment = Some(env);
     scene
@@ -82,18 +71,6 @@ fn render(scene: Scene, size: u32, spp: u64, seed: u32) -> PixelStats {
         ..common::settings(size, 8, seed)
     };
     common::render(p, &s, Estimator::default(), spp)
-}
-
-/// The image's mean red value and its standard error (pixels independent).
-fn image_mean(s: &PixelStats) -> (f64, f64) {
-    let n = s.mean.len() as f64;
-    let mean = s.mean.iter().map(|m| m[0] as f64).sum::<f64>() / n;
-    let var: f64 = s
-        .std_error
-        .iter()
-        .map(|e| (e[0] as f64).powi(2))
-        .sum::<f64>();
-    (mean, var.sqrt() / n)
 }
 
 /// Writes `texels` as a Radiance .hdr file and loads it back (the loader under test); the
@@ -164,8 +141,8 @@ fn one_bright_texel_converges_to_its_direct_light() {
     texels[(3 * w + 5) as usize] = Vec3::splat(50.0);
     let map = hdr_map("one-texel", w, h, &texels);
     let want = plane_radiance(&map);
-    let stats = render(with_env(bare_plane(), map_env(map)), 32, 64, 2);
-    let (mean, se) = image_mean(&stats);
+    let stats = render(with_env(common::bare_plane(), map_env(map)), 32, 64, 2);
+    let (mean, se) = stats.image_mean(0);
     assert!(
         (mean - want).abs() <= 4.0 * se,
         "plane under one texel: {mean} ± {se}, expected {want}"
@@ -191,8 +168,8 @@ fn a_varied_map_lights_a_plane_as_quadrature_says() {
         rotate_degrees: 37.0,
         ..map_env(map)
     };
-    let stats = render(with_env(bare_plane(), env), 32, 64, 3);
-    let (mean, se) = image_mean(&stats);
+    let stats = render(with_env(common::bare_plane(), env), 32, 64, 3);
+    let (mean, se) = stats.image_mean(0);
     assert!(
         (mean - want).abs() <= 4.0 * se,
         "plane under a varied map: {mean} ± {se}, expected {want}"
@@ -211,9 +188,9 @@ fn area_light_and_environment_map_add_up() {
     let both = render(with_env(plane(true), map_env(map.clone())), 32, 64, 4);
     let light = render(plane(true), 32, 64, 5);
     let sky = render(with_env(plane(false), map_env(map)), 32, 64, 6);
-    let (b, sb) = image_mean(&both);
-    let (l, sl) = image_mean(&light);
-    let (s, ss) = image_mean(&sky);
+    let (b, sb) = both.image_mean(0);
+    let (l, sl) = light.image_mean(0);
+    let (s, ss) = sky.image_mean(0);
     let se = (sb * sb + sl * sl + ss * ss).sqrt();
     assert!(
         (b - (l + s)).abs() <= 4.0 * se,
@@ -333,7 +310,6 @@ fn map_sampling_draws_from_the_density_it_reports() {
     ctx.queue.submit([enc.finish()]);
     let out: Vec<[f32; 4]> = read_pod(ctx, &out_buf, 2 * n).unwrap();
 
-    // Histogram over texels (by the Rust twin's lookup) against N · pmf.
     let weights = map.weights();
     let total: f64 = weights.iter().sum();
     let mut observed = vec![0u64; (w * h) as usize];
@@ -372,25 +348,9 @@ fn map_sampling_draws_from_the_density_it_reports() {
         worst_pdf < 1e-3,
         "WGSL pdf differs from the Rust twin by {worst_pdf}"
     );
-    let mut chi2 = 0.0;
-    let mut dof = 0;
-    for (t, &o) in observed.iter().enumerate() {
-        let e = n as f64 * weights[t] / total;
-        if e == 0.0 {
-            assert_eq!(o, 0, "texel {t} has no weight but was sampled {o} times");
-            continue;
-        }
-        chi2 += (o as f64 - e).powi(2) / e;
-        dof += 1;
-    }
-    let k = (dof - 1) as f64;
-    // Wilson–Hilferty upper critical value at α = 10⁻³ (z = 3.09).
-    let c = 2.0 / (9.0 * k);
-    let critical = k * (1.0 - c + 3.090_232 * c.sqrt()).powi(3);
-    assert!(
-        chi2 < critical,
-        "χ² = {chi2:.1} over {k} degrees of freedom (critical {critical:.1})"
-    );
+    // Over texels (by the Rust twin's lookup) against N · pmf; black texels must get none.
+    let expected: Vec<f64> = weights.iter().map(|w| n as f64 * w / total).collect();
+    common::chi2::chi2_test("environment map sampling", n, &observed, &expected);
 }
 
 #[test]

@@ -20,19 +20,6 @@ use std::f64::consts::PI;
 const ALBEDO: f64 = 0.5;
 const SIZE: u32 = 32;
 
-/// The 20 × 20 plane alone (albedo 0.5, y = 0), a camera at height 0.5 looking straight down
-/// with a 90° field of view: the image is the square |x|, |z| ≤ 0.5 of the plane, each pixel a
-/// square of side 1/32, mapped linearly.
-fn plane() -> Scene {
-    let mut s = plane_under_rect_light(&RectLightSetup::default());
-    s.positions.truncate(2);
-    s.normals.truncate(2);
-    s.texcoords.truncate(2);
-    s.material_ids.truncate(2);
-    s.collect_area_lights();
-    s
-}
-
 fn light(kind: PunctualKind, intensity: f32, position: Vec3, direction: Vec3) -> PunctualLight {
     PunctualLight {
         name: None,
@@ -100,7 +87,7 @@ fn check_pixels(name: &str, stats: &PixelStats, tol: f64, expected: impl Fn(u32,
 #[test]
 fn point_light_gives_i_cos_over_r_squared() {
     let (intensity, h) = (2.0f32, 1.0f64);
-    let mut scene = plane();
+    let mut scene = common::bare_plane();
     scene.punctual_lights.push(light(
         PunctualKind::Point,
         intensity,
@@ -137,7 +124,7 @@ fn quadrature(i: u32, j: u32, h: f64, intensity: f64, f: &dyn Fn(f64, f64) -> f6
 fn spot_light_cone_edges_fall_off_as_the_extension_says() {
     let (intensity, h) = (3.0f32, 1.0f64);
     let (inner, outer) = (10f32.to_radians(), 20f32.to_radians());
-    let mut scene = plane();
+    let mut scene = common::bare_plane();
     scene.punctual_lights.push(light(
         PunctualKind::Spot {
             inner_cone_angle: inner,
@@ -169,7 +156,7 @@ fn spot_light_cone_edges_fall_off_as_the_extension_says() {
 #[test]
 fn range_window_ends_a_point_light_smoothly() {
     let (intensity, h, range) = (2.0f64, 1.0f64, 1.15f64);
-    let mut scene = plane();
+    let mut scene = common::bare_plane();
     scene.punctual_lights.push(PunctualLight {
         range: Some(range as f32),
         ..light(
@@ -195,7 +182,7 @@ fn range_window_ends_a_point_light_smoothly() {
 fn directional_light_gives_e_cos_theta() {
     let e = 4.0f32;
     let dir = Vec3::new(0.6, -0.8, 0.0);
-    let mut scene = plane();
+    let mut scene = common::bare_plane();
     scene
         .punctual_lights
         .push(light(PunctualKind::Directional, e, Vec3::ZERO, dir));
@@ -209,7 +196,7 @@ fn directional_light_gives_e_cos_theta() {
         );
     }
     // A light shining from below lights nothing on the upper face.
-    let mut scene = plane();
+    let mut scene = common::bare_plane();
     scene
         .punctual_lights
         .push(light(PunctualKind::Directional, e, Vec3::ZERO, Vec3::Y));
@@ -235,13 +222,7 @@ fn punctual_and_area_lights_add_up() {
     let b = render(both, 64, 6);
     let a = render(with_quad, 64, 7);
     let d = render(dark, 64, 8);
-    let mean = |s: &PixelStats| {
-        let n = s.mean.len() as f64;
-        let m = s.mean.iter().map(|m| m[0] as f64).sum::<f64>() / n;
-        let v: f64 = s.std_error.iter().map(|e| (e[0] as f64).powi(2)).sum();
-        (m, v.sqrt() / n)
-    };
-    let ((mb, sb), (ma, sa), (md, sd)) = (mean(&b), mean(&a), mean(&d));
+    let ((mb, sb), (ma, sa), (md, sd)) = (b.image_mean(0), a.image_mean(0), d.image_mean(0));
     let se = (sb * sb + sa * sa + sd * sd).sqrt();
     assert!(
         (mb - (ma + md)).abs() <= 4.0 * se,

@@ -86,6 +86,50 @@ impl Environment {
             }
     }
 
+    /// The texel table the kernels sample, for a map (`None` for a constant environment):
+    /// radiance times the scale, divided by the render's `radiance_scale`; halved (with a
+    /// warning naming the map and `device`) until it has at most `max_texels`; with the map's
+    /// power for the light choice over a scene of bounding radius `radius`, `None` for a black
+    /// map, which is never sampled.
+    pub fn gpu_table(
+        &self,
+        max_texels: u64,
+        radiance_scale: f64,
+        radius: f32,
+        device: &str,
+    ) -> Option<EnvTable> {
+        let map = self.map()?;
+        let fitted;
+        let map = if map.texels.len() as u64 > max_texels {
+            let mut m = map.clone();
+            let halved = m.fit(max_texels);
+            log::warn!(
+                "environment {}: {}×{} texels do not fit one storage binding of {device}; \
+                 halved {halved}× to {}×{}",
+                m.name,
+                map.width,
+                map.height,
+                m.width,
+                m.height
+            );
+            fitted = m;
+            &fitted
+        } else {
+            map
+        };
+        let texels = map.gpu_texels((self.scale as f64 / radiance_scale) as f32);
+        let power = texels
+            .iter()
+            .any(|t| t.pmf > 0.0)
+            .then(|| power(self, radius));
+        Some(EnvTable {
+            texels,
+            width: map.width,
+            height: map.height,
+            power,
+        })
+    }
+
     /// A short description for messages: `constant (1, 1, 1)` or the map's name and size.
     pub fn describe(&self) -> String {
         let what = match &self.source {
@@ -107,6 +151,15 @@ pub struct EnvMap {
     pub width: u32,
     pub height: u32,
     pub texels: Vec<Vec3>,
+}
+
+/// What the kernels get of a map: its texel table and size, and its power (see
+/// [`Environment::gpu_table`]).
+pub struct EnvTable {
+    pub texels: Vec<GpuEnvTexel>,
+    pub width: u32,
+    pub height: u32,
+    pub power: Option<f64>,
 }
 
 /// One texel as the kernels read it: radiance, its sampling probability and its alias-table
@@ -279,8 +332,9 @@ impl EnvMap {
 
     /// The texel table the kernels sample (radiance times `scale`).
     pub fn gpu_texels(&self, scale: f32) -> Vec<GpuEnvTexel> {
-        let (threshold, alias, pmf) = alias_table(&self.weights());
-        let total: f64 = self.weights().iter().sum();
+        let weights = self.weights();
+        let (threshold, alias, pmf) = alias_table(&weights);
+        let total: f64 = weights.iter().sum();
         self.texels
             .iter()
             .enumerate()

@@ -72,53 +72,29 @@ impl<'a> PreparedScene<'a> {
         brute.resize(brute.len().max(3), [0.0; 4]);
         let features = SceneFeatures::of(&scene);
         let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
-        let mut env_power = None;
-        let env_map = scene
-            .environment
-            .as_ref()
-            .and_then(|e| e.map().map(|m| (e, m)));
-        let env_texels = match env_map {
-            Some((env, map)) => {
-                let mut map = map.clone();
-                let max = crate::light::environment::max_texels(
-                    ctx.limits.max_storage_buffer_binding_size,
-                );
-                let (w, h) = (map.width, map.height);
-                let halved = map.fit(max);
-                if halved > 0 {
-                    log::warn!(
-                        "environment {}: {w}×{h} texels do not fit one storage binding of {}; \
-                         halved {halved}× to {}×{}",
-                        map.name,
-                        ctx.info.name,
-                        map.width,
-                        map.height
-                    );
-                }
-                let scale = (env.scale as f64 / radiance_scale) as f32;
-                let texels = map.gpu_texels(scale);
-                // A black map is never picked.
-                if texels.iter().any(|t| t.pmf > 0.0) {
-                    env_power = Some(crate::light::environment::power(env, radius));
-                }
-                Some((
-                    storage_buffer(ctx, "environment map", bytemuck::cast_slice(&texels), usage)?,
-                    map.width,
-                    map.height,
-                ))
-            }
+        let env_table = scene.environment.as_ref().and_then(|env| {
+            let max =
+                crate::light::environment::max_texels(ctx.limits.max_storage_buffer_binding_size);
+            env.gpu_table(max, radiance_scale, radius, &ctx.info.name)
+        });
+        let env_power = env_table.as_ref().and_then(|t| t.power);
+        let env_texels = match &env_table {
+            Some(t) => Some((
+                storage_buffer(
+                    ctx,
+                    "environment map",
+                    bytemuck::cast_slice(&t.texels),
+                    usage,
+                )?,
+                t.width,
+                t.height,
+            )),
             None => None,
         };
         let env_size = env_texels.as_ref().map_or((0, 0), |e| (e.1, e.2));
         let punctual =
             crate::light::punctual::gpu_lights(&scene.punctual_lights, radius, radiance_scale);
-        let area_power = (!data.lights.is_empty()).then(|| {
-            scene
-                .area_lights
-                .iter()
-                .map(|l| l.power as f64)
-                .sum::<f64>()
-        });
+        let area_power = (!data.lights.is_empty()).then(|| scene.total_light_power() as f64);
         let punctual_power = (!punctual.is_empty()).then(|| {
             scene
                 .punctual_lights

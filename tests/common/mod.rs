@@ -2,6 +2,8 @@
 //! render helpers and temporary folders. Each test file that needs it says `mod common;`.
 #![allow(dead_code)]
 
+pub mod chi2;
+
 use pathlab::gpu::GpuContext;
 use pathlab::integrator::Estimator;
 use pathlab::render::{PreparedScene, RenderSettings, Renderer};
@@ -93,4 +95,19 @@ pub fn shared_temp_dir(group: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pathlab-{group}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// The 20 × 20 diffuse plane (albedo 0.5, y = 0, front face +Y) of
+/// `builtin::plane_under_rect_light` alone, its light's quad removed, with that scene's camera:
+/// at height 0.5 looking straight down with a 90° field of view, so the image is the square
+/// |x|, |z| ≤ 0.5 of the plane, mapped linearly. Nothing occludes the sky above it.
+pub fn bare_plane() -> Scene {
+    let setup = pathlab::scene::builtin::RectLightSetup::default();
+    let mut s = pathlab::scene::builtin::plane_under_rect_light(&setup);
+    s.positions.truncate(2);
+    s.normals.truncate(2);
+    s.texcoords.truncate(2);
+    s.material_ids.truncate(2);
+    s.collect_area_lights();
+    s
 }
