@@ -181,7 +181,10 @@ def main():
                   "rotation": [0.0, 1.0, 0.0, 0.0]})
 
     doc = {
-        "asset": {"version": "2.0", "generator": "pathlab scenes/make_cornell_box.py"},
+        # The laboratory's Cornell box is Lambertian, as the Cornell data measured it; glTF's
+        # metallic-roughness BSDF would add a Fresnel-weighted glossy lobe to every wall.
+        "asset": {"version": "2.0", "generator": "pathlab scenes/make_cornell_box.py",
+                  "extras": {"pathlab": {"bsdf": "lambert"}}},
         "extensionsUsed": ["KHR_materials_emissive_strength"],
         "scene": 0,
         "scenes": [{"name": "Cornell box", "nodes": list(range(len(nodes)))}],

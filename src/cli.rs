@@ -22,13 +22,22 @@ pub struct SceneArgs {
     pub adapter: Option<String>,
     #[command(flatten)]
     pub env: EnvArgs,
+    /// Shade every surface with this BSDF. Default: glTF's metallic-roughness BSDF for glTF
+    /// files (unless the file's asset.extras.pathlab.bsdf names another), Lambert for the
+    /// built-in scenes; `lambert` renders any model as clay, with its base colours.
+    #[arg(long, value_name = "BSDF")]
+    pub bsdf: Option<crate::bsdf::BsdfKind>,
 }
 
 impl SceneArgs {
-    /// Loads the scene (or the built-in Cornell box) and sets its environment from the options.
+    /// Loads the scene (or the built-in Cornell box) and sets its environment and BSDF from
+    /// the options.
     pub fn load(&self) -> Result<Scene> {
         let mut scene = load_scene(self.scene.as_deref())?;
         self.env.apply(&mut scene)?;
+        if let Some(bsdf) = self.bsdf {
+            scene.bsdf = bsdf;
+        }
         Ok(scene)
     }
 }

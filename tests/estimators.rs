@@ -94,6 +94,7 @@ fn every_estimator_kernel_validates() {
                     brute_force,
                     env: Default::default(),
                     punctual: false,
+                    bsdf: Default::default(),
                 };
                 if let Err(err) = compose(&f, e).validate() {
                     panic!("{} {}: {err:#}", f.name(), e.name());

@@ -1,6 +1,7 @@
 //! Every kernel variant the host can compose is valid (naga, no GPU), and the composition leaves
 //! out what a scene does not need.
 
+use pathlab::bsdf::BsdfKind;
 use pathlab::integrator::Estimator;
 use pathlab::render::kernel::{kernel, EnvFeature, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
@@ -25,12 +26,15 @@ fn every_path_kernel_variant_validates() {
                         (EnvFeature::Map, false),
                         (EnvFeature::Map, true),
                     ] {
+                        // Both BSDFs, each with every light combination.
+                        let bsdf = BsdfKind::ALL[(brute_force.unwrap_or(0) as usize / 32) % 2];
                         let f = KernelFeatures {
                             area_lights,
                             sampler,
                             brute_force,
                             env,
                             punctual,
+                            bsdf,
                         };
                         let o = KernelOptions {
                             count_rays: brute_force == Some(32),

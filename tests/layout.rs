@@ -79,7 +79,7 @@ fn render_structs_match_their_wgsl_twins() {
         &module,
         "Material",
         size_of::<GpuMaterial>(),
-        fields!(GpuMaterial: base_color, emission),
+        fields!(GpuMaterial: base_color, emission, metallic, roughness, normal_scale, alpha_cutoff, textures),
     );
     check(
         &module,

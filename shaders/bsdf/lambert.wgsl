@@ -18,6 +18,9 @@ struct BsdfParams {
     roughness: f32,
 }
 
+// Lobes bsdf_sample chooses between: with one, u.x is unused and the integrator need not draw it.
+const BSDF_LOBES: u32 = 1u;
+
 // A sampled direction: weight = f·cos θi / pdf; pdf = 0 means no sample.
 struct BsdfSample {
     wi: vec3<f32>,

@@ -35,6 +35,9 @@ struct BsdfParams {
     roughness: f32,
 }
 
+// Lobes bsdf_sample chooses between by u.x (the specular and the diffuse one).
+const BSDF_LOBES: u32 = 2u;
+
 // A sampled direction: weight = f·cos θi / pdf; pdf = 0 means no sample.
 struct BsdfSample {
     wi: vec3<f32>,

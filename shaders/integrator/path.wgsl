@@ -1,16 +1,17 @@
 // ---------------------------------------------------------------------------------------------
-// Unidirectional path tracer: Lambertian surfaces, emission, next-event estimation on area
-// lights and the environment map, cosine (BSDF) sampling, combined by multiple importance
+// Unidirectional path tracer: the BSDF the kernel binds (interface pathlab::bsdf: Lambert or
+// glTF metallic-roughness, src/bsdf/), emission, next-event estimation on area lights, punctual
+// lights and the environment map, BSDF sampling, the two combined by multiple importance
 // sampling with the power heuristic; paths that leave the scene see the environment (shader
 // defs ENV, ENV_MAP; shaders/light/environment.wgsl); Russian roulette that keeps the estimate
-// unbiased.
+// unbiased. The BSDF works in the local shading frame (onb of the shading normal, +Z up).
 //
 // Depth counts path segments (Mitsuba's convention): max_depth 1 shows emitters seen directly,
 // 2 is direct lighting, D allows D − 1 bounces. Rust side: src/integrator/path.rs.
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::integrator
 
-#import pathlab::render::common::{params, F32_MAX, MISS, INV_PI, max3, offset_ray, power_heuristic, sample_cosine}
+#import pathlab::render::common::{params, F32_MAX, MISS, max3, offset_ray, power_heuristic, onb}
 #import pathlab::render::camera::camera_ray_dir
 #import pathlab::render::scene::{shade_tris, materials, surface_frame}
 #import pathlab::render::lights::{next_event, has_lights, light_pdf}
@@ -21,6 +22,7 @@
 #import pathlab::light::environment::env_pdf
 #endif
 #import pathlab::sampler::{Sampler, sampler_next_1d, sampler_next_2d}
+#import pathlab::bsdf::{BsdfParams, bsdf_eval, bsdf_pdf, bsdf_sample, BSDF_LOBES}
 #import pathlab::trace::trace_closest
 
 fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> vec3<f32> {
@@ -29,7 +31,7 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
     var throughput = vec3<f32>(1.0);
     var radiance = vec3<f32>(0.0);
     // Solid-angle pdf of the BSDF sample that made the current ray; 0 for the camera ray.
-    var bsdf_pdf = 0.0;
+    var last_pdf = 0.0;
 
     for (var depth = 1u; depth <= params.max_depth; depth++) {
         *rays += 1u;
@@ -41,8 +43,8 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
             if depth > 1u || params.env_background != 0u {
                 var w = 1.0;
 #ifdef ENV_MAP
-                if bsdf_pdf > 0.0 {
-                    w = power_heuristic(bsdf_pdf, env_pdf(dir));
+                if last_pdf > 0.0 {
+                    w = power_heuristic(last_pdf, env_pdf(dir));
                 }
 #endif
                 radiance += throughput * env_radiance(dir) * w;
@@ -61,8 +63,8 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         // Emission, weighted against light sampling when light sampling could have found it.
         if (front || mat.emission.w > 0.0) && max3(mat.emission.xyz) > 0.0 {
             var w = 1.0;
-            if bsdf_pdf > 0.0 && st.light_pmf > 0.0 {
-                w = power_heuristic(bsdf_pdf, light_pdf(st, hit.t, abs(dot(st.ng, wo))));
+            if last_pdf > 0.0 && st.light_pmf > 0.0 {
+                w = power_heuristic(last_pdf, light_pdf(st, hit.t, abs(dot(st.ng, wo))));
             }
             radiance += throughput * mat.emission.xyz * w;
         }
@@ -70,24 +72,42 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
             break;
         }
 
-        let albedo = mat.base_color.xyz;
+        let m = BsdfParams(mat.base_color.xyz, mat.metallic, mat.roughness);
+        // World → local is the transpose of the frame: v * frame.
+        let shading = onb(ns);
+        let wo_local = wo * shading;
         let p = origin + hit.t * dir;
         let x = offset_ray(p, ng);
 
         // Next-event estimation: a path of depth + 1 segments ending on a light.
         let u_light = vec4<f32>(sampler_next_2d(s), sampler_next_2d(s));
         if has_lights() {
-            radiance += throughput * albedo * next_event(x, p, ns, ng, u_light, rays);
+            let ls = next_event(x, p, ns, ng, u_light, rays);
+            if max3(ls.li) > 0.0 {
+                let wi_local = ls.wi * shading;
+                var w = 1.0;
+                if ls.pdf > 0.0 {
+                    w = power_heuristic(ls.pdf, bsdf_pdf(m, wo_local, wi_local));
+                }
+                radiance += throughput * bsdf_eval(m, wo_local, wi_local) * ls.li * w;
+            }
         }
 
-        // BSDF sampling: f cos / pdf = (ρ/π) cos / (cos/π) = ρ.
-        let wi = sample_cosine(ns, sampler_next_2d(s));
-        let cos_i = dot(wi, ns);
-        if cos_i <= 0.0 || dot(wi, ng) <= 0.0 {
+        // BSDF sampling; u.x (the lobe) is drawn only when the BSDF has several.
+        var u_bsdf = vec3<f32>(0.0, sampler_next_2d(s));
+        if BSDF_LOBES > 1u {
+            u_bsdf.x = sampler_next_1d(s);
+        }
+        let b = bsdf_sample(m, wo_local, u_bsdf);
+        if b.pdf <= 0.0 {
             break;
         }
-        bsdf_pdf = cos_i * INV_PI;
-        throughput *= albedo;
+        let wi = shading * b.wi;
+        if dot(wi, ng) <= 0.0 {
+            break;
+        }
+        last_pdf = b.pdf;
+        throughput *= b.weight;
 
         // Russian roulette: continue with probability q and divide by it, so E[estimate] holds.
         // q = min(1, throughput) keeps the throughput at most 1, so every sample stays bounded;

@@ -5,7 +5,7 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::light::punctual
 
-#import pathlab::render::common::{params, INV_PI, F32_MAX}
+#import pathlab::render::common::{params, F32_MAX, LightSample}
 #import pathlab::trace::trace_any
 
 const KIND_SPOT: u32 = 1u;
@@ -33,16 +33,17 @@ struct Punctual {
 // Light from one punctual light at surface point `p` (shadow rays start at `x`, the point offset
 // off the surface: measuring the distance from there would brighten every point by the offset's
 // share of it; normals on the arriving side), picked by
-// power from two uniforms, divided by the chance of picking it (the punctual share times its
-// pmf): Le-equivalent · (cos/π) / p, as `direct_light` returns it (the caller multiplies by the
-// albedo).
-fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec2<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+// power from two uniforms: the light sample with the light's irradiance-equivalent radiance
+// divided by the chance of picking it (the punctual share times its pmf), density 0 (a delta
+// light: nothing to weigh against).
+fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec2<f32>, rays: ptr<function, u32>) -> LightSample {
     let n = params.punctual_count;
     var i = min(u32(u.x * f32(n)), n - 1u);
     if u.y >= punctual_lights[i].threshold {
         i = punctual_lights[i].alias_index;
     }
     let l = punctual_lights[i];
+    var none: LightSample;
     var wi = -l.direction;
     var e = l.intensity;
     // The shadow ray: to the light (t < 1 along d) or, for a directional light, to infinity.
@@ -52,7 +53,7 @@ fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: 
         let to_light = l.position - p;
         let dist2 = dot(to_light, to_light);
         if !(dist2 > 0.0) {
-            return vec3<f32>(0.0);
+            return none;
         }
         wi = to_light * inverseSqrt(dist2);
         d = l.position - x;
@@ -70,11 +71,11 @@ fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: 
     }
     let cos_x = dot(ns, wi);
     if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || max(e.x, max(e.y, e.z)) <= 0.0 {
-        return vec3<f32>(0.0);
+        return none;
     }
     *rays += 1u;
     if trace_any(x, d, t_max) {
-        return vec3<f32>(0.0);
+        return none;
     }
-    return e * (cos_x * INV_PI / (params.punctual_prob * l.pmf));
+    return LightSample(wi, 0.0, e / (params.punctual_prob * l.pmf));
 }

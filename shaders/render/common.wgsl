@@ -64,6 +64,18 @@ struct Params {
 
 @group(1) @binding(0) var<uniform> params: Params;
 
+// One light sample of next-event estimation (shaders/render/lights.wgsl): the unit direction
+// `wi` to the light; `li`, the radiance arriving along it divided by the density of having
+// drawn it (the choice of the light included), zero when the shadow ray is blocked or there is
+// no sample; `pdf`, that density in solid angle for multiple importance sampling, 0 for a delta
+// light (a punctual one), which BSDF sampling can never find. The integrator multiplies by
+// f·cos and weighs against the BSDF's own density.
+struct LightSample {
+    wi: vec3<f32>,
+    pdf: f32,
+    li: vec3<f32>,
+}
+
 fn max3(v: vec3<f32>) -> f32 {
     return max(v.x, max(v.y, v.z));
 }

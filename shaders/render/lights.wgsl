@@ -1,14 +1,19 @@
 // ---------------------------------------------------------------------------------------------
 // Next-event estimation on triangle area lights: pick a light by power (alias table, O(1)),
-// then a point uniformly by area. Rust twin of `Light`: render::scene_data::GpuLight.
+// then a point uniformly by area. Rust twin of `Light`: render::scene_data::GpuLight. Every
+// light kind returns a `LightSample` (render::common): the integrator evaluates its BSDF in the
+// sample's direction and weighs the two strategies (multiple importance sampling).
 //
 // Without the shader def AREA_LIGHTS (a scene with no emissive triangles) no light buffer is
 // bound and no light sampling is compiled: `light_pdf` and `direct_light` are then 0, and paths
 // still pick up the emission they hit (there is none to hit).
+//
+// The cosine at the shading point must be positive for a sample (these BSDFs only reflect), so
+// the shadow ray of a light behind the surface is never traced.
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::render::lights
 
-#import pathlab::render::common::{params, offset_ray, power_heuristic, INV_PI, F32_MAX}
+#import pathlab::render::common::{params, offset_ray, F32_MAX, LightSample}
 #import pathlab::render::scene::{ShadeTri, shade_tris, materials}
 #import pathlab::trace::trace_any
 #ifdef ENV_MAP
@@ -53,10 +58,11 @@ fn pick_light(u: vec2<f32>) -> u32 {
     return li;
 }
 
-// Direct light at `x` (already offset) with shading normal `ns` and geometric normal `ng`, both
-// on the side the path arrived from. Returns Le · (cos/π) · w / pdf: the caller multiplies by
-// the albedo. `u` holds four uniforms. Counts its shadow ray in `rays`.
-fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+// A light point for `x` (already offset) with shading normal `ns` and geometric normal `ng`,
+// both on the side the path arrived from: Le / pdf in solid angle, and that pdf. `u` holds four
+// uniforms. Counts its shadow ray in `rays`.
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+    var none: LightSample;
     let light = lights[pick_light(u.xy)];
     let su = sqrt(u.z);
     let y = light.corner + light.edge_a * (su * (1.0 - u.w)) + light.edge_b * (su * u.w);
@@ -67,7 +73,7 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
     let wi = d / dist;
     let cos_x = dot(ns, wi);
     if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || !(dist2 > 0.0) {
-        return vec3<f32>(0.0);
+        return none;
     }
     let mat = materials[st.material];
     var cos_l = -dot(st.ng, wi);
@@ -75,46 +81,44 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
         cos_l = abs(cos_l);
     }
     if cos_l <= 0.0 {
-        return vec3<f32>(0.0);
+        return none;
     }
     let pdf_l = light_pdf(st, dist, cos_l);
     // The shadow ray ends just before the light: its end is pulled back toward x.
     let y_off = offset_ray(y, select(-st.ng, st.ng, dot(st.ng, wi) < 0.0));
     *rays += 1u;
     if trace_any(x, y_off - x, 1.0) {
-        return vec3<f32>(0.0);
+        return none;
     }
-    let pdf_b = cos_x * INV_PI;
-    let w = power_heuristic(pdf_l, pdf_b);
-    return mat.emission.xyz * (cos_x * INV_PI * w / pdf_l);
+    return LightSample(wi, pdf_l, mat.emission.xyz / pdf_l);
 }
 #else
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
     return 0.0;
 }
 
-fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
-    return vec3<f32>(0.0);
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+    var none: LightSample;
+    return none;
 }
 #endif
 
 #ifdef ENV_MAP
-// Light from the environment map at `x` by one sample of its distribution, weighted by the
-// power heuristic against cosine sampling; Le · (cos/π) · w / pdf as `direct_light` returns it.
-fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+// Light from the environment map at `x` by one sample of its distribution (the map's share of
+// next-event estimation included in the density).
+fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+    var none: LightSample;
     let e = env_sample(u);
     let cos_x = dot(ns, e.dir);
     if e.pdf <= 0.0 || cos_x <= 0.0 || dot(ng, e.dir) <= 0.0 {
-        return vec3<f32>(0.0);
+        return none;
     }
     *rays += 1u;
     if trace_any(x, e.dir, F32_MAX) {
-        return vec3<f32>(0.0);
+        return none;
     }
     let pdf_l = params.env_light_prob * e.pdf;
-    let pdf_b = cos_x * INV_PI;
-    let w = power_heuristic(pdf_l, pdf_b);
-    return e.radiance * (cos_x * INV_PI * w / pdf_l);
+    return LightSample(e.dir, pdf_l, e.radiance / pdf_l);
 }
 #endif
 
@@ -122,7 +126,7 @@ fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: pt
 // LIGHT_CHOICE: an environment map or punctual lights), the first uniform picks the map with
 // probability env_light_prob, the punctual lights with punctual_prob, else the area lights (by
 // power, src/light/mod.rs), and is reused, rescaled, by the kind chosen.
-fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
 #ifdef LIGHT_CHOICE
     let pe = params.env_light_prob;
     let pp = params.punctual_prob;
@@ -139,7 +143,8 @@ fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<
 #ifdef AREA_LIGHTS
     return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe - pp) / (1.0 - pe - pp), 0.99999994), u.yzw), rays);
 #else
-    return vec3<f32>(0.0);
+    var none: LightSample;
+    return none;
 #endif
 #else
     return direct_light(x, ns, ng, u, rays);

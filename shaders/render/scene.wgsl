@@ -21,16 +21,28 @@ struct ShadeTri {
 }
 
 struct Material {
+    // rgb: linear base colour; a: alpha.
     base_color: vec4<f32>,
     // rgb: emitted radiance; w: 1 when the emitter is two-sided.
     emission: vec4<f32>,
+    // glTF metalness and perceptual roughness (the metal_rough BSDF; Lambert ignores them).
+    metallic: f32,
+    roughness: f32,
+    // normalTexture.scale.
+    normal_scale: f32,
+    // Alpha: 0 for OPAQUE (alpha ignored), the cutoff for MASK, −1 for BLEND.
+    alpha_cutoff: f32,
+    // Texture slots (base colour, metallic-roughness, normal, emissive); 0xffffffff for none.
+    textures: vec4<u32>,
 }
 
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTri>;
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
 
 // The frame at a hit seen from direction `wo` (toward the viewer): both normals turned to the
-// viewer's side, and whether that side is the front face (the one that emits).
+// viewer's side, and whether that side is the front face (the one that emits). Where the
+// interpolated shading normal faces away from the viewer (a silhouette of a smooth mesh) the
+// geometric normal shades instead, so that the BSDF always sees wo above its horizon.
 struct Frame {
     ng: vec3<f32>,
     ns: vec3<f32>,
@@ -43,6 +55,9 @@ fn surface_frame(st: ShadeTri, hit: Hit, wo: vec3<f32>) -> Frame {
     var ns = normalize((1.0 - hit.u - hit.v) * st.normal_a + hit.u * st.normal_b + hit.v * st.normal_c);
     if dot(ns, ng) < 0.0 {
         ns = -ns;
+    }
+    if dot(ns, wo) <= 0.0 {
+        ns = ng;
     }
     return Frame(ng, ns, front);
 }

@@ -13,6 +13,7 @@
 //! fn bsdf_eval(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32>
 //! fn bsdf_pdf(m: BsdfParams, wo: vec3<f32>, wi: vec3<f32>) -> f32
 //! fn bsdf_sample(m: BsdfParams, wo: vec3<f32>, u: vec3<f32>) -> BsdfSample
+//! const BSDF_LOBES: u32   // 1: bsdf_sample ignores u.x, and the integrator does not draw it
 //! ```
 //!
 //! # Conventions

@@ -12,4 +12,5 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     fixed_strategy: None,
     needs_area_lights: true,
     all_lights: false,
+    any_bsdf: false,
 };

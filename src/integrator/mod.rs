@@ -32,6 +32,9 @@ pub struct IntegratorInfo {
     /// Whether it adds every kind of light: the environment (`--env`) and punctual lights too
     /// (shaders/light/), not only the area lights.
     pub all_lights: bool,
+    /// Whether it shades with the BSDF the kernel binds (`pathlab::bsdf`), so any BSDF; the
+    /// others assume Lambertian surfaces.
+    pub any_bsdf: bool,
 }
 
 crate::registry! {

@@ -12,4 +12,5 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     fixed_strategy: Some("always combines light and BSDF sampling with the power heuristic"),
     needs_area_lights: false,
     all_lights: true,
+    any_bsdf: true,
 };

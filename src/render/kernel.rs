@@ -78,6 +78,9 @@ pub struct KernelFeatures {
     pub env: EnvFeature,
     /// `KHR_lights_punctual` lights (shader def PUNCTUAL).
     pub punctual: bool,
+    /// The BSDF bound to `pathlab::bsdf` (the metallic-roughness one also binds its albedo
+    /// table).
+    pub bsdf: crate::bsdf::BsdfKind,
 }
 
 /// The environment a kernel compiles.
@@ -112,6 +115,7 @@ impl KernelFeatures {
         brute_force: None,
         env: EnvFeature::None,
         punctual: false,
+        bsdf: crate::bsdf::BsdfKind::Lambert,
     };
 
     /// The smallest kernel for `scene` with the default options.
@@ -123,6 +127,7 @@ impl KernelFeatures {
                 .then_some(scene.triangle_count() as u32),
             env: EnvFeature::of(scene.environment.as_ref()),
             punctual: !scene.punctual_lights.is_empty(),
+            bsdf: scene.bsdf,
         }
     }
 
@@ -145,6 +150,10 @@ impl KernelFeatures {
         }
         if self.punctual {
             s.push_str("+punctual");
+        }
+        if self.bsdf != crate::bsdf::BsdfKind::Lambert {
+            s.push('+');
+            s.push_str(self.bsdf.name());
         }
         s
     }
@@ -197,8 +206,17 @@ pub fn composition(
             estimator.integrator
         ));
     }
+    if features.bsdf != crate::bsdf::BsdfKind::Lambert && !integrator.any_bsdf {
+        return Err(format!(
+            "integrator '{}' shades Lambertian surfaces only, and the scene uses the {} BSDF; use \
+             the path integrator, or --bsdf lambert",
+            estimator.integrator,
+            features.bsdf.name()
+        ));
+    }
     let mut c = Composition::new(ENTRY)
         .bind("pathlab::integrator", integrator.wgsl)
+        .bind("pathlab::bsdf", features.bsdf.wgsl())
         .bind("pathlab::sampler", features.sampler.wgsl())
         .flag("AREA_LIGHTS", features.area_lights)
         .flag("COUNT_RAYS", options.count_rays)

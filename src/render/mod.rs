@@ -24,6 +24,7 @@ pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
 pub use pacing::{Pacer, Pacing, GPU_TARGET};
 pub use prepared::PreparedScene;
 
+use crate::bsdf::albedo_table::BINDING as ALBEDO_BINDING;
 use crate::gpu::util::{read_pod, storage_buffer_zeroed};
 use crate::gpu::GpuContext;
 use crate::integrator::Estimator;
@@ -359,12 +360,20 @@ impl<'a> Renderer<'a> {
         let ctx = prepared.ctx;
         let scene = &prepared.scene;
         let rect = Self::checked_rect(prepared, settings, estimator)?;
+        // The general kernel: BVH traversal and light sampling compiled in whatever the scene
+        // has; the lights from outside the triangles and the BSDF still follow the scene.
+        let of_scene = KernelFeatures::of_scene(scene);
         let features = KernelFeatures {
             sampler: settings.sampler,
             ..if settings.general_kernel {
-                KernelFeatures::ALL
+                KernelFeatures {
+                    env: of_scene.env,
+                    punctual: of_scene.punctual,
+                    bsdf: of_scene.bsdf,
+                    ..KernelFeatures::ALL
+                }
             } else {
-                KernelFeatures::of_scene(scene)
+                of_scene
             }
         };
         if features
@@ -392,7 +401,7 @@ impl<'a> Renderer<'a> {
         let used = kernel.used_bindings("render")?;
         let b = &prepared.buffers;
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
-        let candidates: [(u32, Option<&wgpu::Buffer>); 7] = match features.brute_force {
+        let candidates: [(u32, Option<&wgpu::Buffer>); 8] = match features.brute_force {
             Some(_) => [
                 (0, b.brute_force.as_ref()),
                 (1, None),
@@ -401,6 +410,7 @@ impl<'a> Renderer<'a> {
                 (4, Some(&b.lights)),
                 (5, b.env_texels.as_ref()),
                 (6, b.punctual.as_ref()),
+                (ALBEDO_BINDING, Some(&b.albedo_table)),
             ],
             None => [
                 (0, Some(&b.bvh_nodes)),
@@ -410,6 +420,7 @@ impl<'a> Renderer<'a> {
                 (4, Some(&b.lights)),
                 (5, b.env_texels.as_ref()),
                 (6, b.punctual.as_ref()),
+                (ALBEDO_BINDING, Some(&b.albedo_table)),
             ],
         };
         for (binding, buffer) in candidates {

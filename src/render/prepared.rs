@@ -27,6 +27,9 @@ pub(crate) struct SceneBuffers {
     pub env_texels: Option<wgpu::Buffer>,
     /// The punctual lights' table (shaders/light/punctual.wgsl), when the scene has any.
     pub punctual: Option<wgpu::Buffer>,
+    /// The metallic-roughness BSDF's albedo table (shaders/bsdf/albedo_table.wgsl; 8 KiB, bound
+    /// only by kernels with that BSDF).
+    pub albedo_table: wgpu::Buffer,
 }
 
 /// A scene ready to render on one GPU context.
@@ -115,6 +118,12 @@ impl<'a> PreparedScene<'a> {
                     usage,
                 )?)
             },
+            albedo_table: storage_buffer(
+                ctx,
+                "BSDF albedo table",
+                bytemuck::cast_slice(&crate::bsdf::albedo_table::TABLE.buffer_data()),
+                usage,
+            )?,
             shade: storage_buffer(
                 ctx,
                 "triangle shading data",

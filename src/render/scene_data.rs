@@ -22,12 +22,26 @@ pub struct ShadeTri {
     pub _pad: u32,
 }
 
+/// No texture in a material's texture slot.
+pub const NO_TEXTURE: u32 = u32::MAX;
+
+/// A material as the kernels read it (64 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuMaterial {
+    /// rgb: linear base colour; a: alpha.
     pub base_color: [f32; 4],
     /// rgb: emitted radiance; w: 1 for two-sided emitters.
     pub emission: [f32; 4],
+    /// glTF metalness and perceptual roughness (read by the metal_rough BSDF only).
+    pub metallic: f32,
+    pub roughness: f32,
+    /// normalTexture.scale.
+    pub normal_scale: f32,
+    /// 0 for OPAQUE, the cutoff for MASK, −1 for BLEND.
+    pub alpha_cutoff: f32,
+    /// Texture slots: base colour, metallic-roughness, normal, emissive ([`NO_TEXTURE`]: none).
+    pub textures: [u32; 4],
 }
 
 /// One emissive triangle with its alias-table entry.
@@ -125,6 +139,11 @@ impl SceneData {
                     m.emission.z,
                     if m.double_sided { 1.0 } else { 0.0 },
                 ],
+                metallic: m.metallic.clamp(0.0, 1.0),
+                roughness: m.roughness.clamp(0.0, 1.0),
+                normal_scale: 1.0,
+                alpha_cutoff: 0.0,
+                textures: [NO_TEXTURE; 4],
             })
             .collect();
         let weights: Vec<f64> = scene.area_lights.iter().map(|l| l.power as f64).collect();

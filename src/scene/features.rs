@@ -12,7 +12,8 @@ pub struct SceneFeatures {
     pub punctual_lights: bool,
     /// Materials that reference a base-colour texture (not yet sampled by the kernels).
     pub textures: bool,
-    /// Materials that are not plain diffuse (metallic > 0); the kernels shade them as Lambertian.
+    /// Materials that are not plain diffuse (metallic > 0) in a scene shaded as Lambertian
+    /// (`Scene::bsdf`), which loses their metal.
     pub non_diffuse: bool,
     /// Two-sided emitters.
     pub two_sided_emitters: bool,
@@ -30,7 +31,8 @@ impl SceneFeatures {
             area_lights: !scene.area_lights.is_empty(),
             punctual_lights: !scene.punctual_lights.is_empty(),
             textures: used(&|m| m.base_color_texture.is_some()),
-            non_diffuse: used(&|m| m.metallic > 0.0),
+            non_diffuse: scene.bsdf == crate::bsdf::BsdfKind::Lambert
+                && used(&|m| m.metallic > 0.0),
             two_sided_emitters: scene.area_lights.iter().any(|l| l.two_sided),
         }
     }
@@ -56,7 +58,7 @@ impl SceneFeatures {
             ),
             (
                 self.non_diffuse,
-                "metallic materials are shaded as Lambertian",
+                "metallic materials are shaded as Lambertian (the Lambert BSDF)",
             ),
         ];
         all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()

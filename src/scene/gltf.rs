@@ -130,7 +130,34 @@ fn load_impl(bytes: &[u8], file: &Path, base_dir: Option<&Path>) -> Result<Scene
         });
     }
     scene.collect_area_lights();
+    scene.bsdf = asset_bsdf(&Ctx { file }, &root)?;
     Ok(scene)
+}
+
+/// The BSDF the file asks for: `asset.extras.pathlab.bsdf` names one (pathlab's laboratory
+/// scenes say `"lambert"`), else the metallic-roughness BSDF of glTF's materials.
+fn asset_bsdf(ctx: &Ctx, root: &json::Root) -> Result<crate::bsdf::BsdfKind, LoadError> {
+    let Some(raw) = root.asset.extras.as_ref() else {
+        return Ok(crate::bsdf::BsdfKind::MetalRough);
+    };
+    let value: serde_json::Value = serde_json::from_str(raw.get())
+        .map_err(|e| ctx.err("asset.extras".to_string(), format!("is not JSON: {e}")))?;
+    match value.get("pathlab").and_then(|p| p.get("bsdf")) {
+        None => Ok(crate::bsdf::BsdfKind::MetalRough),
+        Some(serde_json::Value::String(name)) => name.parse().map_err(|_| {
+            ctx.err(
+                "asset.extras.pathlab.bsdf".to_string(),
+                format!(
+                    "names the BSDF '{name}'; pathlab has {}",
+                    crate::bsdf::BsdfKind::names()
+                ),
+            )
+        }),
+        Some(other) => Err(ctx.err(
+            "asset.extras.pathlab.bsdf".to_string(),
+            format!("must be a BSDF's name, not {other}"),
+        )),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

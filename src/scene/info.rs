@@ -57,6 +57,11 @@ pub fn run(path: Option<&Path>) -> Result<()> {
             names.join(", ")
         }
     );
+    println!(
+        "bsdf:         {} ({})",
+        scene.bsdf.name(),
+        scene.bsdf.info().help
+    );
     // The environment `render` gives the scene without options (a scene with no light gets the
     // default white one).
     let (env, _) = crate::cli::EnvArgs::default().environment(&scene)?;

@@ -233,6 +233,11 @@ pub struct Scene {
     pub origin: DVec3,
     /// The light from outside the scene (`--env`; a file never sets it): `None` is black.
     pub environment: Option<crate::light::Environment>,
+    /// The BSDF every surface is shaded with. glTF files get the metallic-roughness BSDF their
+    /// materials describe (`MetalRough`), unless the file's `asset.extras.pathlab.bsdf` says
+    /// `"lambert"` (pathlab's own laboratory scenes) or `--bsdf` overrides it; built-in scenes
+    /// made in code are Lambertian (the default).
+    pub bsdf: crate::bsdf::BsdfKind,
 }
 
 /// Luminance of linear Rec.709 RGB.
