@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Writes scenes/cornell-box.gltf: the classic Cornell box as one glTF 2.0 file.
+"""Writes scenes/cornell-box.gltf: the classic Cornell box as one glTF 2.0 file, and
+scenes/cornell-box-materials.gltf: the same box with glTF materials (GGX walls, a metal and a
+glossy block, a checkerboard-textured floor), the benchmark of `pathlab bench`.
 
 Python 3 standard library only. Run it from anywhere: `python3 scenes/make_cornell_box.py`.
 
@@ -24,6 +26,7 @@ import json
 import math
 import os
 import struct
+import zlib
 
 S = 0.01  # millimetres to scene units
 
@@ -115,10 +118,14 @@ class Builder:
         self.data += payload
         return len(self.views) - 1
 
-    def primitive(self, quads, material):
-        """Flat-shaded quads: four vertices each (own normals), two triangles (0,1,2), (0,2,3)."""
+    def primitive(self, quads, material, uv_scale=None):
+        """Flat-shaded quads: four vertices each (own normals), two triangles (0,1,2), (0,2,3).
+        With `uv_scale`, TEXCOORD_0 runs from 0 to uv_scale along the quad's first two edges."""
         positions, normals, indices = [], [], []
+        uvs = []
         for q in quads:
+            uvs += [(0.0, 0.0), (uv_scale or 0.0, 0.0), (uv_scale or 0.0, uv_scale or 0.0),
+                    (0.0, uv_scale or 0.0)]
             n = quad_normal(q)
             base = len(positions)
             positions += q
@@ -135,8 +142,12 @@ class Builder:
                              [f32(v) for v in lo], [f32(v) for v in hi])
         nrm = self._accessor(self._view(nrm_bytes, 34962), 5126, len(normals), "VEC3")
         idx = self._accessor(self._view(idx_bytes, 34963), 5123, len(indices), "SCALAR")
-        return {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx,
-                "material": material}
+        attributes = {"POSITION": pos, "NORMAL": nrm}
+        if uv_scale is not None:
+            uv_bytes = b"".join(struct.pack("<2f", *t) for t in uvs)
+            attributes["TEXCOORD_0"] = self._accessor(self._view(uv_bytes, 34962), 5126,
+                                                      len(uvs), "VEC2")
+        return {"attributes": attributes, "indices": idx, "material": material}
 
     def _accessor(self, view, component, count, kind, lo=None, hi=None):
         a = {"bufferView": view, "componentType": component, "count": count, "type": kind}
@@ -146,10 +157,10 @@ class Builder:
         return len(self.accessors) - 1
 
 
-def material(name, rgb, emission=None):
+def material(name, rgb, emission=None, metallic=0.0, roughness=1.0):
     m = {"name": name,
          "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1.0],
-                                  "metallicFactor": 0.0, "roughnessFactor": 1.0}}
+                                  "metallicFactor": metallic, "roughnessFactor": roughness}}
     if emission is not None:
         peak = max(emission)
         m["emissiveFactor"] = [c / peak for c in emission]
@@ -157,40 +168,83 @@ def material(name, rgb, emission=None):
     return m
 
 
+def checker_png(size=64, cells=8):
+    """An sRGB checkerboard PNG (RGB8) of `cells` × `cells` squares, light and dark grey."""
+    rows = []
+    for y in range(size):
+        row = bytearray([0])  # filter type: none
+        for x in range(size):
+            light = ((x * cells // size) + (y * cells // size)) % 2 == 0
+            row += bytes([200, 200, 200] if light else [60, 60, 60])
+        rows.append(bytes(row))
+
+    def chunk(kind, data):
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+    header = struct.pack(">IIBBBBB", size, size, 8, 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(b"".join(rows), 9)) + chunk(b"IEND", b""))
+
+
 def main():
+    write(materials=False)
+    write(materials=True)
+
+
+def write(materials):
     white, red, green = box_walls()
     light = orient(LIGHT, (0.0, -1.0, 0.0))
     short_block = block(*SHORT_BLOCK)
     tall_block = block(*TALL_BLOCK)
 
-    materials = [
+    mats = [
         material("white", (0.725, 0.71, 0.68)),
         material("red", (0.63, 0.065, 0.05)),
         material("green", (0.14, 0.45, 0.091)),
         material("light", (0.78, 0.78, 0.78), emission=(17.0, 12.0, 4.0)),
     ]
-    b = Builder()
     parts = [("walls", white, 0), ("red wall", red, 1), ("green wall", green, 2),
              ("light", [light], 3), ("short block", short_block, 0),
              ("tall block", tall_block, 0)]
-    meshes = [{"name": name, "primitives": [b.primitive(quads, m)]} for name, quads, m in parts]
+    uv = {}
+    if materials:
+        # GGX walls (glossy dielectrics), a gold tall block, a glossy white short block and a
+        # floor with an 8 × 8 checkerboard texture repeated 4 times across it.
+        mats[0]["pbrMetallicRoughness"]["roughnessFactor"] = 0.35
+        mats[1]["pbrMetallicRoughness"]["roughnessFactor"] = 0.35
+        mats[2]["pbrMetallicRoughness"]["roughnessFactor"] = 0.35
+        mats.append(material("gold", (1.0, 0.766, 0.336), metallic=1.0, roughness=0.25))
+        mats.append(material("glossy white", (0.8, 0.8, 0.8), roughness=0.1))
+        floor = material("floor", (1.0, 1.0, 1.0), roughness=0.5)
+        floor["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+        mats.append(floor)
+        floor_quad, ceiling_back = white[0], white[1:]
+        parts = [("floor", [floor_quad], 6), ("walls", ceiling_back, 0), ("red wall", red, 1),
+                 ("green wall", green, 2), ("light", [light], 3),
+                 ("short block", short_block, 5), ("tall block", tall_block, 4)]
+        uv = {"floor": 4.0}
+    b = Builder()
+    meshes = [{"name": name, "primitives": [b.primitive(quads, m, uv.get(name))]}
+              for name, quads, m in parts]
     nodes = [{"name": name, "mesh": i} for i, (name, _, _) in enumerate(parts)]
     # Camera: 35 mm lens on a 25 mm film, as in the Cornell data; turned to look along +Z.
     yfov = 2.0 * math.atan(12.5 / 35.0)
     nodes.append({"name": "camera", "camera": 0, "translation": [2.78, 2.73, -8.0],
                   "rotation": [0.0, 1.0, 0.0, 0.0]})
 
-    doc = {
+    asset = {"version": "2.0", "generator": "pathlab scenes/make_cornell_box.py"}
+    if not materials:
         # The laboratory's Cornell box is Lambertian, as the Cornell data measured it; glTF's
         # metallic-roughness BSDF would add a Fresnel-weighted glossy lobe to every wall.
-        "asset": {"version": "2.0", "generator": "pathlab scenes/make_cornell_box.py",
-                  "extras": {"pathlab": {"bsdf": "lambert"}}},
+        asset["extras"] = {"pathlab": {"bsdf": "lambert"}}
+    doc = {
+        "asset": asset,
         "extensionsUsed": ["KHR_materials_emissive_strength"],
         "scene": 0,
         "scenes": [{"name": "Cornell box", "nodes": list(range(len(nodes)))}],
         "nodes": nodes,
         "meshes": meshes,
-        "materials": materials,
+        "materials": mats,
         "cameras": [{"name": "camera", "type": "perspective",
                      "perspective": {"yfov": yfov, "aspectRatio": 1.0, "znear": 0.01}}],
         "buffers": [{"byteLength": len(b.data),
@@ -199,7 +253,14 @@ def main():
         "bufferViews": b.views,
         "accessors": b.accessors,
     }
-    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "cornell-box.gltf")
+    if materials:
+        doc["samplers"] = [{"magFilter": 9729, "minFilter": 9729, "wrapS": 10497,
+                            "wrapT": 10497}]
+        doc["images"] = [{"name": "checker", "uri": "data:image/png;base64,"
+                          + base64.b64encode(checker_png()).decode("ascii")}]
+        doc["textures"] = [{"sampler": 0, "source": 0}]
+    name = "cornell-box-materials.gltf" if materials else "cornell-box.gltf"
+    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
     with open(out, "w") as f:
         json.dump(doc, f, indent=1)
         f.write("\n")

@@ -24,6 +24,9 @@ enum Command {
     Info {
         /// A .gltf or .glb file; the built-in Cornell box when omitted.
         scene: Option<PathBuf>,
+        /// The BSDF to describe the kernel with (as `render --bsdf`).
+        #[arg(long, value_name = "BSDF")]
+        bsdf: Option<pathlab::bsdf::BsdfKind>,
     },
     /// List the Vulkan adapters.
     Adapters,
@@ -67,7 +70,7 @@ fn main() {
     let result = match cli.command {
         None => pathlab::render::cli::run(default_render_args()),
         Some(Command::Render(a)) => pathlab::render::cli::run(a),
-        Some(Command::Info { scene }) => pathlab::scene::info::run(scene.as_deref()),
+        Some(Command::Info { scene, bsdf }) => pathlab::scene::info::run(scene.as_deref(), bsdf),
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => pathlab::render::bench::run(a),
         Some(Command::Converge(a)) => pathlab::converge::cli::run_cli(a),

@@ -502,3 +502,118 @@ fn a_scene_without_lights_gets_the_default_environment() {
         "a dimmer sky lights the box less: {dim:?}"
     );
 }
+
+/// `pathlab bench` without a scene measures the Lambertian Cornell box and the one with glTF
+/// materials, each with its specialised and its general kernel, and counts rays on the GPU: every
+/// sample casts at least its camera ray and at most two rays (extension and shadow) per segment.
+#[test]
+fn bench_measures_both_cornell_boxes_and_counts_rays() {
+    let out = pathlab()
+        .args([
+            "bench",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "8",
+            "--max-depth",
+            "4",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .filter(|l| l.starts_with("path+"))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "two scenes × two kernels:\n{text}");
+    let with_materials = rows
+        .iter()
+        .filter(|r| r[0].contains("+metal_rough"))
+        .count();
+    assert_eq!(
+        with_materials, 2,
+        "the materials box's two kernels:\n{text}"
+    );
+    for r in &rows {
+        let num = |i: usize| -> f64 { r[r.len() - i].parse().unwrap() };
+        let (rays_per_sample, samples_per_s) = (num(1), num(3));
+        assert!(
+            (1.0..=8.0).contains(&rays_per_sample),
+            "{}: {rays_per_sample} rays per sample at depth 4",
+            r[0]
+        );
+        assert!(samples_per_s > 0.0, "{}: {samples_per_s}", r[0]);
+    }
+}
+
+/// `--bsdf lambert` shades a glTF model as clay: `info` names the BSDF either way, and the image
+/// changes (the default metallic-roughness BSDF of Box.gltf's red dielectric adds a specular
+/// lobe that the white sky lights).
+#[test]
+fn bsdf_option_picks_the_bsdf() {
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/Box/glTF-Embedded/Box.gltf"
+    );
+    let info = |extra: &[&str]| {
+        let out = pathlab()
+            .args(["info", model])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    assert!(
+        info(&[]).contains("bsdf:         metal_rough"),
+        "{}",
+        info(&[])
+    );
+    let lambert = info(&["--bsdf", "lambert"]);
+    assert!(lambert.contains("bsdf:         lambert"), "{lambert}");
+    let render = |extra: &[&str], name: &str| {
+        let png = tmp(name);
+        let out = pathlab()
+            .args([
+                "render", model, "--width", "16", "--height", "16", "--spp", "64",
+            ])
+            .args(["--tonemap", "clamp", "-o"])
+            .arg(&png)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        image::open(&png).unwrap().to_rgb8()
+    };
+    let mr = render(&[], "bsdf-default.png");
+    let clay = render(&["--bsdf", "lambert"], "bsdf-lambert.png");
+    let diff: u32 = mr
+        .pixels()
+        .zip(clay.pixels())
+        .map(|(a, b)| (a.0[1] as i32 - b.0[1] as i32).unsigned_abs())
+        .sum();
+    assert!(
+        diff > 16 * 16,
+        "the BSDFs give the same image (sum of |Δg| = {diff})"
+    );
+    let out = pathlab()
+        .args(["render", model, "--bsdf", "velvet", "-o"])
+        .arg(tmp("bsdf-bad.png"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("velvet"));
+    assert!(!tmp("bsdf-bad.png").exists());
+}

@@ -1,5 +1,8 @@
 //! `pathlab bench`: samples/s, rays/s (counted on the GPU), WGSL size and first-dispatch
-//! compile time of the scene's specialised kernel and of the general one, side by side.
+//! compile time of the scene's specialised kernel and of the general one, side by side. Without
+//! a scene it measures the built-in Lambertian Cornell box and the same box with glTF materials
+//! (GGX walls, metal and glossy blocks, textured floor) in one run, so the cost of materials is a
+//! ratio taken on one machine at one time.
 
 use super::{PreparedScene, RenderSettings, Renderer};
 use crate::gpu::GpuContext;
@@ -28,12 +31,29 @@ pub struct BenchArgs {
     pub cold_cache: bool,
 }
 
-/// `pathlab bench`: the scene's specialised kernel and the general one, side by side.
+/// `pathlab bench`: the scene's specialised kernel and the general one, side by side; without a
+/// scene, the Lambertian Cornell box and the one with glTF materials.
 pub fn run(args: BenchArgs) -> Result<()> {
-    let scene = args.scene.load()?;
-    let camera = scene.camera(args.scene.camera)?;
+    let first = args.scene.load()?;
+    let mut scenes = vec![first];
+    if args.scene.scene.is_none() {
+        let mut m = crate::scene::builtin::cornell_box_materials();
+        args.scene.env.apply(&mut m)?;
+        if let Some(bsdf) = args.scene.bsdf {
+            m.bsdf = bsdf;
+        }
+        scenes.push(m);
+    }
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
-    let prepared = PreparedScene::new(&ctx, scene)?;
+    for scene in scenes {
+        bench_scene(&args, &ctx, scene)?;
+    }
+    Ok(())
+}
+
+fn bench_scene(args: &BenchArgs, ctx: &GpuContext, scene: crate::scene::Scene) -> Result<()> {
+    let camera = scene.camera(args.scene.camera)?;
+    let prepared = PreparedScene::new(ctx, scene)?;
     let scene = &prepared.scene;
     println!(
         "bench: {} at {}×{}, max depth {}, {} spp per variant, Russian roulette {}, on {}",

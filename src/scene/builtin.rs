@@ -26,6 +26,22 @@ pub fn cornell_box() -> Scene {
         .expect("the embedded scenes/cornell-box.gltf must load")
 }
 
+const CORNELL_BOX_MATERIALS_GLTF: &[u8] = include_bytes!("../../scenes/cornell-box-materials.gltf");
+
+/// The Cornell box with glTF materials (scenes/cornell-box-materials.gltf, written by the same
+/// script): glossy GGX walls (roughness 0.35), a gold tall block (metallic, roughness 0.25), a
+/// glossy white short block (roughness 0.1) and a floor with a checkerboard base-colour texture
+/// (an embedded PNG, repeated 4 × 4). Shaded with the metallic-roughness BSDF; `pathlab bench`
+/// measures it beside the Lambertian box.
+pub fn cornell_box_materials() -> Scene {
+    super::gltf::load_slice(
+        CORNELL_BOX_MATERIALS_GLTF,
+        "cornell-box-materials (built-in)",
+        None,
+    )
+    .expect("the embedded scenes/cornell-box-materials.gltf must load")
+}
+
 // ---------------------------------------------------------------------------------------------
 // The furnace sphere
 // ---------------------------------------------------------------------------------------------

@@ -5,8 +5,11 @@ use anyhow::Result;
 use std::path::Path;
 
 /// `pathlab info`: triangles, materials, lights, cameras, bounds, BVH, features, kernel.
-pub fn run(path: Option<&Path>) -> Result<()> {
-    let scene = crate::cli::load_scene(path)?;
+pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<()> {
+    let mut scene = crate::cli::load_scene(path)?;
+    if let Some(bsdf) = bsdf {
+        scene.bsdf = bsdf;
+    }
     let b = scene.bounds();
     println!("scene:        {}", scene.name);
     println!("triangles:    {}", scene.triangle_count());
