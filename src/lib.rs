@@ -9,6 +9,7 @@ pub mod bvh;
 pub mod cli;
 pub mod closed_form;
 pub mod converge;
+pub mod diff;
 pub mod figures;
 pub mod geometry;
 pub mod gpu;

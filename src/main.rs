@@ -31,6 +31,10 @@ enum Command {
     Bench(pathlab::render::bench::BenchArgs),
     /// Measure error against run time for several samplers, against a reference (CSV, JSON, plots).
     Converge(pathlab::converge::cli::ConvergeArgs),
+    /// Tell two renders apart: per-pixel and image-level significance tests on pathlab EXRs
+    /// with error layers (exit 0: no detectable difference, 1: different, 2: error), RMSE,
+    /// relative MSE and the Khronos fidelity figure otherwise.
+    Diff(pathlab::diff::cli::DiffArgs),
     /// Regenerate the lecture's estimator and sampler comparisons: images, strips and a table.
     Figures(pathlab::figures::cli::FiguresArgs),
     /// Open a window that shows the render converge (orbit, pan, zoom; keys switch sampler,
@@ -64,6 +68,17 @@ fn main() {
         pathlab::gpu::cache::quiet_headless_loader();
     }
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // `diff` has its own exit statuses: 0 same, 1 different, 2 error.
+    if let Some(Command::Diff(a)) = &cli.command {
+        let code = match pathlab::diff::cli::run(a) {
+            Ok(outcome) => outcome.exit_code(),
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                2
+            }
+        };
+        std::process::exit(code);
+    }
     let result = match cli.command {
         None => pathlab::render::cli::run(default_render_args()),
         Some(Command::Render(a)) => pathlab::render::cli::run(a),
@@ -71,6 +86,7 @@ fn main() {
         Some(Command::Adapters) => adapters(),
         Some(Command::Bench(a)) => pathlab::render::bench::run(a),
         Some(Command::Converge(a)) => pathlab::converge::cli::run_cli(a),
+        Some(Command::Diff(_)) => unreachable!("diff exits above"),
         Some(Command::Figures(a)) => pathlab::figures::cli::run_cli(a),
         #[cfg(feature = "preview")]
         Some(Command::Preview(a)) => pathlab::preview::window::run(a),

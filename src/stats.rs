@@ -327,6 +327,106 @@ impl PixelStats {
     }
 }
 
+/// ε of the per-pixel relative error, as a fraction of the image's mean luminance: pixel i's
+/// relative error is s_i / (L̄_i + ε) with ε = `RELATIVE_ERROR_EPSILON` × (1/P) Σ_p L̄_p.
+///
+/// The ε keeps black and nearly black pixels (whose relative error is 0/0 or huge while nobody
+/// can see their noise) from dominating, as Cycles' adaptive-sampling noise threshold does with
+/// its own small constant. Tying it to the image's mean luminance, not to an absolute radiance,
+/// makes the figure independent of exposure and of the light's units.
+pub const RELATIVE_ERROR_EPSILON: f64 = 1e-3;
+
+/// The image error figures a user reads (all relative, of the luminance; see
+/// [`PixelStats::error_summary`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorSummary {
+    /// RMS over pixels of the standard errors over the mean luminance
+    /// ([`PixelStats::relative_std_error`]).
+    pub rms: f64,
+    /// Median over pixels of the per-pixel relative error.
+    pub median: f64,
+    /// 95th percentile over pixels of the per-pixel relative error.
+    pub p95: f64,
+}
+
+impl ErrorSummary {
+    /// `rel. error rms 12.3%, per pixel median 4.5%, p95 9.8%`, the line the summaries print.
+    pub fn describe(&self) -> String {
+        let pct = |v: f64| {
+            if v.is_finite() {
+                format!("{:.3}%", 100.0 * v)
+            } else {
+                "unknown".to_string()
+            }
+        };
+        format!(
+            "relative standard error {} (rms), per-pixel relative error median {}, p95 {}",
+            pct(self.rms),
+            pct(self.median),
+            pct(self.p95)
+        )
+    }
+}
+
+/// The `q`-quantile (0 < q ≤ 1) of `values` by the nearest-rank rule: the ⌈q·N⌉-th smallest
+/// (the smallest for ⌈q·N⌉ = 0). NaN for an empty slice. Sorts `values`.
+pub fn nearest_rank_quantile(values: &mut [f64], q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.sort_by(f64::total_cmp);
+    let rank = (q * values.len() as f64).ceil() as usize;
+    values[rank.clamp(1, values.len()) - 1]
+}
+
+impl PixelStats {
+    /// Each pixel's relative error of its mean luminance, s_i / (L̄_i + ε), with
+    /// s_i = sqrt(luminance variance / n) the standard error and ε from
+    /// [`RELATIVE_ERROR_EPSILON`]; +∞ everywhere when n < 2. A pixel with zero error has 0.
+    pub fn pixel_relative_errors(&self) -> Vec<f64> {
+        if !self.has_error_estimate() {
+            return vec![f64::INFINITY; self.luminance_variance.len()];
+        }
+        let eps = RELATIVE_ERROR_EPSILON * self.mean_luminance().max(0.0);
+        let n = self.n as f64;
+        self.luminance_variance
+            .iter()
+            .zip(&self.luminance_mean)
+            .map(|(&v, &m)| {
+                let se = (v as f64 / n).sqrt();
+                if se == 0.0 {
+                    0.0
+                } else {
+                    let denominator = m as f64 + eps;
+                    if denominator > 0.0 {
+                        se / denominator
+                    } else {
+                        f64::INFINITY
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// The `q`-quantile over pixels (nearest rank, [`nearest_rank_quantile`]) of the per-pixel
+    /// relative error ([`PixelStats::pixel_relative_errors`]): `q` = 0.5 is the median.
+    pub fn relative_error_quantile(&self, q: f64) -> f64 {
+        nearest_rank_quantile(&mut self.pixel_relative_errors(), q)
+    }
+
+    /// The RMS figure beside the median and 95th percentile of the per-pixel relative error.
+    pub fn error_summary(&self) -> ErrorSummary {
+        let mut errors = self.pixel_relative_errors();
+        let median = nearest_rank_quantile(&mut errors, 0.5);
+        let p95 = nearest_rank_quantile(&mut errors, 0.95);
+        ErrorSummary {
+            rms: self.relative_std_error(),
+            median,
+            p95,
+        }
+    }
+}
+
 /// Copies a `tile_width × tile_height` tile's per-pixel values into an image `width` wide with
 /// the tile's top-left pixel at (`x`, `y`): `at` = (width, x, y, tile_width, tile_height).
 fn paste_rows<T: Copy>(image: &mut [T], tile: &[T], at: (u32, u32, u32, u32, u32)) {

@@ -441,9 +441,9 @@ fn make_reference(
     };
     output::write_exr(&path, &stats, &meta)?;
     say(&format!(
-        "reference: {spp} spp in {:.1} s, relative standard error {:.3}%",
+        "reference: {spp} spp in {:.1} s, {}",
         report.seconds,
-        100.0 * stats.relative_std_error()
+        stats.error_summary().describe()
     ));
     Ok((
         reference_from_stats(&stats),
@@ -598,8 +598,22 @@ pub fn run(
                 *ref_mean,
                 [mean(&wall), mean(&cpu), mean(&gpu)],
             );
+            // The per-pixel relative error one replica estimates from its own samples (only
+            // independent samples' per-sample variance estimates the error of the mean).
+            let per_pixel = match images.first() {
+                Some(first) if sampler.independent_samples() && first.has_error_estimate() => {
+                    let e = first.error_summary();
+                    format!(
+                        "per-pixel median {:.3}%, p95 {:.3}%",
+                        100.0 * e.median,
+                        100.0 * e.p95
+                    )
+                }
+                _ => "per-pixel –".to_string(),
+            };
             say(&format!(
-                "{:<12} {:<24} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})",
+                "{:<12} {:<24} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})  \
+                 {per_pixel}",
                 sampler.name(),
                 estimator.label(),
                 spp,

@@ -45,8 +45,11 @@ pub struct RenderArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Stop when the estimated relative standard error falls below this (`1%` or `0.01`), or at
-    /// the --spp / --time limit if that comes first. Independent sampler only.
+    /// Stop when the estimated image error falls below this, or at the --spp / --time limit if
+    /// that comes first: `[rms|median|pNN:]VALUE`, VALUE `1%` or `0.01`; `p95:1%` = 95% of the
+    /// pixels have a relative error (standard error over value) of at most 1%, `rms:1%` = the
+    /// RMS of the standard errors is 1% of the mean. A bare `1%` means `p95:1%`. Independent
+    /// sampler only.
     #[arg(long)]
     pub target_error: Option<String>,
     /// Render in tiles of at most this many pixels, one after another (path integrator, --spp
@@ -134,7 +137,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let target = match &args.target_error {
         Some(t) => {
-            let t = super::target::parse_target_error(t)?;
+            let t = super::target::parse_target(t)?;
             super::target::check_target_sampler(args.technique.sampler)?;
             Some(t)
         }
@@ -238,7 +241,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     write_render(&args, &prepared, estimator, &report, &stats, &paths, vec![])?;
     if !args.quiet {
         eprintln!(
-            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; relative standard error {:.3}%; \
+            "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; {}; \
              {} non-finite samples dropped",
             scene.name,
             report.spp,
@@ -247,7 +250,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             report.seconds,
             report.spp as f64 * pixels / report.seconds.max(1e-9) / 1e6,
             ctx.info.name,
-            100.0 * stats.relative_std_error(),
+            stats.error_summary().describe(),
             report.dropped_samples
         );
         if let Some(g) = report.gpu_seconds {
@@ -258,8 +261,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         if let Some(o) = &outcome {
             eprintln!(
-                "target error {:.3}%, reached {:.3}%: stopped by {}",
-                100.0 * o.target,
+                "target error {:.3}% ({}: {}), reached {:.3}%: stopped by {}",
+                100.0 * o.target.value,
+                o.target.metric.name(),
+                o.target.metric.describe(),
                 100.0 * o.reached,
                 o.stopped_by.describe()
             );
@@ -410,12 +415,12 @@ fn render_in_tiles(
     if !args.quiet {
         eprintln!(
             "{}: {spp} spp at {w}×{h} in {tiles} tiles, {:.2} s ({:.2} M samples/s) on {}; \
-             relative standard error {:.3}%; {} non-finite samples dropped",
+             {}; {} non-finite samples dropped",
             scene.name,
             report.seconds,
             spp as f64 * pixels as f64 / report.seconds.max(1e-9) / 1e6,
             ctx.info.name,
-            100.0 * full.relative_std_error(),
+            full.error_summary().describe(),
             report.dropped_samples
         );
         if let Some(g) = report.gpu_seconds {

@@ -1,8 +1,16 @@
-//! The stopping rule of `pathlab render --target-error 1%`: [`render_to_target`] renders in
+//! The stopping rule of `pathlab render --target-error p95:1%`: [`render_to_target`] renders in
 //! chunks of doubling samples per pixel (4, 8, 16, …), reads the f64 sums after each chunk and
-//! stops as soon as the image's estimated relative standard error
-//! ([`crate::stats::PixelStats::relative_std_error`]) is at or below the target, or when the spp
-//! or time limit is hit first. The estimate is the per-sample variance divided by n, which is the
+//! stops as soon as the chosen error figure of the image is at or below the target, or when the
+//! spp or time limit is hit first. The figures ([`ErrorMetric`]): `rms`, the RMS of the
+//! per-pixel standard errors over the mean luminance
+//! ([`crate::stats::PixelStats::relative_std_error`]), and a quantile over pixels of the
+//! per-pixel relative error (`median`, `p95`, any `pNN`;
+//! [`crate::stats::PixelStats::relative_error_quantile`]). A bare value (`1%`) means
+//! [`ErrorMetric::DEFAULT`], `p95`: the RMS figure is ruled by the few pixels on a light's edge,
+//! so `rms:1%` asks for far more samples than a user who wants "every pixel within about 1%"
+//! means, while p95 says that 95% of the pixels are within the target.
+//!
+//! The estimate is the per-sample variance divided by n, which is the
 //! variance of the mean only for independent samples: samplers whose samples are not independent
 //! ([`SamplerKind::independent_samples`] false: stratified, lhs, sobol, fixed, grid) are refused,
 //! since their per-sample variance overstates (or, for `fixed`, misrepresents) the error of the
@@ -15,18 +23,112 @@ use std::time::{Duration, Instant};
 
 /// Parses `1%` (a percentage) or `0.01` (a fraction) into a fraction in (0, 1).
 pub fn parse_target_error(s: &str) -> Result<f64> {
+    parse_fraction(s).map_err(|why| anyhow::anyhow!("--target-error `{s}`: {why}"))
+}
+
+/// [`parse_target_error`]'s value, or why it is refused.
+fn parse_fraction(s: &str) -> std::result::Result<f64, &'static str> {
     let t = s.trim();
     let value = match t.strip_suffix('%') {
         Some(p) => p.trim().parse::<f64>().map(|v| v / 100.0),
         None => t.parse::<f64>(),
     }
-    .map_err(|_| {
-        anyhow::anyhow!("--target-error `{s}`: expected a percentage (1%) or a fraction (0.01)")
-    })?;
+    .map_err(|_| "expected a percentage (1%) or a fraction (0.01)")?;
     if !(value > 0.0 && value < 1.0) {
-        bail!("--target-error `{s}`: must be above 0 and below 100%");
+        return Err("must be above 0 and below 100%");
     }
     Ok(value)
+}
+
+/// Which image error figure a target names.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ErrorMetric {
+    /// RMS over pixels of the standard errors, over the mean luminance (`rms:`).
+    Rms,
+    /// This quantile (0 < q < 1) over pixels of the per-pixel relative error (`median:` is 0.5,
+    /// `p95:` is 0.95).
+    Quantile(f64),
+}
+
+impl ErrorMetric {
+    /// What a bare `--target-error 1%` means: the 95th percentile of the per-pixel error.
+    pub const DEFAULT: ErrorMetric = ErrorMetric::Quantile(0.95);
+
+    /// `rms`, `median` or `pNN` (as it is written on the command line).
+    pub fn name(self) -> String {
+        match self {
+            ErrorMetric::Rms => "rms".to_string(),
+            ErrorMetric::Quantile(q) if q == 0.5 => "median".to_string(),
+            ErrorMetric::Quantile(q) => format!("p{}", 100.0 * q),
+        }
+    }
+
+    /// What the figure is, in words.
+    pub fn describe(self) -> String {
+        match self {
+            ErrorMetric::Rms => "rms of the per-pixel standard errors over the mean".to_string(),
+            ErrorMetric::Quantile(q) if q == 0.5 => {
+                "median of the per-pixel relative error".to_string()
+            }
+            ErrorMetric::Quantile(q) => {
+                format!("{}th percentile of the per-pixel relative error", 100.0 * q)
+            }
+        }
+    }
+
+    /// This figure of `stats`.
+    pub fn of(self, stats: &crate::stats::PixelStats) -> f64 {
+        match self {
+            ErrorMetric::Rms => stats.relative_std_error(),
+            ErrorMetric::Quantile(q) => stats.relative_error_quantile(q),
+        }
+    }
+}
+
+/// A parsed `--target-error`: which figure, and the fraction it must reach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetError {
+    pub metric: ErrorMetric,
+    /// In (0, 1).
+    pub value: f64,
+}
+
+/// Parses `--target-error`: `[METRIC:]VALUE` with METRIC `rms`, `median` or `pNN` (0 < NN <
+/// 100, e.g. `p95`, `p99.9`) and VALUE as [`parse_target_error`] reads it; no METRIC means
+/// [`ErrorMetric::DEFAULT`].
+pub fn parse_target(s: &str) -> Result<TargetError> {
+    let (metric, value) = match s.split_once(':') {
+        None => (ErrorMetric::DEFAULT, s),
+        Some((name, value)) => {
+            let name = name.trim();
+            let metric = match name.to_ascii_lowercase().as_str() {
+                "rms" => ErrorMetric::Rms,
+                "median" => ErrorMetric::Quantile(0.5),
+                lower => {
+                    let percent = lower
+                        .strip_prefix('p')
+                        .and_then(|p| p.parse::<f64>().ok())
+                        .ok_or_else(|| {
+                            anyhow::anyhow!(
+                                "--target-error `{s}`: unknown error figure `{name}` (expected \
+                                 rms, median or pNN, e.g. p95)"
+                            )
+                        })?;
+                    if !(percent > 0.0 && percent < 100.0) {
+                        bail!(
+                            "--target-error `{s}`: percentile `{name}` must be above p0 and \
+                             below p100"
+                        );
+                    }
+                    ErrorMetric::Quantile(percent / 100.0)
+                }
+            };
+            (metric, value)
+        }
+    };
+    let value =
+        parse_fraction(value).map_err(|why| anyhow::anyhow!("--target-error `{s}`: {why}"))?;
+    Ok(TargetError { metric, value })
 }
 
 /// Which rule ended a [`render_to_target`].
@@ -51,7 +153,8 @@ impl StoppedBy {
 #[derive(Clone, Debug)]
 pub struct TargetOutcome {
     pub report: RenderReport,
-    pub target: f64,
+    pub target: TargetError,
+    /// The target's figure at the end.
     pub reached: f64,
     pub stopped_by: StoppedBy,
 }
@@ -72,11 +175,11 @@ pub fn check_target_sampler(sampler: SamplerKind) -> Result<()> {
     Ok(())
 }
 
-/// Renders in doubling chunks until the relative standard error is at most `target` or `limit`
+/// Renders in doubling chunks until the target's error figure is at most its value or `limit`
 /// (spp, time; [`TARGET_DEFAULT_MAX_SPP`] when neither is set) ends it.
 pub fn render_to_target(
     renderer: &mut Renderer,
-    target: f64,
+    target: TargetError,
     limit: Stop,
     mut progress: impl FnMut(u64),
 ) -> Result<TargetOutcome> {
@@ -103,8 +206,8 @@ pub fn render_to_target(
             &mut progress,
         )?;
         seconds += report.seconds;
-        let reached = renderer.sums()?.stats().relative_std_error();
-        let stopped_by = if reached <= target {
+        let reached = target.metric.of(&renderer.sums()?.stats());
+        let stopped_by = if reached <= target.value {
             Some(StoppedBy::Target)
         } else if renderer.samples_done() >= max_spp {
             Some(StoppedBy::SppLimit)
