@@ -58,7 +58,7 @@ impl ErrorMetric {
     pub fn name(self) -> String {
         match self {
             ErrorMetric::Rms => "rms".to_string(),
-            ErrorMetric::Quantile(q) if q == 0.5 => "median".to_string(),
+            ErrorMetric::Quantile(0.5) => "median".to_string(),
             ErrorMetric::Quantile(q) => format!("p{}", 100.0 * q),
         }
     }
@@ -67,9 +67,7 @@ impl ErrorMetric {
     pub fn describe(self) -> String {
         match self {
             ErrorMetric::Rms => "rms of the per-pixel standard errors over the mean".to_string(),
-            ErrorMetric::Quantile(q) if q == 0.5 => {
-                "median of the per-pixel relative error".to_string()
-            }
+            ErrorMetric::Quantile(0.5) => "median of the per-pixel relative error".to_string(),
             ErrorMetric::Quantile(q) => {
                 format!("{}th percentile of the per-pixel relative error", 100.0 * q)
             }
