@@ -369,14 +369,15 @@ impl ErrorSummary {
 }
 
 /// The `q`-quantile (0 < q ≤ 1) of `values` by the nearest-rank rule: the ⌈q·N⌉-th smallest
-/// (the smallest for ⌈q·N⌉ = 0). NaN for an empty slice. Sorts `values`.
+/// (the smallest for ⌈q·N⌉ = 0). NaN for an empty slice. Reorders `values` (a selection in
+/// linear time, not a sort, so that the preview can afford it on every error update).
 pub fn nearest_rank_quantile(values: &mut [f64], q: f64) -> f64 {
     if values.is_empty() {
         return f64::NAN;
     }
-    values.sort_by(f64::total_cmp);
     let rank = (q * values.len() as f64).ceil() as usize;
-    values[rank.clamp(1, values.len()) - 1]
+    let index = rank.clamp(1, values.len()) - 1;
+    *values.select_nth_unstable_by(index, f64::total_cmp).1
 }
 
 impl PixelStats {

@@ -466,8 +466,11 @@ pub struct Status {
     pub spp: u64,
     pub seconds: f64,
     pub samples_per_second: f64,
-    /// Estimated relative standard error (∞ when unknown).
+    /// Estimated relative standard error, the RMS figure (∞ when unknown).
     pub relative_error: f64,
+    /// 95th percentile over pixels of the per-pixel relative error (∞ when unknown; 0 in a
+    /// `Status` built without it).
+    pub p95_error: f64,
     pub estimator: String,
     pub sampler: String,
     pub pass_spp: u32,
@@ -480,7 +483,11 @@ pub struct Status {
 /// The window's title line.
 pub fn title(s: &Status) -> String {
     let err = if s.relative_error.is_finite() {
-        format!("{:.2}%", 100.0 * s.relative_error)
+        format!(
+            "{:.2}% rms, p95 {:.2}%",
+            100.0 * s.relative_error,
+            100.0 * s.p95_error
+        )
     } else {
         "–".to_string()
     };
@@ -818,6 +825,7 @@ mod tests {
             seconds: 12.34,
             samples_per_second: 190_000.0,
             relative_error: 0.0123,
+            p95_error: 0.0456,
             estimator: "path/mis-power".into(),
             sampler: "sobol".into(),
             pass_spp: 8,
@@ -829,7 +837,7 @@ mod tests {
             "128 spp",
             "12.3 s",
             "0.190 M samples/s",
-            "1.23%",
+            "1.23% rms, p95 4.56%",
             "sobol",
             "pass 8 spp × 30 rows",
         ] {

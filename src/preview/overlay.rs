@@ -18,7 +18,11 @@ pub const INK: u8 = 255;
 /// error; the estimator and sampler (as the title line, less the pass size and frame rate).
 pub fn lines(s: &Status) -> Vec<String> {
     let err = if s.relative_error.is_finite() {
-        format!("{:.2}%", 100.0 * s.relative_error)
+        format!(
+            "{:.2}% rms, p95 {:.2}%",
+            100.0 * s.relative_error,
+            100.0 * s.p95_error
+        )
     } else {
         "-".to_string()
     };
@@ -193,6 +197,7 @@ mod tests {
             seconds: 12.34,
             samples_per_second: 17_000.0,
             relative_error: 0.0321,
+            p95_error: 0.0789,
             estimator: "path/mis-power".into(),
             sampler: "independent".into(),
             pass_spp: 8,
@@ -204,7 +209,7 @@ mod tests {
             lines(&s),
             [
                 "64 spp  12.3 s  0.017 M samples/s",
-                "rel. error 3.21%",
+                "rel. error 3.21% rms, p95 7.89%",
                 "path/mis-power  independent"
             ]
         );

@@ -144,6 +144,7 @@ struct Live {
     last_minimized_check: Instant,
     last_error: Option<Instant>,
     relative_error: f64,
+    p95_error: f64,
     frames_since_title: u64,
     fps: f64,
     cursor: Option<(f64, f64)>,
@@ -165,6 +166,7 @@ impl Live {
             seconds,
             samples_per_second: spp as f64 * w as f64 * h as f64 / seconds.max(1e-9),
             relative_error: self.relative_error,
+            p95_error: self.p95_error,
             estimator: self.state.estimator.name(),
             sampler: self.state.sampler.name().into(),
             pass_spp: self.sizer.next().spp,
@@ -172,6 +174,13 @@ impl Live {
             fps: self.fps,
             paused: self.state.minimized,
         }
+    }
+
+    /// The error figures the title and overlay show, from `stats`.
+    fn set_error(&mut self, stats: &crate::stats::PixelStats) {
+        let e = stats.error_summary();
+        self.relative_error = e.rms;
+        self.p95_error = e.p95;
     }
 
     /// Refreshes the title line and the overlay's text.
@@ -261,6 +270,7 @@ impl App {
             last_minimized_check: now,
             last_error: None,
             relative_error: f64::INFINITY,
+            p95_error: f64::INFINITY,
             frames_since_title: 0,
             fps: 0.0,
             cursor: None,
@@ -318,6 +328,7 @@ impl App {
                 live.sweep = None;
                 live.started = Instant::now();
                 live.relative_error = f64::INFINITY;
+                live.p95_error = f64::INFINITY;
                 live.renderer.set_camera(&live.state.view.camera())
             }
             Effect::Rebuild | Effect::Resize { .. } => {
@@ -333,6 +344,7 @@ impl App {
                         live.sizer.rescale(old_width, state.width, state.height);
                         live.started = Instant::now();
                         live.relative_error = f64::INFINITY;
+                        live.p95_error = f64::INFINITY;
                         Ok(())
                     }
                     Err(e) => {
@@ -407,7 +419,7 @@ impl App {
         if let Some(path) = &self.args.screenshot {
             let (w, h) = live.surface_size;
             // The overlay as of the last sample.
-            live.relative_error = live.renderer.peek_sums()?.stats().relative_std_error();
+            live.set_error(&live.renderer.peek_sums()?.stats());
             live.show_status(&self.name);
             live.display.update(
                 &live.gpu.gpu,
@@ -522,7 +534,7 @@ impl App {
         let now = Instant::now();
         // Between passes only: mid-pass, rows hold different sample counts.
         if live.sweep.is_none() && live.last_error.is_none_or(|t| now - t >= ERROR_EVERY) {
-            live.relative_error = live.renderer.peek_sums()?.stats().relative_std_error();
+            live.set_error(&live.renderer.peek_sums()?.stats());
             live.last_error = Some(now);
         }
         let since = now - live.last_title;
