@@ -345,7 +345,7 @@ fn target_error_stops_at_the_target_or_the_limit() {
             "--height",
             "16",
             "--target-error",
-            "60%",
+            "rms:60%",
             "--spp",
             "4096",
             "-o",

@@ -340,8 +340,10 @@ fn fidelity_metric_is_pixelmatch_yiq_over_35215() {
     let expected = (yiq_delta([0; 3], [255; 3]).powi(2) / 4.0).sqrt() / 35215.0;
     assert!((m.fidelity - expected).abs() < 1e-12);
     assert!((m.fidelity_db - 10.0 * expected.log10()).abs() < 1e-9);
-    // RMSE: one of 12 values off by 1 in each of 3 channels: sqrt(3/12) = 0.5.
-    assert!((m.rmse - 0.5).abs() < 1e-12);
+    // RMSE of the luminance: one of 4 pixels off by 1 (grey, luminance 1): sqrt(1/4) = 0.5.
+    assert!((m.rmse - 0.5).abs() < 1e-6);
+    // Relative MSE against B = 0 there: (1/4) · 1 / (0 + 1e-4).
+    assert!((m.rel_mse - 0.25 / 1e-4).abs() < 1e-2);
 }
 
 #[test]

@@ -63,6 +63,12 @@ pub fn run(args: &DiffArgs) -> Result<Outcome> {
     let b = DiffImage::load(&args.b)?;
     super::check_sizes(&a, &b)?;
     let plain = plain_metrics(&a, &b)?;
+    if a.srgb8.is_some() != b.srgb8.is_some() && !args.quiet {
+        eprintln!(
+            "warning: comparing a PNG (display values: tone mapped, clamped, 8-bit) with an EXR \
+             (linear radiance); RMSE and relative MSE compare unlike quantities"
+        );
+    }
     let say = |line: String| {
         if !args.quiet {
             println!("{line}");

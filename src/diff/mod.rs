@@ -35,8 +35,9 @@
 //! # Without error layers (another renderer's EXR, PNGs)
 //!
 //! No significance test is possible: the noise is unknown. The command prints the RMSE of the
-//! linear RGB values, the relative MSE mean((A − B)² / (B² + 0.01)) over pixels and channels (B
-//! is the reference; the 0.01 keeps black pixels finite, as in the denoising literature), and
+//! linear luminance, the relative MSE mean((A − B)² / (B² + ε)) of the luminance over pixels
+//! (B is the reference; ε = 1e-4 keeps black pixels finite; both as `converge` computes them),
+//! and
 //! the Khronos glTF render-fidelity figure: per pixel, pixelmatch's YIQ colour difference
 //! 0.5053 ΔY² + 0.299 ΔI² + 0.1957 ΔQ² of the 8-bit sRGB values (PNG alpha blended onto white as
 //! pixelmatch does; EXR values clamped to [0, 1] and sRGB-encoded), RMS over pixels, divided by
@@ -57,8 +58,9 @@ pub const YIQ_MAX_DELTA: f64 = 35215.0;
 /// The Khronos fidelity tests' threshold: a render whose fidelity figure is above it fails.
 pub const KHRONOS_FIDELITY_THRESHOLD_DB: f64 = -22.0;
 
-/// ε of the relative MSE, (A − B)² / (B² + ε).
-pub const REL_MSE_EPSILON: f64 = 0.01;
+/// ε of the relative MSE, (A − B)² / (B² + ε): `converge`'s, so that the two commands' figures
+/// agree.
+pub const REL_MSE_EPSILON: f64 = crate::converge::REL_MSE_EPSILON;
 
 /// Below this Welch degrees of freedom the normal approximation of the per-pixel t is warned
 /// about.
@@ -247,9 +249,9 @@ pub fn check_sizes(a: &DiffImage, b: &DiffImage) -> Result<()> {
 /// Figures that need no error estimate (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlainMetrics {
-    /// RMS over pixels and channels of A − B, linear RGB.
+    /// RMS over pixels of A − B, of the luminance (linear).
     pub rmse: f64,
-    /// Mean over pixels and channels of (A − B)² / (B² + [`REL_MSE_EPSILON`]).
+    /// Mean over pixels of (A − B)² / (B² + [`REL_MSE_EPSILON`]), of the luminance.
     pub rel_mse: f64,
     /// RMS over pixels of pixelmatch's YIQ difference, over [`YIQ_MAX_DELTA`].
     pub fidelity: f64,
@@ -277,13 +279,12 @@ pub fn plain_metrics(a: &DiffImage, b: &DiffImage) -> Result<PlainMetrics> {
     check_sizes(a, b)?;
     let (mut se, mut rel) = (0.0f64, 0.0f64);
     for (pa, pb) in a.mean.iter().zip(&b.mean) {
-        for c in 0..3 {
-            let d = pa[c] as f64 - pb[c] as f64;
-            se += d * d;
-            rel += d * d / ((pb[c] as f64).powi(2) + REL_MSE_EPSILON);
-        }
+        let (la, lb) = (luminance(pa), luminance(pb));
+        let d = la - lb;
+        se += d * d;
+        rel += d * d / (lb * lb + REL_MSE_EPSILON);
     }
-    let values = 3.0 * a.mean.len() as f64;
+    let values = a.mean.len() as f64;
     let square_sum: f64 = a
         .srgb8()
         .iter()
@@ -358,14 +359,19 @@ impl Significance {
     }
 }
 
+/// The Rec. 709 luminance of linear RGB, in f64.
+fn luminance(p: &[f32; 3]) -> f64 {
+    (0..3)
+        .map(|c| LUMINANCE_WEIGHTS[c] as f64 * p[c] as f64)
+        .sum()
+}
+
 /// Luminance mean and (upper bound of its) standard error of each pixel.
 fn luminance_with_error(image: &DiffImage) -> Option<(Vec<f64>, Vec<f64>)> {
     let se = image.std_error.as_ref()?;
-    let w = LUMINANCE_WEIGHTS.map(|w| w as f64);
-    let lum = |p: &[f32; 3]| w[0] * p[0] as f64 + w[1] * p[1] as f64 + w[2] * p[2] as f64;
     Some((
-        image.mean.iter().map(lum).collect(),
-        se.iter().map(lum).collect(),
+        image.mean.iter().map(luminance).collect(),
+        se.iter().map(luminance).collect(),
     ))
 }
 

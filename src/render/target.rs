@@ -6,9 +6,11 @@
 //! ([`crate::stats::PixelStats::relative_std_error`]), and a quantile over pixels of the
 //! per-pixel relative error (`median`, `p95`, any `pNN`;
 //! [`crate::stats::PixelStats::relative_error_quantile`]). A bare value (`1%`) means
-//! [`ErrorMetric::DEFAULT`], `p95`: the RMS figure is ruled by the few pixels on a light's edge,
-//! so `rms:1%` asks for far more samples than a user who wants "every pixel within about 1%"
-//! means, while p95 says that 95% of the pixels are within the target.
+//! [`ErrorMetric::DEFAULT`], `p95`: it says what a user reads into "1%" (95% of the pixels are
+//! within 1% of their own value, one standard error), while the RMS over the mean luminance
+//! lets dark regions stay noisy (their error is small next to the image's mean) and is moved
+//! most by the brightest noisy pixels. On the Cornell box p95 is the stricter of the two (see
+//! the README), so a bare target asks for more samples than it did when it meant `rms`.
 //!
 //! The estimate is the per-sample variance divided by n, which is the
 //! variance of the mean only for independent samples: samplers whose samples are not independent
