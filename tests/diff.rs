@@ -213,6 +213,7 @@ fn a_single_wrong_pixel_is_flagged_and_located_in_the_map() {
     assert!(s.reasons().contains(&"worst pixel"), "{:?}", s.reasons());
     assert_eq!(s.worst, (x as u32, y as u32));
     assert!(s.flagged[i]);
+    assert_eq!(s.flagged_count, 1, "only the wrong pixel is flagged");
     let png = image::open(&map).unwrap().to_rgb8();
     assert_eq!(png.dimensions(), (SIZE, SIZE));
     assert_eq!(
