@@ -24,5 +24,6 @@ pub mod scene;
 pub mod shader;
 pub mod stats;
 pub mod stress;
+pub mod texture;
 pub mod timing;
 pub mod warp;

@@ -41,7 +41,10 @@
 //! parents, a node listed twice as a scene root, or a cycle is an error naming the node. (This
 //! also rules out exponential instancing through shared subtrees.)
 
-use super::{Camera, LoadError, Material, PunctualKind, PunctualLight, Scene, Texture, TextureRef};
+use super::{
+    AlphaMode, Camera, Filter, Image, ImageSource, LoadError, Material, PunctualKind,
+    PunctualLight, Sampler, Scene, Texture, TextureRef, TextureTransform, Wrap,
+};
 use crate::geometry::triangle_normal;
 use glam::{DMat4, DVec3, Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::json;
@@ -968,6 +971,9 @@ struct PrimitivePlan<'a> {
     positions: Accessor<'a>,
     normals: Option<Accessor<'a>>,
     texcoords: Option<Accessor<'a>>,
+    texcoords1: Option<Accessor<'a>>,
+    colors: Option<Accessor<'a>>,
+    tangents: Option<Accessor<'a>>,
     indices: Option<Accessor<'a>>,
     material: Option<usize>,
     triangles: usize,
@@ -999,10 +1005,19 @@ struct Scratch {
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     texcoords: Vec<[f32; 2]>,
+    texcoords1: Vec<[f32; 2]>,
+    /// COLOR_0 as RGBA (alpha 1 for VEC3).
+    colors: Vec<[f32; 4]>,
+    /// TANGENT per vertex (local space), when the primitive has it.
+    tangents: Vec<[f32; 4]>,
+    /// Generated (MikkTSpace) tangents per triangle corner, local space, in `triangles` order,
+    /// when the primitive is normal-mapped and has no TANGENT.
+    corner_tangents: Vec<[[f32; 4]; 3]>,
     indices: Vec<u32>,
     triangles: Vec<[u32; 3]>,
     world_positions: Vec<Vec3>,
     world_normals: Vec<Vec3>,
+    world_tangents: Vec<Vec4>,
 }
 
 fn finite3(v: [f32; 3]) -> bool {
@@ -1015,14 +1030,22 @@ impl<'a> Loader<'a> {
     // -----------------------------------------------------------------------------------------
 
     fn materials(&mut self) -> Result<(), LoadError> {
-        for t in &self.root.textures {
-            let image = &self.root.images[t.source.value()];
+        for (i, t) in self.root.textures.iter().enumerate() {
+            let source = t.source.value();
+            let image = &self.root.images[source];
             let uri = image.uri.clone().filter(|u| !u.starts_with("data:"));
+            let sampler = match t.sampler {
+                Some(s) => self.sampler(s.value(), i)?,
+                None => Sampler::default(),
+            };
             self.scene.textures.push(Texture {
                 name: t.name.clone().or_else(|| image.name.clone()),
                 uri,
+                image: source as u32,
+                sampler,
             });
         }
+        let mut occlusion = Vec::new();
         for (i, m) in self.root.materials.iter().enumerate() {
             let pbr = &m.pbr_metallic_roughness;
             let strength = m
@@ -1044,19 +1067,89 @@ impl<'a> Loader<'a> {
                     "has a non-finite or negative colour, emission, metallic or roughness factor",
                 ));
             }
-            let base_color_texture = pbr.base_color_texture.as_ref().map(|info| TextureRef {
-                texture: info.index.value() as u32,
-                texcoord: info.tex_coord,
-            });
-            if let Some(t) = base_color_texture.filter(|t| t.texcoord != 0) {
-                warn(
-                    &mut self.scene,
-                    format!(
-                        "materials[{i}]: the base colour texture reads TEXCOORD_{}, but only \
-                         TEXCOORD_0 is loaded",
-                        t.texcoord
-                    ),
-                );
+            let info = |what: &str, info: &Option<json::texture::Info>| match info {
+                Some(t) => self
+                    .texture_ref(
+                        &format!("materials[{i}].{what}"),
+                        t.index.value(),
+                        t.tex_coord,
+                        t.extensions
+                            .as_ref()
+                            .and_then(|e| e.texture_transform.as_ref())
+                            .map(Cow::Borrowed),
+                    )
+                    .map(Some),
+                None => Ok(None),
+            };
+            let base_color_texture = info(
+                "pbrMetallicRoughness.baseColorTexture",
+                &pbr.base_color_texture,
+            )?;
+            let metallic_roughness_texture = info(
+                "pbrMetallicRoughness.metallicRoughnessTexture",
+                &pbr.metallic_roughness_texture,
+            )?;
+            let emissive_texture = info("emissiveTexture", &m.emissive_texture)?;
+            let (normal_texture, normal_scale) = match &m.normal_texture {
+                Some(n) => {
+                    let element = format!("materials[{i}].normalTexture");
+                    // The crate types KHR_texture_transform on textureInfo only; on a
+                    // normalTextureInfo it is read from the extension JSON here.
+                    let transform = match n
+                        .extensions
+                        .as_ref()
+                        .and_then(|e| e.others.get("KHR_texture_transform"))
+                    {
+                        Some(v) => Some(Cow::Owned(
+                            serde_json::from_value::<json::extensions::texture::TextureTransform>(
+                                v.clone(),
+                            )
+                            .map_err(|e| {
+                                self.ctx.err(
+                                    format!("{element}.extensions.KHR_texture_transform"),
+                                    format!("is malformed: {e}"),
+                                )
+                            })?,
+                        )),
+                        None => None,
+                    };
+                    if !n.scale.is_finite() {
+                        return Err(self.ctx.err(
+                            format!("{element}.scale"),
+                            format!("{} is not finite", n.scale),
+                        ));
+                    }
+                    (
+                        Some(self.texture_ref(
+                            &element,
+                            n.index.value(),
+                            n.tex_coord,
+                            transform,
+                        )?),
+                        n.scale,
+                    )
+                }
+                None => (None, 1.0),
+            };
+            if m.occlusion_texture.is_some() {
+                occlusion.push(format!("materials[{i}]"));
+            }
+            let alpha_mode = match m.alpha_mode {
+                Checked::Valid(json::material::AlphaMode::Opaque) => AlphaMode::Opaque,
+                Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
+                Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+                Checked::Invalid => {
+                    return Err(self
+                        .ctx
+                        .err(format!("materials[{i}].alphaMode"), "has an invalid value"))
+                }
+            };
+            let alpha_cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+            if !(alpha_cutoff.is_finite() && alpha_cutoff >= 0.0) {
+                return Err(self.ctx.err(
+                    format!("materials[{i}].alphaCutoff"),
+                    format!("{alpha_cutoff} is not a finite number ≥ 0"),
+                ));
             }
             self.scene.materials.push(Material {
                 name: m.name.clone(),
@@ -1064,8 +1157,169 @@ impl<'a> Loader<'a> {
                 metallic,
                 roughness,
                 base_color_texture,
+                metallic_roughness_texture,
+                normal_texture,
+                normal_scale,
+                emissive_texture,
                 emission,
                 double_sided: m.double_sided,
+                alpha_mode,
+                alpha_cutoff,
+            });
+        }
+        if !occlusion.is_empty() {
+            warn(
+                &mut self.scene,
+                format!(
+                    "occlusion maps are for rasterizers (a path tracer computes occlusion);                      ignored in {}",
+                    occlusion.join(", ")
+                ),
+            );
+        }
+        self.images()
+    }
+
+    /// `samplers[s]`, used by `textures[t]`.
+    fn sampler(&self, s: usize, t: usize) -> Result<Sampler, LoadError> {
+        let js = &self.root.samplers[s];
+        let element = format!("samplers[{s}] (of textures[{t}])");
+        let wrap = |w: &Checked<json::texture::WrappingMode>, what: &str| match w {
+            Checked::Valid(json::texture::WrappingMode::Repeat) => Ok(Wrap::Repeat),
+            Checked::Valid(json::texture::WrappingMode::MirroredRepeat) => Ok(Wrap::MirroredRepeat),
+            Checked::Valid(json::texture::WrappingMode::ClampToEdge) => Ok(Wrap::ClampToEdge),
+            Checked::Invalid => Err(self.ctx.err(&element, format!("{what} is invalid"))),
+        };
+        use json::texture::{MagFilter, MinFilter};
+        let mag_filter = match js.mag_filter {
+            None | Some(Checked::Valid(MagFilter::Linear)) => Filter::Linear,
+            Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+            Some(Checked::Invalid) => return Err(self.ctx.err(&element, "magFilter is invalid")),
+        };
+        let min_filter = match js.min_filter {
+            None => None,
+            Some(Checked::Valid(
+                MinFilter::Nearest
+                | MinFilter::NearestMipmapNearest
+                | MinFilter::NearestMipmapLinear,
+            )) => Some(Filter::Nearest),
+            Some(Checked::Valid(_)) => Some(Filter::Linear),
+            Some(Checked::Invalid) => return Err(self.ctx.err(&element, "minFilter is invalid")),
+        };
+        Ok(Sampler {
+            wrap_s: wrap(&js.wrap_s, "wrapS")?,
+            wrap_t: wrap(&js.wrap_t, "wrapT")?,
+            mag_filter,
+            min_filter,
+        })
+    }
+
+    /// A material's reference to `textures[texture]` (`element` names it, e.g.
+    /// `materials[2].normalTexture`), with its KHR_texture_transform.
+    fn texture_ref(
+        &self,
+        element: &str,
+        texture: usize,
+        texcoord: u32,
+        transform: Option<Cow<json::extensions::texture::TextureTransform>>,
+    ) -> Result<TextureRef, LoadError> {
+        if texture >= self.root.textures.len() {
+            return Err(self.ctx.err(
+                element,
+                format!(
+                    "refers to textures[{texture}], but the file has {} textures",
+                    self.root.textures.len()
+                ),
+            ));
+        }
+        let transform = match transform {
+            None => TextureTransform::default(),
+            Some(t) => {
+                let tt = TextureTransform {
+                    offset: Vec2::from_array(t.offset.0),
+                    rotation: t.rotation.0,
+                    scale: Vec2::from_array(t.scale.0),
+                    texcoord: t.tex_coord,
+                };
+                if !(tt.offset.is_finite() && tt.rotation.is_finite() && tt.scale.is_finite()) {
+                    return Err(self.ctx.err(
+                        format!("{element}.extensions.KHR_texture_transform"),
+                        format!(
+                            "offset {:?}, rotation {}, scale {:?}: every value must be finite",
+                            t.offset.0, t.rotation.0, t.scale.0
+                        ),
+                    ));
+                }
+                tt
+            }
+        };
+        let texcoord = transform.texcoord.unwrap_or(texcoord);
+        if texcoord > 1 {
+            return Err(self.ctx.err(
+                element,
+                format!("reads TEXCOORD_{texcoord}; only TEXCOORD_0 and TEXCOORD_1 are supported"),
+            ));
+        }
+        Ok(TextureRef {
+            texture: texture as u32,
+            texcoord,
+            transform,
+        })
+    }
+
+    /// Resolves the images that a material's texture uses to their encoded bytes (buffer view or
+    /// `data:` URI) or file path; the others are not read. Nothing is decoded here.
+    fn images(&mut self) -> Result<(), LoadError> {
+        let mut used = vec![false; self.root.images.len()];
+        for m in &self.scene.materials {
+            for r in m.texture_refs().into_iter().flatten() {
+                used[self.scene.textures[r.texture as usize].image as usize] = true;
+            }
+        }
+        for (i, image) in self.root.images.iter().enumerate() {
+            let element = format!("images[{i}]");
+            let source = if !used[i] {
+                ImageSource::NotLoaded
+            } else {
+                match (&image.uri, image.buffer_view) {
+                    (Some(uri), None) if uri.starts_with("data:") => {
+                        ImageSource::Embedded(read_uri(&self.ctx, &element, uri, None)?.into())
+                    }
+                    (Some(uri), None) => {
+                        if has_scheme(uri) && !uri.starts_with("file:") {
+                            return Err(self.ctx.err(
+                                element,
+                                format!("URI '{uri}' uses a scheme this loader cannot read"),
+                            ));
+                        }
+                        let rest = uri
+                            .strip_prefix("file://")
+                            .or_else(|| uri.strip_prefix("file:"))
+                            .unwrap_or(uri);
+                        ImageSource::File(PathBuf::from(percent_decode_str(
+                            &self.ctx, &element, rest,
+                        )?))
+                    }
+                    (None, Some(view)) => {
+                        let len = self.root.buffer_views[view.value()].byte_length.0;
+                        ImageSource::Embedded(self.view_range(view.value(), 0, len)?.into())
+                    }
+                    (Some(_), Some(_)) => {
+                        return Err(self
+                            .ctx
+                            .err(element, "has both a uri and a bufferView; it must have one"))
+                    }
+                    (None, None) => {
+                        return Err(self.ctx.err(
+                            element,
+                            "has neither a uri nor a bufferView (missing image)",
+                        ))
+                    }
+                }
+            };
+            self.scene.images.push(Image {
+                name: image.name.clone(),
+                mime_type: image.mime_type.as_ref().map(|m| m.0.clone()),
+                source,
             });
         }
         Ok(())
@@ -1481,6 +1735,46 @@ impl<'a> Loader<'a> {
                 )?),
                 None => None,
             };
+            let texcoords1 = match attribute(Semantic::TexCoords(1)) {
+                Some(t) => Some(same_count(
+                    self.accessor(t, "TEXCOORD_1", &[AccessorType::Vec2])?,
+                    "TEXCOORD_1",
+                )?),
+                None => None,
+            };
+            let colors = match attribute(Semantic::Colors(0)) {
+                Some(c) => {
+                    let acc =
+                        self.accessor(c, "COLOR_0", &[AccessorType::Vec3, AccessorType::Vec4])?;
+                    let ok = match acc.component {
+                        ComponentType::F32 => true,
+                        ComponentType::U8 | ComponentType::U16 => acc.normalized,
+                        _ => false,
+                    };
+                    if !ok {
+                        return Err(self.ctx.err(
+                            format!("accessors[{c}]"),
+                            "is used as COLOR_0 but its components are neither floats nor \
+                             normalized unsigned bytes or shorts",
+                        ));
+                    }
+                    Some(same_count(acc, "COLOR_0")?)
+                }
+                None => None,
+            };
+            let tangents = match attribute(Semantic::Tangents) {
+                Some(t) => {
+                    let acc = self.accessor(t, "TANGENT", &[AccessorType::Vec4])?;
+                    if acc.component != ComponentType::F32 {
+                        return Err(self.ctx.err(
+                            format!("accessors[{t}]"),
+                            "is used as TANGENT but its components are not floats",
+                        ));
+                    }
+                    Some(same_count(acc, "TANGENT")?)
+                }
+                None => None,
+            };
             let indices = match prim.indices.map(|i| i.value()) {
                 Some(i) => Some(self.accessor(i, "indices", &[AccessorType::Scalar])?),
                 None => None,
@@ -1508,6 +1802,9 @@ impl<'a> Loader<'a> {
                 positions,
                 normals,
                 texcoords,
+                texcoords1,
+                colors,
+                tangents,
                 indices,
                 material: prim.material.map(|m| m.value()),
                 triangles,
@@ -1542,6 +1839,9 @@ impl<'a> Loader<'a> {
                     ("POSITION", Some(&prim.positions)),
                     ("NORMAL", prim.normals.as_ref()),
                     ("TEXCOORD_0", prim.texcoords.as_ref()),
+                    ("TEXCOORD_1", prim.texcoords1.as_ref()),
+                    ("COLOR_0", prim.colors.as_ref()),
+                    ("TANGENT", prim.tangents.as_ref()),
                     ("indices", prim.indices.as_ref()),
                 ];
                 for (usage, acc) in used {
@@ -1612,11 +1912,17 @@ impl<'a> Loader<'a> {
         if let Some(acc) = &prim.normals {
             self.read_vectors(acc, &mut s.normals)?;
         }
-        s.texcoords.clear();
-        if let Some(acc) = &prim.texcoords {
-            self.read_vectors(acc, &mut s.texcoords)?;
+        for (set, acc) in [(0, &prim.texcoords), (1, &prim.texcoords1)] {
+            let out = if set == 0 {
+                &mut s.texcoords
+            } else {
+                &mut s.texcoords1
+            };
+            out.clear();
+            let Some(acc) = acc else { continue };
+            self.read_vectors(acc, out)?;
             let mut fixed = 0;
-            for t in &mut s.texcoords {
+            for t in out.iter_mut() {
                 if !(t[0].is_finite() && t[1].is_finite()) {
                     *t = [0.0; 2];
                     fixed += 1;
@@ -1626,11 +1932,42 @@ impl<'a> Loader<'a> {
                 warn(
                     &mut self.scene,
                     format!(
-                        "{}: {fixed} non-finite TEXCOORD_0 values in accessors[{}] set to zero",
+                        "{}: {fixed} non-finite TEXCOORD_{set} values in accessors[{}] set to zero",
                         prim.element, acc.index
                     ),
                 );
             }
+        }
+        s.colors.clear();
+        if let Some(acc) = &prim.colors {
+            if acc.dims == 3 {
+                let mut rgb: Vec<[f32; 3]> = Vec::new();
+                self.read_vectors(acc, &mut rgb)?;
+                s.colors.extend(rgb.iter().map(|c| [c[0], c[1], c[2], 1.0]));
+            } else {
+                self.read_vectors(acc, &mut s.colors)?;
+            }
+            let mut fixed = 0;
+            for c in &mut s.colors {
+                if !c.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                    *c = [1.0; 4];
+                    fixed += 1;
+                }
+            }
+            if fixed > 0 {
+                warn(
+                    &mut self.scene,
+                    format!(
+                        "{}: {fixed} non-finite or negative COLOR_0 values in accessors[{}] set \
+                         to white",
+                        prim.element, acc.index
+                    ),
+                );
+            }
+        }
+        s.tangents.clear();
+        if let Some(acc) = &prim.tangents {
+            self.read_vectors(acc, &mut s.tangents)?;
         }
 
         let vertex_count = s.positions.len();
@@ -1676,6 +2013,23 @@ impl<'a> Loader<'a> {
             _ => {}
         }
         s.triangles = tris;
+
+        // MikkTSpace tangents for a normal-mapped primitive without TANGENT, from the UV set
+        // the normal texture reads.
+        s.corner_tangents.clear();
+        let normal_map = prim
+            .material
+            .and_then(|m| self.scene.materials.get(m))
+            .and_then(|m| m.normal_texture);
+        if let (Some(map), true) = (normal_map, s.tangents.is_empty()) {
+            let uvs = if map.texcoord == 1 {
+                &s.texcoords1
+            } else {
+                &s.texcoords
+            };
+            s.corner_tangents =
+                crate::texture::tangents::generate(&s.positions, &s.normals, uvs, &s.triangles);
+        }
         Ok(())
     }
 
@@ -1727,11 +2081,63 @@ impl<'a> Loader<'a> {
         }));
         let has_normals = !s.world_normals.is_empty();
         let has_uvs = !s.texcoords.is_empty();
+        // Tangents: xyz as a direction through the world matrix; a mirroring matrix flips the
+        // handedness (the bitangent w · (n × t) must follow the mirrored bitangent).
+        let flip = if mirrored { -1.0 } else { 1.0 };
+        let tangent = |t: [f32; 4]| -> Vec4 {
+            let v = Vec4::from_array(t);
+            if !v.is_finite() {
+                return Vec4::ZERO;
+            }
+            let xyz = (linear * v.truncate()).normalize_or_zero();
+            if xyz == Vec3::ZERO {
+                Vec4::ZERO
+            } else {
+                xyz.extend(if v.w < 0.0 { -flip } else { flip })
+            }
+        };
+        s.world_tangents.clear();
+        s.world_tangents
+            .extend(s.tangents.iter().map(|&t| tangent(t)));
 
         let scene = &mut self.scene;
-        for &[a, b, c] in &s.triangles {
-            let v = if mirrored { [a, c, b] } else { [a, b, c] };
-            let v = v.map(|i| i as usize);
+        let first = scene.positions.len();
+        let count = s.triangles.len();
+        let has_uv1 = !s.texcoords1.is_empty();
+        let has_colors = !s.colors.is_empty();
+        let has_tangents = !s.world_tangents.is_empty() || !s.corner_tangents.is_empty();
+        start_optional(&mut scene.texcoords1, has_uv1, first, [Vec2::ZERO; 3]);
+        start_optional(&mut scene.colors, has_colors, first, [Vec4::ONE; 3]);
+        start_optional(&mut scene.tangents, has_tangents, first, [Vec4::ZERO; 3]);
+        let keep_uv1 = has_uv1 || !scene.texcoords1.is_empty();
+        let keep_colors = has_colors || !scene.colors.is_empty();
+        let keep_tangents = has_tangents || !scene.tangents.is_empty();
+        for (k, &[a, b, c]) in s.triangles.iter().enumerate() {
+            let order = if mirrored { [0, 2, 1] } else { [0, 1, 2] };
+            let v = order.map(|j| [a, b, c][j] as usize);
+            if keep_uv1 {
+                scene.texcoords1.push(if has_uv1 {
+                    v.map(|i| Vec2::from_array(s.texcoords1[i]))
+                } else {
+                    [Vec2::ZERO; 3]
+                });
+            }
+            if keep_colors {
+                scene.colors.push(if has_colors {
+                    v.map(|i| Vec4::from_array(s.colors[i]))
+                } else {
+                    [Vec4::ONE; 3]
+                });
+            }
+            if keep_tangents {
+                scene.tangents.push(if !s.world_tangents.is_empty() {
+                    v.map(|i| s.world_tangents[i])
+                } else if !s.corner_tangents.is_empty() {
+                    order.map(|j| tangent(s.corner_tangents[k][j]))
+                } else {
+                    [Vec4::ZERO; 3]
+                });
+            }
             let p = v.map(|i| s.world_positions[i]);
             let flat = triangle_normal(&p).normalize_or_zero();
             let n = if has_normals {
@@ -1756,6 +2162,16 @@ impl<'a> Loader<'a> {
             scene.texcoords.push(uv);
             scene.material_ids.push(material);
         }
+        debug_assert!(scene.tangents.is_empty() || scene.tangents.len() == first + count);
         Ok(())
+    }
+}
+
+/// Before appending triangles `first..`: an optional per-triangle array (empty while no
+/// primitive had the attribute) that this primitive has is filled with `default` for the
+/// triangles before it.
+fn start_optional<T: Copy>(v: &mut Vec<T>, has: bool, first: usize, default: T) {
+    if has && v.is_empty() {
+        v.resize(first, default);
     }
 }

@@ -30,22 +30,139 @@ use glam::{DVec3, Vec2, Vec3, Vec4};
 // Materials
 // ---------------------------------------------------------------------------------------------
 
+/// `KHR_texture_transform` on a texture reference: the texture coordinates a material reads are
+/// `offset + R(rotation) · (scale ⊙ uv)`, with the extension's rotation matrix
+/// `[[cos r, sin r], [−sin r, cos r]]` (rows), i.e. the matrix `T · R · S` of the extension's
+/// README. The identity when the file has no extension.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureTransform {
+    pub offset: Vec2,
+    /// Radians, counter-clockwise rotation of the UVs.
+    pub rotation: f32,
+    pub scale: Vec2,
+    /// The extension's `texCoord` override, as written in the file (already applied to
+    /// [`TextureRef::texcoord`]).
+    pub texcoord: Option<u32>,
+}
+
+impl Default for TextureTransform {
+    fn default() -> Self {
+        TextureTransform {
+            offset: Vec2::ZERO,
+            rotation: 0.0,
+            scale: Vec2::ONE,
+            texcoord: None,
+        }
+    }
+}
+
+impl TextureTransform {
+    /// The 2×3 affine matrix as its three columns: `uv' = cols[0] · u + cols[1] · v + cols[2]`.
+    pub fn columns(&self) -> [Vec2; 3] {
+        let (s, c) = self.rotation.sin_cos();
+        [
+            Vec2::new(c * self.scale.x, -s * self.scale.x),
+            Vec2::new(s * self.scale.y, c * self.scale.y),
+            self.offset,
+        ]
+    }
+
+    pub fn is_identity(&self) -> bool {
+        self.offset == Vec2::ZERO && self.rotation == 0.0 && self.scale == Vec2::ONE
+    }
+}
+
 /// A reference from a material to one of the scene's textures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureRef {
     /// Index into [`Scene::textures`].
     pub texture: u32,
-    /// Which TEXCOORD_n set the texture reads (only set 0 is stored in the scene today).
+    /// Which TEXCOORD_n set the texture reads: 0 ([`Scene::texcoords`]) or 1
+    /// ([`Scene::texcoords1`]); `KHR_texture_transform`'s override is already applied.
     pub texcoord: u32,
+    pub transform: TextureTransform,
 }
 
-/// Where a texture's image comes from. Decoding is left to whoever needs the pixels.
+impl TextureRef {
+    /// A reference to `texture` through TEXCOORD_0 without a transform.
+    pub fn new(texture: u32) -> Self {
+        TextureRef {
+            texture,
+            texcoord: 0,
+            transform: TextureTransform::default(),
+        }
+    }
+}
+
+/// glTF sampler wrap modes (per axis).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// glTF sampler filters. Minification has no mip maps in pathlab (see `src/texture/mod.rs`), so
+/// only [`Sampler::mag_filter`] decides between nearest and bilinear.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Filter {
+    Nearest,
+    #[default]
+    Linear,
+}
+
+/// A texture's sampler; glTF's defaults (no sampler) are repeat and linear.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sampler {
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+    pub mag_filter: Filter,
+    /// As in the file (`None`: unspecified). Informational: without mip maps and ray
+    /// differentials the magnification filter is used everywhere.
+    pub min_filter: Option<Filter>,
+}
+
+/// Where an image's encoded bytes are. Decoding (`src/texture/decode.rs`) happens only for the
+/// images materials use.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ImageSource {
+    /// Encoded bytes held in memory: a GLB/bufferView image or a decoded `data:` URI.
+    Embedded(std::sync::Arc<[u8]>),
+    /// A file, by its (percent-decoded) path relative to the scene file's folder, or absolute.
+    File(std::path::PathBuf),
+    /// An image no material uses: the loader did not read it.
+    NotLoaded,
+}
+
+/// One glTF image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub name: Option<String>,
+    /// The `mimeType` given in the file, if any (the decoder guesses from the bytes anyway).
+    pub mime_type: Option<String>,
+    pub source: ImageSource,
+}
+
+/// Where a texture's image comes from, and how it is sampled.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     pub name: Option<String>,
     /// A URI (relative to the scene file) or `None` when the image lives in a buffer view or a
     /// `data:` URI.
     pub uri: Option<String>,
+    /// Index into [`Scene::images`].
+    pub image: u32,
+    pub sampler: Sampler,
+}
+
+/// glTF `alphaMode`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AlphaMode {
+    #[default]
+    Opaque,
+    Mask,
+    Blend,
 }
 
 /// glTF's pbrMetallicRoughness material plus emission, in linear RGB.
@@ -55,10 +172,21 @@ pub struct Material {
     pub base_color: Vec4,
     pub metallic: f32,
     pub roughness: f32,
+    /// sRGB colour (and linear alpha), multiplies `base_color`.
     pub base_color_texture: Option<TextureRef>,
+    /// Linear; B = metallic, G = roughness, multiplying the factors.
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// Linear tangent-space normal map, with `normalTexture.scale` in [`Material::normal_scale`].
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
+    /// sRGB; multiplies `emission`.
+    pub emissive_texture: Option<TextureRef>,
     /// Emitted radiance: emissiveFactor × KHR_materials_emissive_strength.
     pub emission: Vec3,
     pub double_sided: bool,
+    pub alpha_mode: AlphaMode,
+    /// `alphaCutoff` (glTF default 0.5); used with [`AlphaMode::Mask`] only.
+    pub alpha_cutoff: f32,
 }
 
 impl Default for Material {
@@ -71,8 +199,14 @@ impl Default for Material {
             metallic: 1.0,
             roughness: 1.0,
             base_color_texture: None,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            emissive_texture: None,
             emission: Vec3::ZERO,
             double_sided: false,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
         }
     }
 }
@@ -99,6 +233,17 @@ impl Material {
 
     pub fn is_emissive(&self) -> bool {
         self.emission.max_element() > 0.0
+    }
+
+    /// The material's texture references as slots: base colour, metallic-roughness, normal,
+    /// emissive (the order of `texture::SLOT_*`).
+    pub fn texture_refs(&self) -> [Option<TextureRef>; 4] {
+        [
+            self.base_color_texture,
+            self.metallic_roughness_texture,
+            self.normal_texture,
+            self.emissive_texture,
+        ]
     }
 }
 
@@ -207,7 +352,8 @@ pub struct AreaLight {
 // ---------------------------------------------------------------------------------------------
 
 /// A loaded scene. Triangle `i` is `positions[i]`, `normals[i]`, `texcoords[i]`,
-/// `material_ids[i]`.
+/// `material_ids[i]` (and `texcoords1[i]`, `colors[i]`, `tangents[i]` when those are not
+/// empty).
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
     /// Where the scene came from (file path or built-in name), for messages and metadata.
@@ -217,9 +363,21 @@ pub struct Scene {
     pub normals: Vec<[Vec3; 3]>,
     /// TEXCOORD_0 at the vertices, zero where absent.
     pub texcoords: Vec<[Vec2; 3]>,
+    /// TEXCOORD_1 at the vertices: empty when no primitive has one, else one entry per
+    /// triangle (zero where a primitive has none).
+    pub texcoords1: Vec<[Vec2; 3]>,
+    /// COLOR_0 (linear RGBA, multiplies the base colour): empty when no primitive has one, else
+    /// one entry per triangle (white where a primitive has none).
+    pub colors: Vec<[Vec4; 3]>,
+    /// World-space tangents (xyz unit, w = ±1 handedness: bitangent = w · (n × t)), from TANGENT
+    /// or generated (MikkTSpace) for normal-mapped primitives without one: empty when no
+    /// triangle has one, else one entry per triangle (zero where a primitive has none).
+    pub tangents: Vec<[Vec4; 3]>,
     pub material_ids: Vec<u32>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
+    /// The glTF images the textures read.
+    pub images: Vec<Image>,
     pub cameras: Vec<Camera>,
     pub punctual_lights: Vec<PunctualLight>,
     pub area_lights: Vec<AreaLight>,
@@ -262,6 +420,15 @@ impl Scene {
         self.normals.push([n; 3]);
         self.texcoords.push([Vec2::ZERO; 3]);
         self.material_ids.push(material);
+        if !self.texcoords1.is_empty() {
+            self.texcoords1.push([Vec2::ZERO; 3]);
+        }
+        if !self.colors.is_empty() {
+            self.colors.push([Vec4::ONE; 3]);
+        }
+        if !self.tangents.is_empty() {
+            self.tangents.push([Vec4::ZERO; 3]);
+        }
     }
 
     /// Appends a planar quad `a, b, c, d` (counter-clockwise seen from its front) as two
