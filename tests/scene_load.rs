@@ -213,13 +213,7 @@ fn external_buffer_and_texture_reference() {
     assert!(close(b.min, Vec3::splat(-1.0), 1e-5) && close(b.max, Vec3::splat(1.0), 1e-5));
     assert_eq!(s.textures.len(), 2);
     assert_eq!(s.textures[0].uri.as_deref(), Some("Cube_BaseColor.png"));
-    assert_eq!(
-        s.materials[0].base_color_texture,
-        Some(TextureRef {
-            texture: 0,
-            texcoord: 0
-        })
-    );
+    assert_eq!(s.materials[0].base_color_texture, Some(TextureRef::new(0)));
     // TEXCOORD_0 kept: the accessor's min/max say the cube's UVs span [-1, 1]².
     let uvs: Vec<Vec2> = s.texcoords.iter().flatten().copied().collect();
     let lo = uvs.iter().fold(Vec2::INFINITY, |a, &b| a.min(b));
