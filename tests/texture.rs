@@ -1269,3 +1269,67 @@ fn bad_texture_references_name_the_element() {
     );
     assert!(e.contains("images[0]") && e.contains("scheme"), "{e}");
 }
+
+/// The Khronos NormalTangentMirrorTest: its TANGENTs are loaded (unit xyz, w = ±1, both
+/// handednesses present: the model mirrors its UVs on purpose), its three PNGs decode, and the
+/// normal map slot is linear while the base colour slot is sRGB.
+#[test]
+fn normal_tangent_mirror_test_loads_tangents_and_decodes() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb");
+    let s = pathlab::scene::gltf::load(&path).unwrap();
+    assert_eq!(s.tangents.len(), s.triangle_count());
+    let (mut left, mut right) = (0, 0);
+    for t in s.tangents.iter().flatten() {
+        assert!((t.truncate().length() - 1.0).abs() < 1e-4, "{t}");
+        assert!(t.w == 1.0 || t.w == -1.0, "{t}");
+        if t.w < 0.0 {
+            left += 1
+        } else {
+            right += 1
+        }
+    }
+    assert!(
+        left > 0 && right > 0,
+        "handedness: {left} left, {right} right"
+    );
+    let gt = GpuTextures::new(&s, path.parent(), BIG).unwrap();
+    assert_eq!(gt.images.len(), 3);
+    assert!(gt.images.iter().all(|i| i.width >= 64 && i.height >= 64));
+    let ms = gt.material_slots[0];
+    let flags = |k: usize| gt.slots[ms[k] as usize].flags;
+    assert_ne!(flags(SLOT_BASE_COLOR) & pathlab::texture::FLAG_SRGB, 0);
+    assert_eq!(flags(SLOT_NORMAL) & pathlab::texture::FLAG_SRGB, 0);
+    assert_eq!(ms[pathlab::texture::SLOT_EMISSIVE], NO_SLOT);
+}
+
+/// Every fuzz-corpus glTF/GLB input that loads also goes through `GpuTextures::new` and
+/// `TriAttributes::new` without a panic (errors are fine: they are the corpus' point).
+#[test]
+fn fuzz_corpus_inputs_never_panic_in_texture_preparation() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus-replay");
+    let (mut loaded, mut textured) = (0, 0);
+    for dir in ["gltf_json", "glb"] {
+        let mut files: Vec<_> = std::fs::read_dir(root.join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        for f in files {
+            let bytes = std::fs::read(&f).unwrap();
+            let name = f.display().to_string();
+            let Ok(scene) = load_slice(&bytes, &name, None) else {
+                continue;
+            };
+            loaded += 1;
+            textured += !scene.images.is_empty() as usize;
+            let outcome = std::panic::catch_unwind(|| {
+                let _ = GpuTextures::new(&scene, None, BIG);
+                let _ = TriAttributes::new(&scene, BIG);
+            });
+            assert!(outcome.is_ok(), "{name} panicked");
+        }
+    }
+    assert!(loaded > 0);
+    println!("{loaded} corpus inputs loaded, {textured} with images");
+}

@@ -16,9 +16,22 @@
 //!   vertices swapped so that the counter-clockwise front face stays the front.
 //! * Every TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN primitive, indexed (u8/u16/u32) or not.
 //!   POINTS and LINES primitives are skipped with a warning. Missing normals become flat ones;
-//!   TEXCOORD_0 is kept (zero where absent).
-//! * pbrMetallicRoughness factors, the base colour texture reference, emission
-//!   (`emissiveFactor × KHR_materials_emissive_strength`) and `doubleSided`.
+//!   TEXCOORD_0 is kept (zero where absent). TEXCOORD_1, COLOR_0 (VEC3/VEC4; float or
+//!   normalized u8/u16) and TANGENT (VEC4 float, w = handedness) go to per-corner arrays of the
+//!   scene that stay empty when no primitive has them (defaults elsewhere: zero UVs, white,
+//!   zero tangents). Tangents go through the world matrix as directions, and a mirroring matrix
+//!   flips their handedness. A primitive whose material has a normal texture and that has no
+//!   TANGENT gets MikkTSpace tangents (`crate::texture::tangents`, in local space from the UV set
+//!   the normal texture reads).
+//! * pbrMetallicRoughness factors, emission (`emissiveFactor ×
+//!   KHR_materials_emissive_strength`), `doubleSided`, `alphaMode` and `alphaCutoff`; the
+//!   baseColor, metallicRoughness, normal (with its `scale`) and emissive texture references,
+//!   each with its TEXCOORD set (0 or 1; more is an error) and `KHR_texture_transform` (typed by
+//!   the gltf crate on textureInfo; read from the extension JSON on normalTextureInfo), which may
+//!   override the set. Occlusion textures are ignored, with one warning per scene: occlusion maps
+//!   are for rasterizers. Textures keep their sampler (wrap modes, filters) and image; the
+//!   images a material uses are resolved to their encoded bytes (bufferView or `data:` URI) or
+//!   file path, and decoded later, by `crate::texture`, only when a renderer needs them.
 //! * Perspective cameras and KHR_lights_punctual lights, placed by their nodes.
 //!
 //! ## Cameras and their indices
