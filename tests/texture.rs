@@ -390,6 +390,34 @@ fn texels_land_where_the_spec_says() {
     assert_eq!(spec_texel(-0.125, 4, Wrap::ClampToEdge), 0);
 }
 
+/// The extension's own example: offset (0, 1), rotation π/2, scale (0.5, 0.5) "utilizes only the
+/// lower left quadrant of the source image, rotated clockwise 90°": the unit square's corners
+/// land on that quadrant's (glTF's v = 0 is the image's top), its top edge (v = 0) on the
+/// image's left edge read upwards.
+#[test]
+fn texture_transform_follows_the_extension_example() {
+    let t = TextureTransform {
+        offset: Vec2::new(0.0, 1.0),
+        rotation: 1.57079632679,
+        scale: Vec2::splat(0.5),
+        texcoord: None,
+    };
+    let [a, b, c] = t.columns();
+    let map = |u: f32, v: f32| a * u + b * v + c;
+    for ((u, v), want) in [
+        ((0.0, 0.0), (0.0, 1.0)),
+        ((1.0, 0.0), (0.0, 0.5)),
+        ((0.0, 1.0), (0.5, 1.0)),
+        ((1.0, 1.0), (0.5, 0.5)),
+    ] {
+        let got = map(u, v);
+        assert!(
+            (got - Vec2::new(want.0, want.1)).abs().max_element() < 1e-6,
+            "({u}, {v}) ↦ {got}, expected {want:?}"
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 3. sRGB
 // ---------------------------------------------------------------------------------------------
@@ -1076,6 +1104,12 @@ fn triangle_attributes_match_their_twins() {
             Some((layout.members(), layout.offsets().stride)),
             "{layout:?}"
         );
+        if bits == 0 || bits == 7 {
+            println!(
+                "test kernel with {layout:?}: {} bytes of composed WGSL",
+                kernel.wgsl().unwrap().len()
+            );
+        }
         if bits == 0 {
             let slot = kernel.struct_layout("TextureSlot").unwrap();
             assert_eq!(slot.1 as usize, std::mem::size_of::<GpuTextureSlot>());

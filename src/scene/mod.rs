@@ -31,9 +31,11 @@ use glam::{DVec3, Vec2, Vec3, Vec4};
 // ---------------------------------------------------------------------------------------------
 
 /// `KHR_texture_transform` on a texture reference: the texture coordinates a material reads are
-/// `offset + R(rotation) · (scale ⊙ uv)`, with the extension's rotation matrix
-/// `[[cos r, sin r], [−sin r, cos r]]` (rows), i.e. the matrix `T · R · S` of the extension's
-/// README. The identity when the file has no extension.
+/// `offset + R(rotation) · (scale ⊙ uv)` with `R = [[cos r, sin r], [−sin r, cos r]]` (rows):
+/// the extension's `T · R · S`, with the rotation in the sense its example fixes (offset (0, 1),
+/// rotation π/2, scale 0.5 shows "the lower left quadrant of the source image, rotated
+/// clockwise 90°"; `tests/texture.rs` checks that example), as three.js and the Khronos sample
+/// viewer apply it. The identity when the file has no extension.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureTransform {
     pub offset: Vec2,
