@@ -398,7 +398,7 @@ fn texels_land_where_the_spec_says() {
 fn texture_transform_follows_the_extension_example() {
     let t = TextureTransform {
         offset: Vec2::new(0.0, 1.0),
-        rotation: 1.57079632679,
+        rotation: std::f32::consts::FRAC_PI_2, // the example's 1.57079632679
         scale: Vec2::splat(0.5),
         texcoord: None,
     };
