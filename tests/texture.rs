@@ -928,7 +928,8 @@ fn png_header(width: u32, height: u32) -> Vec<u8> {
 }
 
 /// PNGs declaring 65535 × 65535, or 4096 × 4096 in 60 bytes, are refused from the header with
-/// an error naming the file and the image; loading alone does not decode them.
+/// an error naming the file and the image; loading alone does not decode them. A truncated PNG
+/// and a GIF are errors naming the image too.
 #[test]
 fn absurd_declared_sizes_are_refused_naming_the_image() {
     for (w, h) in [(65535, 65535), (4096, 4096)] {
@@ -940,6 +941,13 @@ fn absurd_declared_sizes_are_refused_naming_the_image() {
             "{e}"
         );
     }
+    // A real PNG cut short after its header: a decoding error naming the image.
+    let mut cut = rgbw();
+    cut.truncate(45);
+    let glb = Quad::new(cut, ImageAt::BufferView).glb();
+    let s = load_slice(&glb, "cut.glb", None).unwrap();
+    let e = GpuTextures::new(&s, None, BIG).unwrap_err().to_string();
+    assert!(e.contains("cut.glb") && e.contains("images[0]"), "{e}");
     // Not an image at all.
     let glb = Quad::new(b"GIF89a not really".to_vec(), ImageAt::BufferView).glb();
     let s = load_slice(&glb, "gif.glb", None).unwrap();
