@@ -789,13 +789,18 @@ fn images_decode_from_buffer_view_data_uri_and_file() {
     let s = pathlab::scene::gltf::load(&path).unwrap();
     assert_eq!(
         s.images[0].source,
+        ImageSource::File(dir.join("quad texture.png"))
+    );
+    assert_rgbw(&GpuTextures::new(&s, None, BIG).unwrap(), "external file");
+    // Loaded from memory without a folder, the path stays relative and `base_dir` places it.
+    let bytes = std::fs::read(&path).unwrap();
+    let s = load_slice(&bytes, "quad.gltf", None).unwrap();
+    assert_eq!(
+        s.images[0].source,
         ImageSource::File("quad texture.png".into())
     );
-    assert_rgbw(
-        &GpuTextures::new(&s, Some(&dir), BIG).unwrap(),
-        "external file",
-    );
-    // Without the right folder the file is missing: an error naming the image, no panic.
+    assert_rgbw(&GpuTextures::new(&s, Some(&dir), BIG).unwrap(), "base_dir");
+    // In the wrong folder the file is missing: an error naming the image, no panic.
     let e = GpuTextures::new(&s, Some(&dir.join("nowhere")), BIG)
         .unwrap_err()
         .to_string();

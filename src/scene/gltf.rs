@@ -135,6 +135,7 @@ fn load_impl(bytes: &[u8], file: &Path, base_dir: Option<&Path>) -> Result<Scene
             ..Default::default()
         },
         default_material: None,
+        base_dir,
     };
     loader.materials()?;
     let instances = loader.traverse()?;
@@ -958,6 +959,8 @@ struct Loader<'a> {
     scene: Scene,
     /// Index of the appended glTF default material, once a primitive has needed it.
     default_material: Option<u32>,
+    /// The folder external files resolve against (None: loaded from memory).
+    base_dir: Option<&'a Path>,
 }
 
 /// The meshes to draw, each with the nodes (and world matrices) that instance it, in order of
@@ -1308,9 +1311,11 @@ impl<'a> Loader<'a> {
                             .strip_prefix("file://")
                             .or_else(|| uri.strip_prefix("file:"))
                             .unwrap_or(uri);
-                        ImageSource::File(PathBuf::from(percent_decode_str(
-                            &self.ctx, &element, rest,
-                        )?))
+                        let path = PathBuf::from(percent_decode_str(&self.ctx, &element, rest)?);
+                        ImageSource::File(match self.base_dir {
+                            Some(base) if path.is_relative() => base.join(path),
+                            _ => path,
+                        })
                     }
                     (None, Some(view)) => {
                         let len = self.root.buffer_views[view.value()].byte_length.0;

@@ -131,7 +131,9 @@ pub struct Sampler {
 pub enum ImageSource {
     /// Encoded bytes held in memory: a GLB/bufferView image or a decoded `data:` URI.
     Embedded(std::sync::Arc<[u8]>),
-    /// A file, by its (percent-decoded) path relative to the scene file's folder, or absolute.
+    /// A file, by its percent-decoded path: joined to the scene file's folder when the loader
+    /// knew it (`gltf::load`, or `load_slice` with a base directory), else as written (relative
+    /// paths then resolve against `GpuTextures::new`'s `base_dir`).
     File(std::path::PathBuf),
     /// An image no material uses: the loader did not read it.
     NotLoaded,

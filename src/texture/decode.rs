@@ -63,8 +63,9 @@ pub fn check_size(width: u32, height: u32, file_bytes: u64) -> Result<(), String
     Ok(())
 }
 
-/// Decodes `scene.images[index]`; external files resolve against `base_dir` (the scene file's
-/// folder; `None`: the current directory). Errors name the scene file and the image.
+/// Decodes `scene.images[index]`; relative file paths (left so by a loader that had no base
+/// directory) resolve against `base_dir` (`None`: the current directory). Errors name the scene
+/// file and the image.
 pub fn decode_image(
     scene: &Scene,
     index: usize,

@@ -139,7 +139,8 @@ pub struct GpuTextures {
 
 impl GpuTextures {
     /// Decodes the images the scene's materials use (each once, in order of first use) and lays
-    /// them out. External image files resolve against `base_dir` (the scene file's folder).
+    /// them out. Image files the loader could not place (scenes loaded from memory without a
+    /// base directory) resolve against `base_dir`; for a file loaded by `gltf::load`, `None` does.
     /// Texels beyond `max_binding_bytes` make the largest images halve until they fit, with a
     /// warning naming each. Errors (unreadable, undecodable or absurdly large images) name the
     /// scene file and the image.
