@@ -1380,3 +1380,55 @@ fn fuzz_corpus_inputs_never_panic_in_texture_preparation() {
     assert!(loaded > 0);
     println!("{loaded} corpus inputs loaded, {textured} with images");
 }
+
+/// KHR_texture_transform is read from a textureInfo (typed by the gltf crate) and from a
+/// normalTextureInfo (its extension JSON), its texCoord overrides the textureInfo's, and a file
+/// that requires the extension loads; the metallicRoughness and emissive references land in
+/// their fields.
+#[test]
+fn texture_transforms_are_read_from_the_file() {
+    let mut q = Quad::new(rgbw(), ImageAt::DataUri);
+    q.uv1 = true;
+    let (mut doc, _) = q.build(false);
+    let ext = json!({"KHR_texture_transform": {
+        "offset": [0.5, -0.25], "rotation": 0.75, "scale": [2.0, 3.0], "texCoord": 1
+    }});
+    doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    doc["extensionsRequired"] = json!(["KHR_texture_transform"]);
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = ext.clone();
+    doc["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] =
+        json!({"index": 0, "texCoord": 1});
+    doc["materials"][0]["emissiveTexture"] = json!({"index": 0});
+    doc["materials"][0]["normalTexture"] =
+        json!({"index": 0, "scale": 2.0, "texCoord": 0, "extensions": ext});
+    let s = load_slice(&serde_json::to_vec(&doc).unwrap(), "transform.gltf", None).unwrap();
+    let m = &s.materials[0];
+    let want = TextureTransform {
+        offset: Vec2::new(0.5, -0.25),
+        rotation: 0.75,
+        scale: Vec2::new(2.0, 3.0),
+        texcoord: Some(1),
+    };
+    for (what, r) in [
+        ("baseColor", m.base_color_texture),
+        ("normal", m.normal_texture),
+    ] {
+        let r = r.unwrap();
+        assert_eq!((r.texture, r.texcoord, r.transform), (0, 1, want), "{what}");
+    }
+    assert_eq!(m.normal_scale, 2.0);
+    let mr = m.metallic_roughness_texture.unwrap();
+    assert_eq!(
+        (mr.texcoord, mr.transform),
+        (1, TextureTransform::default())
+    );
+    assert_eq!(m.emissive_texture, Some(TextureRef::new(0)));
+    // The slots carry the matrix and the set.
+    let gt = GpuTextures::new(&s, None, BIG).unwrap();
+    let slot = gt.slots[gt.material_slots[0][SLOT_BASE_COLOR] as usize];
+    let [a, b, c] = want.columns();
+    assert_eq!(
+        (slot.axis_u, slot.axis_v, slot.origin, slot.texcoord),
+        (a.to_array(), b.to_array(), c.to_array(), 1)
+    );
+}
