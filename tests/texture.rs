@@ -1134,8 +1134,25 @@ fn triangle_attributes_match_their_twins() {
                     "pad"
                 ]
             );
-            let offsets: Vec<u32> = slot.0.iter().map(|m| m.1).collect();
-            assert_eq!(offsets, [0, 8, 16, 24, 28, 32, 36, 40, 44]);
+            let offsets: Vec<usize> = slot.0.iter().map(|m| m.1 as usize).collect();
+            use std::mem::offset_of;
+            let rust = [
+                offset_of!(GpuTextureSlot, axis_u),
+                offset_of!(GpuTextureSlot, axis_v),
+                offset_of!(GpuTextureSlot, origin),
+                offset_of!(GpuTextureSlot, texcoord),
+                offset_of!(GpuTextureSlot, flags),
+                offset_of!(GpuTextureSlot, offset),
+                offset_of!(GpuTextureSlot, width),
+                offset_of!(GpuTextureSlot, height),
+                offset_of!(GpuTextureSlot, pad),
+            ];
+            assert_eq!(offsets, rust);
+            assert_eq!(
+                offsets,
+                [0, 8, 16, 24, 28, 32, 36, 40, 44],
+                "the documented layout"
+            );
         }
     }
 
