@@ -25,5 +25,6 @@ pub mod scene;
 pub mod shader;
 pub mod stats;
 pub mod stress;
+pub mod texture;
 pub mod timing;
 pub mod warp;
