@@ -13,6 +13,10 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::trace
 
+#ifdef ALPHA
+#import pathlab::render::alpha::alpha_hit_counts
+#endif
+
 const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
 // Three vec4 per triangle, and at least one triangle's worth (a binding may not be empty).
 const BRUTE_VEC4S: u32 = 3u * max(BRUTE_TRIS, 1u);
@@ -38,7 +42,12 @@ fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit
         let t = dot(e2, q) * inv;
         let tri = bitcast<u32>(a.w);
         if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= best.t
-            && (t < best.t || tri < best.tri) && det != 0.0 {
+            && (t < best.t || tri < best.tri) && det != 0.0
+#ifdef ALPHA
+            // MASK and BLEND materials (shaders/render/alpha.wgsl).
+            && alpha_hit_counts(tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0), org, dir)
+#endif
+            {
             best = Hit(t, tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0));
             if any_hit {
                 return best;

@@ -6,6 +6,10 @@
 // and the CPU reference agree (layout: src/bvh/mod.rs).
 #define_import_path pathlab::trace
 
+#ifdef ALPHA
+#import pathlab::render::alpha::alpha_hit_counts
+#endif
+
 // GpuNode (56 bytes): left box min, max, right box min, max, then the two child references.
 // Declared as vec2 pairs (alignment 8, no padding) because lavapipe fetches a struct member per
 // load: 7 loads instead of 14 scalar ones made traversal 1.4-2x faster there.
@@ -186,7 +190,12 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
             let i = select(first_l + k, first_r + k - count_l, k >= count_l);
             let tri = bvh_tris[i];
             let h = bvh_triangle(r, tri, best.t);
-            if (h.w != 0.0 && (h.x < best.t || bitcast<u32>(tri.p2_z_index.y) < best.tri)) {
+            if (h.w != 0.0 && (h.x < best.t || bitcast<u32>(tri.p2_z_index.y) < best.tri)
+#ifdef ALPHA
+                // MASK and BLEND materials (shaders/render/alpha.wgsl).
+                && alpha_hit_counts(bitcast<u32>(tri.p2_z_index.y), h.y, h.z, org, dir)
+#endif
+                ) {
                 best = Hit(h.x, bitcast<u32>(tri.p2_z_index.y), h.y, h.z);
                 if (any_hit) {
                     return best;

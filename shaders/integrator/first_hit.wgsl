@@ -31,7 +31,7 @@ fn first_hit(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>)
     }
     out.found = true;
     out.st = shade_tris[hit.tri];
-    out.frame = surface_frame(out.st, hit, -dir);
+    out.frame = surface_frame(out.st, vec2<f32>(hit.u, hit.v), -dir);
     out.x = offset_ray(params.cam_pos + hit.t * dir, out.frame.ng);
     return out;
 }

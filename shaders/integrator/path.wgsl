@@ -13,7 +13,8 @@
 
 #import pathlab::render::common::{params, F32_MAX, MISS, max3, offset_ray, power_heuristic, onb}
 #import pathlab::render::camera::camera_ray_dir
-#import pathlab::render::scene::{shade_tris, materials, surface_frame}
+#import pathlab::render::scene::{shade_tris, materials}
+#import pathlab::render::material::surface_at
 #import pathlab::render::lights::{next_event, has_lights, light_pdf}
 #ifdef ENV
 #import pathlab::light::environment::env_radiance
@@ -55,24 +56,24 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
         let st = shade_tris[hit.tri];
         let mat = materials[st.material];
         let wo = -dir;
-        let frame = surface_frame(st, hit, wo);
-        let front = frame.front;
-        let ng = frame.ng;
-        let ns = frame.ns;
+        let surf = surface_at(st, mat, hit, wo);
+        let front = surf.frame.front;
+        let ng = surf.frame.ng;
+        let ns = surf.frame.ns;
 
         // Emission, weighted against light sampling when light sampling could have found it.
-        if (front || mat.emission.w > 0.0) && max3(mat.emission.xyz) > 0.0 {
+        if (front || mat.emission.w > 0.0) && max3(surf.emission) > 0.0 {
             var w = 1.0;
             if last_pdf > 0.0 && st.light_pmf > 0.0 {
                 w = power_heuristic(last_pdf, light_pdf(st, hit.t, abs(dot(st.ng, wo))));
             }
-            radiance += throughput * mat.emission.xyz * w;
+            radiance += throughput * surf.emission * w;
         }
         if depth == params.max_depth {
             break;
         }
 
-        let m = BsdfParams(mat.base_color.xyz, mat.metallic, mat.roughness);
+        let m = BsdfParams(surf.base_color, surf.metallic, surf.roughness);
         // World → local is the transpose of the frame: v * frame.
         let shading = onb(ns);
         let wo_local = wo * shading;

@@ -15,6 +15,7 @@
 
 #import pathlab::render::common::{params, offset_ray, F32_MAX, LightSample}
 #import pathlab::render::scene::{ShadeTri, shade_tris, materials}
+#import pathlab::render::material::surface_emission
 #import pathlab::trace::trace_any
 #ifdef ENV_MAP
 #import pathlab::light::environment::{env_sample, EnvSample}
@@ -90,7 +91,9 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
     if trace_any(x, y_off - x, 1.0) {
         return none;
     }
-    return LightSample(wi, pdf_l, mat.emission.xyz / pdf_l);
+    // The point's barycentrics (weights of the second and third corners): the emissive texture.
+    let b = vec2<f32>(su * (1.0 - u.w), su * u.w);
+    return LightSample(wi, pdf_l, surface_emission(light.tri, mat, b) / pdf_l);
 }
 #else
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {

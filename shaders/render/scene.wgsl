@@ -4,7 +4,6 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::render::scene
 
-#import pathlab::trace::Hit
 
 struct ShadeTri {
     // Shading normals at the three corners.
@@ -49,10 +48,17 @@ struct Frame {
     front: bool,
 }
 
-fn surface_frame(st: ShadeTri, hit: Hit, wo: vec3<f32>) -> Frame {
+// The interpolated shading normal at barycentrics b = (u, v) (weights of the second and third
+// corners; unit, as the file gives it: not yet turned to the viewer).
+fn shading_normal(st: ShadeTri, b: vec2<f32>) -> vec3<f32> {
+    return normalize((1.0 - b.x - b.y) * st.normal_a + b.x * st.normal_b + b.y * st.normal_c);
+}
+
+// The frame of a shading normal `n` (unit) on triangle `st` seen from `wo`.
+fn orient_frame(st: ShadeTri, n: vec3<f32>, wo: vec3<f32>) -> Frame {
     let front = dot(st.ng, wo) > 0.0;
     let ng = select(-st.ng, st.ng, front);
-    var ns = normalize((1.0 - hit.u - hit.v) * st.normal_a + hit.u * st.normal_b + hit.v * st.normal_c);
+    var ns = n;
     if dot(ns, ng) < 0.0 {
         ns = -ns;
     }
@@ -60,4 +66,8 @@ fn surface_frame(st: ShadeTri, hit: Hit, wo: vec3<f32>) -> Frame {
         ns = ng;
     }
     return Frame(ng, ns, front);
+}
+
+fn surface_frame(st: ShadeTri, b: vec2<f32>, wo: vec3<f32>) -> Frame {
+    return orient_frame(st, shading_normal(st, b), wo);
 }

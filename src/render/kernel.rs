@@ -81,6 +81,13 @@ pub struct KernelFeatures {
     /// The BSDF bound to `pathlab::bsdf` (the metallic-roughness one also binds its albedo
     /// table).
     pub bsdf: crate::bsdf::BsdfKind,
+    /// Materials sample textures (shader def TEXTURES; bindings 7 and 8).
+    pub textures: bool,
+    /// The per-corner surface attributes the kernel reads (shader def SURFACE_ATTRIBUTES,
+    /// binding 9): texture coordinates, COLOR_0 and tangents as far as the scene has them.
+    pub attributes: Option<crate::texture::attributes::TriAttributeLayout>,
+    /// MASK or BLEND materials: the ray casters test alpha at every candidate hit (ALPHA).
+    pub alpha: bool,
 }
 
 /// The environment a kernel compiles.
@@ -116,6 +123,9 @@ impl KernelFeatures {
         env: EnvFeature::None,
         punctual: false,
         bsdf: crate::bsdf::BsdfKind::Lambert,
+        textures: false,
+        attributes: None,
+        alpha: false,
     };
 
     /// The smallest kernel for `scene` with the default options.
@@ -128,6 +138,13 @@ impl KernelFeatures {
             env: EnvFeature::of(scene.environment.as_ref()),
             punctual: !scene.punctual_lights.is_empty(),
             bsdf: scene.bsdf,
+            textures: scene_has_textures(scene),
+            attributes: (scene_has_textures(scene) || !scene.colors.is_empty())
+                .then(|| crate::texture::attributes::TriAttributeLayout::of(scene)),
+            alpha: scene
+                .materials
+                .iter()
+                .any(|m| m.alpha_mode != crate::scene::AlphaMode::Opaque),
         }
     }
 
@@ -155,8 +172,27 @@ impl KernelFeatures {
             s.push('+');
             s.push_str(self.bsdf.name());
         }
+        if self.textures {
+            s.push_str("+textures");
+        }
+        if let Some(a) = self.attributes {
+            if a.color {
+                s.push_str("+vertex_colors");
+            }
+        }
+        if self.alpha {
+            s.push_str("+alpha");
+        }
         s
     }
+}
+
+/// Whether any material references a texture.
+pub fn scene_has_textures(scene: &crate::scene::Scene) -> bool {
+    scene
+        .materials
+        .iter()
+        .any(|m| m.texture_refs().iter().any(Option::is_some))
 }
 
 /// Kernel options that are not scene features: each is a shader def of
@@ -206,6 +242,14 @@ pub fn composition(
             estimator.integrator
         ));
     }
+    if (features.textures || features.attributes.is_some() || features.alpha)
+        && !integrator.any_bsdf
+    {
+        return Err(format!(
+            "integrator '{}' shades untextured, opaque surfaces only; use the path integrator",
+            estimator.integrator
+        ));
+    }
     if features.bsdf != crate::bsdf::BsdfKind::Lambert && !integrator.any_bsdf {
         return Err(format!(
             "integrator '{}' shades Lambertian surfaces only, and the scene uses the {} BSDF; use \
@@ -227,7 +271,13 @@ pub fn composition(
         .flag(
             "LIGHT_CHOICE",
             features.env == EnvFeature::Map || features.punctual,
-        );
+        )
+        .flag("TEXTURES", features.textures)
+        .flag("SURFACE_ATTRIBUTES", features.attributes.is_some())
+        .flag("ALPHA", features.alpha);
+    if let Some(layout) = features.attributes {
+        c = layout.apply(c);
+    }
     if integrator.fixed_strategy.is_none() {
         c = c.bind("pathlab::strategy", estimator.strategy.info().wgsl);
     }

@@ -31,6 +31,10 @@ use crate::integrator::Estimator;
 use crate::sampler::SamplerKind;
 use crate::scene::Camera;
 use crate::stats::PixelSums;
+use crate::texture::{
+    BINDING_SLOTS as TEX_SLOTS, BINDING_TEXELS as TEX_TEXELS,
+    BINDING_TRI_ATTRIBUTES as TEX_ATTRIBUTES,
+};
 use anyhow::{bail, Result};
 use kernel::{KernelFeatures, KernelOptions, Params};
 use std::time::{Duration, Instant};
@@ -370,6 +374,9 @@ impl<'a> Renderer<'a> {
                     env: of_scene.env,
                     punctual: of_scene.punctual,
                     bsdf: of_scene.bsdf,
+                    textures: of_scene.textures,
+                    attributes: of_scene.attributes,
+                    alpha: of_scene.alpha,
                     ..KernelFeatures::ALL
                 }
             } else {
@@ -401,7 +408,7 @@ impl<'a> Renderer<'a> {
         let used = kernel.used_bindings("render")?;
         let b = &prepared.buffers;
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
-        let candidates: [(u32, Option<&wgpu::Buffer>); 8] = match features.brute_force {
+        let candidates: [(u32, Option<&wgpu::Buffer>); 11] = match features.brute_force {
             Some(_) => [
                 (0, b.brute_force.as_ref()),
                 (1, None),
@@ -411,6 +418,9 @@ impl<'a> Renderer<'a> {
                 (5, b.env_texels.as_ref()),
                 (6, b.punctual.as_ref()),
                 (ALBEDO_BINDING, Some(&b.albedo_table)),
+                (TEX_SLOTS, b.texture_slots.as_ref()),
+                (TEX_TEXELS, b.texels.as_ref()),
+                (TEX_ATTRIBUTES, b.tri_attributes.as_ref()),
             ],
             None => [
                 (0, Some(&b.bvh_nodes)),
@@ -421,6 +431,9 @@ impl<'a> Renderer<'a> {
                 (5, b.env_texels.as_ref()),
                 (6, b.punctual.as_ref()),
                 (ALBEDO_BINDING, Some(&b.albedo_table)),
+                (TEX_SLOTS, b.texture_slots.as_ref()),
+                (TEX_TEXELS, b.texels.as_ref()),
+                (TEX_ATTRIBUTES, b.tri_attributes.as_ref()),
             ],
         };
         for (binding, buffer) in candidates {

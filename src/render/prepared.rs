@@ -30,6 +30,12 @@ pub(crate) struct SceneBuffers {
     /// The metallic-roughness BSDF's albedo table (shaders/bsdf/albedo_table.wgsl; 8 KiB, bound
     /// only by kernels with that BSDF).
     pub albedo_table: wgpu::Buffer,
+    /// Texture slots and texels (shaders/texture/sample.wgsl), when materials use textures.
+    pub texture_slots: Option<wgpu::Buffer>,
+    pub texels: Option<wgpu::Buffer>,
+    /// Per-corner texture coordinates, colours and tangents (shaders/texture/attributes.wgsl),
+    /// when the kernel reads them.
+    pub tri_attributes: Option<wgpu::Buffer>,
 }
 
 /// A scene ready to render on one GPU context.
@@ -61,8 +67,30 @@ impl<'a> PreparedScene<'a> {
     }
 
     /// [`PreparedScene::new`] with a BVH already built.
-    pub fn with_bvh(ctx: &'a GpuContext, scene: Scene, bvh: Bvh) -> Result<Self> {
+    pub fn with_bvh(ctx: &'a GpuContext, mut scene: Scene, bvh: Bvh) -> Result<Self> {
         let mut data = SceneData::new(&scene);
+        let kernel_features = super::kernel::KernelFeatures::of_scene(&scene);
+        let max_binding = ctx.limits.max_storage_buffer_binding_size;
+        let textures = if kernel_features.textures {
+            let t = crate::texture::GpuTextures::new(&scene, None, max_binding)?;
+            for (m, slots) in data.materials.iter_mut().zip(&t.material_slots) {
+                m.textures = *slots;
+            }
+            for w in &t.warnings {
+                log::warn!("{}: {w}", scene.name);
+                scene.warnings.push(w.clone());
+            }
+            Some(t)
+        } else {
+            None
+        };
+        let attributes = match kernel_features.attributes {
+            Some(_) => Some(crate::texture::attributes::TriAttributes::new(
+                &scene,
+                max_binding,
+            )?),
+            None => None,
+        };
         let radiance_scale = radiance_scale(&scene);
         for m in &mut data.materials {
             for c in 0..3 {
@@ -117,6 +145,33 @@ impl<'a> PreparedScene<'a> {
                     bytemuck::cast_slice(&punctual),
                     usage,
                 )?)
+            },
+            texture_slots: match &textures {
+                Some(t) => Some(storage_buffer(
+                    ctx,
+                    "texture slots",
+                    bytemuck::cast_slice(&t.slots),
+                    usage,
+                )?),
+                None => None,
+            },
+            texels: match &textures {
+                Some(t) => Some(storage_buffer(
+                    ctx,
+                    "texels",
+                    bytemuck::cast_slice(&t.texels),
+                    usage,
+                )?),
+                None => None,
+            },
+            tri_attributes: match &attributes {
+                Some(a) => Some(storage_buffer(
+                    ctx,
+                    "triangle attributes",
+                    bytemuck::cast_slice(&a.words),
+                    usage,
+                )?),
+                None => None,
             },
             albedo_table: storage_buffer(
                 ctx,

@@ -141,8 +141,14 @@ impl SceneData {
                 ],
                 metallic: m.metallic.clamp(0.0, 1.0),
                 roughness: m.roughness.clamp(0.0, 1.0),
-                normal_scale: 1.0,
-                alpha_cutoff: 0.0,
+                normal_scale: m.normal_scale,
+                alpha_cutoff: match m.alpha_mode {
+                    crate::scene::AlphaMode::Opaque => 0.0,
+                    // A cutoff of 0 keeps every hit: that is OPAQUE's encoding too.
+                    crate::scene::AlphaMode::Mask => m.alpha_cutoff.max(0.0),
+                    crate::scene::AlphaMode::Blend => -1.0,
+                },
+                // Set from the texture layout when the scene has textures (PreparedScene).
                 textures: [NO_TEXTURE; 4],
             })
             .collect();

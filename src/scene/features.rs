@@ -10,7 +10,7 @@ pub struct SceneFeatures {
     pub area_lights: bool,
     /// KHR_lights_punctual lights.
     pub punctual_lights: bool,
-    /// Materials that reference a base-colour texture (not yet sampled by the kernels).
+    /// Materials that reference a texture (base colour, metallic-roughness, normal, emissive).
     pub textures: bool,
     /// Materials that are not plain diffuse (metallic > 0) in a scene shaded as Lambertian
     /// (`Scene::bsdf`), which loses their metal.
@@ -30,7 +30,7 @@ impl SceneFeatures {
         SceneFeatures {
             area_lights: !scene.area_lights.is_empty(),
             punctual_lights: !scene.punctual_lights.is_empty(),
-            textures: used(&|m| m.base_color_texture.is_some()),
+            textures: used(&|m| m.texture_refs().iter().any(Option::is_some)),
             non_diffuse: scene.bsdf == crate::bsdf::BsdfKind::Lambert
                 && used(&|m| m.metallic > 0.0),
             two_sided_emitters: scene.area_lights.iter().any(|l| l.two_sided),
@@ -51,16 +51,10 @@ impl SceneFeatures {
 
     /// What the scene has that the kernels do not render yet, for a warning.
     pub fn unsupported(&self) -> Vec<&'static str> {
-        let all = [
-            (
-                self.textures,
-                "textures are ignored (base colour factors are used)",
-            ),
-            (
-                self.non_diffuse,
-                "metallic materials are shaded as Lambertian (the Lambert BSDF)",
-            ),
-        ];
+        let all = [(
+            self.non_diffuse,
+            "metallic materials are shaded as Lambertian (the Lambert BSDF)",
+        )];
         all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
     }
 }

@@ -1214,7 +1214,7 @@ impl<'a> Loader<'a> {
             warn(
                 &mut self.scene,
                 format!(
-                    "occlusion maps are for rasterizers (a path tracer computes occlusion);                      ignored in {}",
+                    "occlusion maps are for rasterizers (a path tracer computes occlusion); ignored in {}",
                     occlusion.join(", ")
                 ),
             );

@@ -21,7 +21,7 @@ use crate::shader::Composition;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Which optional attributes a scene's buffer holds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct TriAttributeLayout {
     pub uv1: bool,
     pub color: bool,
