@@ -95,6 +95,9 @@ fn every_estimator_kernel_validates() {
                     env: Default::default(),
                     punctual: false,
                     bsdf: Default::default(),
+                    textures: false,
+                    attributes: None,
+                    alpha: false,
                 };
                 if let Err(err) = compose(&f, e).validate() {
                     panic!("{} {}: {err:#}", f.name(), e.name());

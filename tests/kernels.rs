@@ -5,6 +5,7 @@ use pathlab::bsdf::BsdfKind;
 use pathlab::integrator::Estimator;
 use pathlab::render::kernel::{kernel, EnvFeature, KernelFeatures, KernelOptions};
 use pathlab::sampler::SamplerKind;
+use pathlab::texture::attributes::TriAttributeLayout;
 
 fn compose(f: &KernelFeatures, e: &Estimator, o: &KernelOptions) -> pathlab::shader::Kernel {
     let k = kernel(f, e, o).unwrap_or_else(|e| panic!("{}: {e:#}", f.name()));
@@ -28,6 +29,23 @@ fn every_path_kernel_variant_validates() {
                     ] {
                         // Both BSDFs, each with every light combination.
                         let bsdf = BsdfKind::ALL[(brute_force.unwrap_or(0) as usize / 32) % 2];
+                        // Textures with every optional attribute and alpha in one
+                        // combination, vertex colours alone in another.
+                        let all_surface = env == EnvFeature::Map && punctual;
+                        let attributes = if all_surface {
+                            Some(TriAttributeLayout {
+                                uv1: true,
+                                color: true,
+                                tangent: true,
+                            })
+                        } else if env == EnvFeature::Constant {
+                            Some(TriAttributeLayout {
+                                color: true,
+                                ..Default::default()
+                            })
+                        } else {
+                            None
+                        };
                         let f = KernelFeatures {
                             area_lights,
                             sampler,
@@ -35,6 +53,9 @@ fn every_path_kernel_variant_validates() {
                             env,
                             punctual,
                             bsdf,
+                            textures: all_surface,
+                            attributes,
+                            alpha: all_surface || env == EnvFeature::Constant,
                         };
                         let o = KernelOptions {
                             count_rays: brute_force == Some(32),
