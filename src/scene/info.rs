@@ -75,7 +75,6 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             e.describe()
         ))
     );
-    let mut scene = scene;
     scene.environment = env;
     let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
     let composed =
