@@ -124,10 +124,23 @@ fn white_material() -> Material {
 }
 
 fn render(scene: Scene, size: u32, max_depth: u32, spp: u64, seed: u32) -> PixelStats {
+    render_with(scene, size, max_depth, spp, seed, false)
+}
+
+/// `general`: the BVH kernel instead of the brute-force one small scenes get.
+fn render_with(
+    scene: Scene,
+    size: u32,
+    max_depth: u32,
+    spp: u64,
+    seed: u32,
+    general: bool,
+) -> PixelStats {
     let p = common::prepare(scene);
     let s = RenderSettings {
         width: size,
         height: size,
+        general_kernel: general,
         ..common::settings(size, max_depth, seed)
     };
     common::render(p, &s, Estimator::default(), spp)
@@ -397,7 +410,21 @@ fn occluder_scene(alpha_mode: AlphaMode, base_alpha: f32, textured_alpha: bool) 
 #[test]
 fn mask_cut_outs_let_camera_and_shadow_rays_through() {
     const N: u32 = 32;
-    let stats = render(occluder_scene(AlphaMode::Mask, 1.0, true), N, 2, 8, 50);
+    // Both ray casters: brute force (this small scene's own kernel) and the BVH.
+    for general in [false, true] {
+        mask_check(render_with(
+            occluder_scene(AlphaMode::Mask, 1.0, true),
+            N,
+            2,
+            8,
+            50,
+            general,
+        ));
+    }
+}
+
+fn mask_check(stats: PixelStats) {
+    const N: u32 = 32;
     let lit = 2.0 / std::f32::consts::PI * std::f32::consts::FRAC_1_SQRT_2;
     let (mut n_lit, mut n_shadow, mut n_occluder) = (0, 0, 0);
     for y in 0..N {
@@ -438,7 +465,21 @@ fn blend_at_half_alpha_passes_half_the_light_each_way() {
     // No texture: alpha 0.5 everywhere (the factor), so every floor pixel under the occluder
     // has expectation (1 − α)² · lit: the camera ray passes with 1 − α and so does the shadow
     // ray (independent decisions: another ray, another hash).
-    let stats = render(occluder_scene(AlphaMode::Blend, 0.5, false), N, 2, 256, 60);
+    for general in [false, true] {
+        let stats = render_with(
+            occluder_scene(AlphaMode::Blend, 0.5, false),
+            N,
+            2,
+            256,
+            60,
+            general,
+        );
+        blend_check(stats, general);
+    }
+}
+
+fn blend_check(stats: PixelStats, general: bool) {
+    const N: u32 = 32;
     let lit = 2.0 / std::f64::consts::PI * std::f64::consts::FRAC_1_SQRT_2;
     let want = 0.25 * lit;
     let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0usize);
@@ -460,7 +501,7 @@ fn blend_at_half_alpha_passes_half_the_light_each_way() {
     let se = (var / stats.n as f64).sqrt() / n as f64;
     assert!(
         (mean - want).abs() <= 4.0 * se,
-        "BLEND floor: {mean} ± {se}, expected {want} = (1 − 0.5)² × {lit}"
+        "BLEND floor (general kernel {general}): {mean} ± {se}, expected {want} = (1 − 0.5)² × {lit}"
     );
     // The estimate is not degenerate: both outcomes occur.
     assert!(se > 0.0 && mean > 0.1 * want);

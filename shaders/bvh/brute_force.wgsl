@@ -14,7 +14,12 @@
 #define_import_path pathlab::trace
 
 #ifdef ALPHA
-#import pathlab::render::alpha::alpha_hit_counts
+#import pathlab::render::alpha::{alpha_hit_counts, ALPHA_MAX_LAYERS}
+
+// With MASK or BLEND materials, hits up to (brute_skip_t, brute_skip_tri) in the closest-hit
+// order are passed over (see trace_closest); the alpha test stays out of the loop.
+var<private> brute_skip_t: f32 = -1.0;
+var<private> brute_skip_tri: u32 = 0u;
 #endif
 
 const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
@@ -44,8 +49,7 @@ fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit
         if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= best.t
             && (t < best.t || tri < best.tri) && det != 0.0
 #ifdef ALPHA
-            // MASK and BLEND materials (shaders/render/alpha.wgsl).
-            && alpha_hit_counts(tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0), org, dir)
+            && (t > brute_skip_t || (t == brute_skip_t && tri > brute_skip_tri))
 #endif
             {
             best = Hit(t, tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0));
@@ -58,9 +62,36 @@ fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit
 }
 
 fn trace_closest(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
+#ifdef ALPHA
+    return brute_alpha_trace(origin, dir, t_max);
+#else
     return brute_trace(origin, dir, t_max, false);
+#endif
 }
 
 fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
+#ifdef ALPHA
+    return brute_alpha_trace(origin, dir, t_max).tri != 0xffffffffu;
+#else
     return brute_trace(origin, dir, t_max, true).tri != 0xffffffffu;
+#endif
 }
+
+#ifdef ALPHA
+// The nearest hit that counts (shaders/render/alpha.wgsl): hits in closest-hit order until one
+// does; after ALPHA_MAX_LAYERS cut-out layers the last is taken as opaque.
+fn brute_alpha_trace(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
+    brute_skip_t = -1.0;
+    brute_skip_tri = 0u;
+    var h = Hit(t_max, 0xffffffffu, 0.0, 0.0);
+    for (var k = 0u; k < ALPHA_MAX_LAYERS; k++) {
+        h = brute_trace(origin, dir, t_max, false);
+        if h.tri == 0xffffffffu || alpha_hit_counts(h.tri, h.u, h.v, origin, dir) {
+            return h;
+        }
+        brute_skip_t = h.t;
+        brute_skip_tri = h.tri;
+    }
+    return h;
+}
+#endif

@@ -7,7 +7,13 @@
 #define_import_path pathlab::trace
 
 #ifdef ALPHA
-#import pathlab::render::alpha::alpha_hit_counts
+#import pathlab::render::alpha::{alpha_hit_counts, ALPHA_MAX_LAYERS}
+
+// With MASK or BLEND materials, hits up to (bvh_skip_t, bvh_skip_tri) in the closest-hit order
+// (t, then the lower index) are passed over, so that trace_closest can walk a ray's hits in that
+// order until one counts; the alpha test itself stays out of the traversal loop.
+var<private> bvh_skip_t: f32 = -1.0;
+var<private> bvh_skip_tri: u32 = 0u;
 #endif
 
 // GpuNode (56 bytes): left box min, max, right box min, max, then the two child references.
@@ -192,8 +198,7 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
             let h = bvh_triangle(r, tri, best.t);
             if (h.w != 0.0 && (h.x < best.t || bitcast<u32>(tri.p2_z_index.y) < best.tri)
 #ifdef ALPHA
-                // MASK and BLEND materials (shaders/render/alpha.wgsl).
-                && alpha_hit_counts(bitcast<u32>(tri.p2_z_index.y), h.y, h.z, org, dir)
+                && (h.x > bvh_skip_t || (h.x == bvh_skip_t && bitcast<u32>(tri.p2_z_index.y) > bvh_skip_tri))
 #endif
                 ) {
                 best = Hit(h.x, bitcast<u32>(tri.p2_z_index.y), h.y, h.z);
@@ -228,10 +233,39 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
 
 // Nearest hit with t in (0, t_max].
 fn trace_closest(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
+#ifdef ALPHA
+    return bvh_alpha_trace(origin, dir, t_max);
+#else
     return bvh_traverse(origin, dir, 0.0, t_max, false);
+#endif
 }
 
 // Whether anything is hit with t in (0, t_max].
 fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
+#ifdef ALPHA
+    return bvh_alpha_trace(origin, dir, t_max).tri != bvh_MISS;
+#else
     return bvh_traverse(origin, dir, 0.0, t_max, true).tri != bvh_MISS;
+#endif
 }
+
+#ifdef ALPHA
+// The nearest hit that counts (shaders/render/alpha.wgsl): hits in closest-hit order until one
+// does; after ALPHA_MAX_LAYERS cut-out layers the last is taken as opaque.
+fn bvh_alpha_trace(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
+    bvh_skip_t = -1.0;
+    bvh_skip_tri = 0u;
+    var t_min = 0.0;
+    var h = Hit(t_max, bvh_MISS, 0.0, 0.0);
+    for (var k = 0u; k < ALPHA_MAX_LAYERS; k++) {
+        h = bvh_traverse(origin, dir, t_min, t_max, false);
+        if h.tri == bvh_MISS || alpha_hit_counts(h.tri, h.u, h.v, origin, dir) {
+            return h;
+        }
+        bvh_skip_t = h.t;
+        bvh_skip_tri = h.tri;
+        t_min = h.t;
+    }
+    return h;
+}
+#endif

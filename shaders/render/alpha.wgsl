@@ -1,7 +1,8 @@
 // ---------------------------------------------------------------------------------------------
-// glTF alpha modes for every ray (camera, bounce and shadow rays alike), asked by the ray casters
-// (shaders/bvh/) of each candidate hit when the scene has a MASK or BLEND material (shader def
-// ALPHA). alpha = baseColorFactor.a × baseColorTexture.a × COLOR_0.a at the hit.
+// glTF alpha modes for every ray (camera, bounce and shadow rays alike) when the scene has a
+// MASK or BLEND material (shader def ALPHA): the ray casters (shaders/bvh/) walk a ray's hits
+// in closest-hit order and ask this of each until one counts (at most ALPHA_MAX_LAYERS cut-out
+// layers; the next is then taken as opaque). alpha = baseColorFactor.a × baseColorTexture.a × COLOR_0.a at the hit.
 //   OPAQUE (alpha_cutoff 0): every hit counts; alpha is ignored.
 //   MASK (alpha_cutoff c > 0): the hit counts where alpha ≥ c, else the surface is not there.
 //   BLEND (alpha_cutoff −1): stochastic transparency — the hit counts with probability alpha,
@@ -16,8 +17,10 @@
 #import pathlab::texture::attributes::surface_color
 #endif
 #ifdef TEXTURES
-#import pathlab::texture::texture_slot_sample_at
+#import pathlab::texture::texture_slot_alpha_at
 #endif
+
+const ALPHA_MAX_LAYERS: u32 = 64u;
 
 fn alpha_hit_counts(tri: u32, u: f32, v: f32, org: vec3<f32>, dir: vec3<f32>) -> bool {
     let mat = materials[shade_tris[tri].material];
@@ -31,7 +34,7 @@ fn alpha_hit_counts(tri: u32, u: f32, v: f32, org: vec3<f32>, dir: vec3<f32>) ->
     alpha *= surface_color(tri, b).w;
 #endif
 #ifdef TEXTURES
-    alpha *= texture_slot_sample_at(mat.textures.x, tri, b).w;
+    alpha *= texture_slot_alpha_at(mat.textures.x, tri, b);
 #endif
     if cutoff > 0.0 {
         return alpha >= cutoff;

@@ -118,3 +118,43 @@ fn texture_slot_sample_at(slot: u32, tri: u32, b: vec2<f32>) -> vec4<f32> {
     }
     return texture_slot_sample(slot, surface_uv(tri, texture_slots[slot].texcoord, b));
 }
+
+// The alpha channel alone of `texture_slot_sample_at` (alpha is never sRGB-encoded, so this is
+// its `.w` exactly): what the ray casters ask at every candidate hit of a MASK or BLEND
+// material (shaders/render/alpha.wgsl), kept small because it is inlined into their loops.
+fn texture_slot_alpha_at(slot: u32, tri: u32, b: vec2<f32>) -> f32 {
+    if slot == TEXTURE_NO_SLOT {
+        return 1.0;
+    }
+    let s = texture_slots[slot];
+    let uv = surface_uv(tri, s.texcoord, b);
+    let st = s.axis_u * uv.x + s.axis_v * uv.y + s.origin;
+    let ws = s.flags & 3u;
+    let wt = (s.flags >> 2u) & 3u;
+    let w = i32(s.width);
+    let h = i32(s.height);
+    let u = texture_reduce(st.x, ws) * f32(s.width);
+    let v = texture_reduce(st.y, wt) * f32(s.height);
+    if (s.flags & 16u) != 0u {
+        return texture_alpha(s, texture_wrap(i32(floor(u)), w, ws), texture_wrap(i32(floor(v)), h, wt));
+    }
+    let fx = u - 0.5;
+    let fy = v - 0.5;
+    let x0 = floor(fx);
+    let y0 = floor(fy);
+    let tx = fx - x0;
+    let ty = fy - y0;
+    let ix = i32(x0);
+    let iy = i32(y0);
+    let xa = texture_wrap(ix, w, ws);
+    let xb = texture_wrap(ix + 1, w, ws);
+    let ya = texture_wrap(iy, h, wt);
+    let yb = texture_wrap(iy + 1, h, wt);
+    let top = texture_alpha(s, xa, ya) * (1.0 - tx) + texture_alpha(s, xb, ya) * tx;
+    let bottom = texture_alpha(s, xa, yb) * (1.0 - tx) + texture_alpha(s, xb, yb) * tx;
+    return top * (1.0 - ty) + bottom * ty;
+}
+
+fn texture_alpha(s: TextureSlot, x: i32, y: i32) -> f32 {
+    return f32(texels[s.offset + u32(y) * s.width + u32(x)] >> 24u) / 255.0;
+}
