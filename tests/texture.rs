@@ -840,7 +840,11 @@ fn texture_coordinate_test_decodes() {
     assert_eq!(gt.images.len(), 1);
     let im = &gt.images[0];
     assert!(im.width > 1 && im.height > 1);
-    assert_eq!(gt.texels.len() as u32, im.width * im.height);
+    // The sRGB table, then the image.
+    assert_eq!(
+        gt.texels.len() as u32,
+        pathlab::texture::SRGB_TABLE as u32 + im.width * im.height
+    );
     let slots: Vec<u32> = gt.material_slots[1..]
         .iter()
         .map(|m| m[SLOT_BASE_COLOR])
@@ -856,7 +860,8 @@ fn texture_coordinate_test_decodes() {
 // 5. Limits
 // ---------------------------------------------------------------------------------------------
 
-/// A 64 × 64 and a 32 × 32 image in a 8 KiB binding (2048 texels): the larger is halved once,
+/// A 64 × 64 and a 32 × 32 image in a binding of 2048 texels beside the sRGB table (256 entries,
+/// `texture::SRGB_TABLE`): the larger is halved once,
 /// with a warning naming it and both sizes, and the texels fit; flat colours survive the box
 /// filter exactly.
 #[test]
@@ -872,10 +877,11 @@ fn too_many_texels_halve_the_largest_image_with_a_warning() {
             ..Material::default()
         }],
     );
-    let limit = 2048 * 4;
+    let table = pathlab::texture::SRGB_TABLE;
+    let limit = (2048 + table as u64) * 4;
     let gt = GpuTextures::new(&scene, None, limit).unwrap();
     assert!(gt.texel_bytes() <= limit, "{} bytes", gt.texel_bytes());
-    assert_eq!(gt.texels.len(), 2048);
+    assert_eq!(gt.texels.len(), 2048 + table);
     assert_eq!((gt.images[0].width, gt.images[0].height), (32, 32));
     assert_eq!(
         (gt.images[0].decoded_width, gt.images[0].decoded_height),

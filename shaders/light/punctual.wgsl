@@ -6,7 +6,6 @@
 #define_import_path pathlab::light::punctual
 
 #import pathlab::render::common::{params, F32_MAX, LightSample}
-#import pathlab::trace::trace_any
 
 const KIND_SPOT: u32 = 1u;
 const KIND_DIRECTIONAL: u32 = 2u;
@@ -36,7 +35,7 @@ struct Punctual {
 // power from two uniforms: the light sample with the light's irradiance-equivalent radiance
 // divided by the chance of picking it (the punctual share times its pmf), density 0 (a delta
 // light: nothing to weigh against).
-fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec2<f32>, rays: ptr<function, u32>) -> LightSample {
+fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec2<f32>) -> LightSample {
     let n = params.punctual_count;
     var i = min(u32(u.x * f32(n)), n - 1u);
     if u.y >= punctual_lights[i].threshold {
@@ -73,9 +72,5 @@ fn direct_punctual(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: 
     if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || max(e.x, max(e.y, e.z)) <= 0.0 {
         return none;
     }
-    *rays += 1u;
-    if trace_any(x, d, t_max) {
-        return none;
-    }
-    return LightSample(wi, 0.0, e / (params.punctual_prob * l.pmf));
+    return LightSample(wi, 0.0, e / (params.punctual_prob * l.pmf), t_max, d);
 }

@@ -69,11 +69,16 @@ struct Params {
 // drawn it (the choice of the light included), zero when the shadow ray is blocked or there is
 // no sample; `pdf`, that density in solid angle for multiple importance sampling, 0 for a delta
 // light (a punctual one), which BSDF sampling can never find. The integrator multiplies by
-// f·cos and weighs against the BSDF's own density.
+// f·cos and weighs against the BSDF's own density. `shadow` and `shadow_t`: the shadow ray
+// from the shading point (direction, not necessarily unit, and its end), which next-event
+// estimation traces once for whichever light was picked (one shadow-ray call site per kernel:
+// lavapipe inlines the whole traversal at each).
 struct LightSample {
     wi: vec3<f32>,
     pdf: f32,
     li: vec3<f32>,
+    shadow_t: f32,
+    shadow: vec3<f32>,
 }
 
 fn max3(v: vec3<f32>) -> f32 {

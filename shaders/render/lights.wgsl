@@ -13,7 +13,7 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::render::lights
 
-#import pathlab::render::common::{params, offset_ray, F32_MAX, LightSample}
+#import pathlab::render::common::{params, offset_ray, max3, F32_MAX, LightSample}
 #import pathlab::render::scene::{ShadeTri, shade_tris, materials}
 #import pathlab::render::material::surface_emission
 #import pathlab::trace::trace_any
@@ -60,9 +60,9 @@ fn pick_light(u: vec2<f32>) -> u32 {
 }
 
 // A light point for `x` (already offset) with shading normal `ns` and geometric normal `ng`,
-// both on the side the path arrived from: Le / pdf in solid angle, and that pdf. `u` holds four
-// uniforms. Counts its shadow ray in `rays`.
-fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+// both on the side the path arrived from: Le / pdf in solid angle, and that pdf, with its
+// shadow ray (unoccluded: next_event traces it). `u` holds four uniforms.
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> LightSample {
     var none: LightSample;
     let light = lights[pick_light(u.xy)];
     let su = sqrt(u.z);
@@ -87,20 +87,16 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
     let pdf_l = light_pdf(st, dist, cos_l);
     // The shadow ray ends just before the light: its end is pulled back toward x.
     let y_off = offset_ray(y, select(-st.ng, st.ng, dot(st.ng, wi) < 0.0));
-    *rays += 1u;
-    if trace_any(x, y_off - x, 1.0) {
-        return none;
-    }
     // The point's barycentrics (weights of the second and third corners): the emissive texture.
     let b = vec2<f32>(su * (1.0 - u.w), su * u.w);
-    return LightSample(wi, pdf_l, surface_emission(light.tri, mat, b) / pdf_l);
+    return LightSample(wi, pdf_l, surface_emission(light.tri, mat, b) / pdf_l, 1.0, y_off - x);
 }
 #else
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
     return 0.0;
 }
 
-fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> LightSample {
     var none: LightSample;
     return none;
 }
@@ -109,49 +105,59 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: 
 #ifdef ENV_MAP
 // Light from the environment map at `x` by one sample of its distribution (the map's share of
 // next-event estimation included in the density).
-fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+fn direct_env(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> LightSample {
     var none: LightSample;
     let e = env_sample(u);
     let cos_x = dot(ns, e.dir);
     if e.pdf <= 0.0 || cos_x <= 0.0 || dot(ng, e.dir) <= 0.0 {
         return none;
     }
-    *rays += 1u;
-    if trace_any(x, e.dir, F32_MAX) {
-        return none;
-    }
     let pdf_l = params.env_light_prob * e.pdf;
-    return LightSample(e.dir, pdf_l, e.radiance / pdf_l);
+    return LightSample(e.dir, pdf_l, e.radiance / pdf_l, F32_MAX, e.dir);
 }
 #endif
 
-// Next-event estimation over every light the kernel has. With several kinds (shader def
+// The light sample of next-event estimation over every light the kernel has, its shadow ray
+// not yet traced. With several kinds (shader def
 // LIGHT_CHOICE: an environment map or punctual lights), the first uniform picks the map with
 // probability env_light_prob, the punctual lights with punctual_prob, else the area lights (by
 // power, src/light/mod.rs), and is reused, rescaled, by the kind chosen.
-fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+fn pick_light_sample(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> LightSample {
 #ifdef LIGHT_CHOICE
     let pe = params.env_light_prob;
     let pp = params.punctual_prob;
 #ifdef ENV_MAP
     if u.x < pe {
-        return direct_env(x, ns, ng, vec4<f32>(u.x / pe, u.yzw), rays);
+        return direct_env(x, ns, ng, vec4<f32>(u.x / pe, u.yzw));
     }
 #endif
 #ifdef PUNCTUAL
     if u.x < pe + pp {
-        return direct_punctual(x, p, ns, ng, vec2<f32>(min((u.x - pe) / pp, 0.99999994), u.y), rays);
+        return direct_punctual(x, p, ns, ng, vec2<f32>(min((u.x - pe) / pp, 0.99999994), u.y));
     }
 #endif
 #ifdef AREA_LIGHTS
-    return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe - pp) / (1.0 - pe - pp), 0.99999994), u.yzw), rays);
+    return direct_light(x, ns, ng, vec4<f32>(min((u.x - pe - pp) / (1.0 - pe - pp), 0.99999994), u.yzw));
 #else
     var none: LightSample;
     return none;
 #endif
 #else
-    return direct_light(x, ns, ng, u, rays);
+    return direct_light(x, ns, ng, u);
 #endif
+}
+
+// Next-event estimation: a light sample (pick_light_sample) with its shadow ray traced, in one
+// place for every kind of light. Counts the shadow ray in `rays`.
+fn next_event(x: vec3<f32>, p: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
+    var ls = pick_light_sample(x, p, ns, ng, u);
+    if max3(ls.li) > 0.0 {
+        *rays += 1u;
+        if trace_any(x, ls.shadow, ls.shadow_t) {
+            ls.li = vec3<f32>(0.0);
+        }
+    }
+    return ls;
 }
 
 // Whether the kernel has any light to sample.

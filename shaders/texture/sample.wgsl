@@ -25,15 +25,10 @@ struct TextureSlot {
 const TEXTURE_NO_SLOT: u32 = 0xffffffffu;
 
 @group(0) @binding(7) var<storage, read> texture_slots: array<TextureSlot>;
-// RGBA8 per texel, R in the low byte; images row by row from the top.
+// The sRGB table (256 f32 bits, texture::SRGB_TABLE), then RGBA8 per texel, R in the low byte;
+// images row by row from the top.
 @group(0) @binding(8) var<storage, read> texels: array<u32>;
 
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        return c / 12.92;
-    }
-    return pow((c + 0.055) / 1.055, 2.4);
-}
 
 // Keeps the texel index small: period 1 (repeat), 2 (mirrored repeat), [-1, 2] for clamp.
 fn texture_reduce(u: f32, mode: u32) -> f32 {
@@ -66,9 +61,14 @@ fn texture_wrap(i: i32, n: i32, mode: u32) -> i32 {
 }
 
 fn texture_fetch(s: TextureSlot, x: i32, y: i32) -> vec4<f32> {
-    let c = unpack4x8unorm(texels[s.offset + u32(y) * s.width + u32(x)]);
+    let t = texels[s.offset + u32(y) * s.width + u32(x)];
+    let c = unpack4x8unorm(t);
     if (s.flags & 32u) != 0u {
-        return vec4<f32>(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z), c.w);
+        // sRGB by the table the buffer opens with (texture::SRGB_TABLE): one load per channel.
+        let r = bitcast<f32>(texels[t & 255u]);
+        let g = bitcast<f32>(texels[(t >> 8u) & 255u]);
+        let b = bitcast<f32>(texels[(t >> 16u) & 255u]);
+        return vec4<f32>(r, g, b, c.w);
     }
     return c;
 }

@@ -161,7 +161,7 @@ impl DiffImage {
             .collect();
         let mean = srgb8
             .iter()
-            .map(|p| p.map(|c| srgb_to_linear(c as f32 / 255.0)))
+            .map(|p| p.map(|c| crate::texture::sample::srgb_to_linear(c as f32 / 255.0)))
             .collect();
         Ok(DiffImage {
             name: name.to_string(),
@@ -218,15 +218,6 @@ impl DiffImage {
             Some(v) => v.clone(),
             None => self.mean.iter().map(|p| p.map(encode_srgb8)).collect(),
         }
-    }
-}
-
-/// The sRGB decoding of one value in [0, 1].
-fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
     }
 }
 

@@ -49,6 +49,10 @@ use std::path::Path;
 pub const BINDING_SLOTS: u32 = 7;
 /// `@group(0) @binding(8)`: `array<u32>` texels.
 pub const BINDING_TEXELS: u32 = 8;
+/// The texel buffer's first entries: linear values of the 256 sRGB-encoded bytes as f32 bits
+/// (the sRGB transfer function of `sample::srgb_to_linear`), so that decoding is one load per
+/// channel instead of a `pow` (smaller and faster kernels on lavapipe); images follow.
+pub const SRGB_TABLE: usize = 256;
 /// `@group(0) @binding(9)`: `array<TriAttributes>`.
 pub const BINDING_TRI_ATTRIBUTES: u32 = 9;
 
@@ -171,8 +175,10 @@ impl GpuTextures {
         }
         let sizes: Vec<(u32, u32)> = decoded.iter().map(|d| (d.width, d.height)).collect();
 
-        // Fit one binding: halve the largest image until the texels fit.
-        let max_texels = (max_binding_bytes / 4).max(1);
+        // Fit one binding (less the sRGB table): halve the largest image until the texels fit.
+        let max_texels = (max_binding_bytes / 4)
+            .saturating_sub(SRGB_TABLE as u64)
+            .max(1);
         let mut halved = vec![0u32; decoded.len()];
         loop {
             let total: u64 = decoded.iter().map(|d| d.texels.len() as u64).sum();
@@ -217,7 +223,10 @@ impl GpuTextures {
             }
         }
 
-        let mut texels = Vec::new();
+        // The buffer opens with the sRGB decoding table (SRGB_TABLE entries), then the images.
+        let mut texels: Vec<u32> = (0..SRGB_TABLE as u32)
+            .map(|i| sample::srgb_to_linear(i as f32 / 255.0).to_bits())
+            .collect();
         let mut images = Vec::with_capacity(decoded.len());
         for (k, d) in decoded.iter().enumerate() {
             images.push(StoredImage {

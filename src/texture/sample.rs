@@ -48,12 +48,9 @@ pub fn fetch(s: &GpuTextureSlot, texels: &[u32], x: i32, y: i32) -> Vec4 {
     let t = texels[(s.offset + y as u32 * s.width + x as u32) as usize].to_le_bytes();
     let c = Vec4::new(t[0] as f32, t[1] as f32, t[2] as f32, t[3] as f32) / 255.0;
     if s.flags & FLAG_SRGB != 0 {
-        Vec4::new(
-            srgb_to_linear(c.x),
-            srgb_to_linear(c.y),
-            srgb_to_linear(c.z),
-            c.w,
-        )
+        // The table at the start of the texel buffer (super::SRGB_TABLE).
+        let lut = |b: u8| f32::from_bits(texels[b as usize]);
+        Vec4::new(lut(t[0]), lut(t[1]), lut(t[2]), c.w)
     } else {
         c
     }
