@@ -1,9 +1,11 @@
 // ---------------------------------------------------------------------------------------------
 // Brute-force traversal for small scenes: every triangle is tested, from a uniform buffer.
 //
-// On llvmpipe a storage-buffer load is a per-lane gather, while a uniform-buffer load at an index
-// that is the same in every lane is one scalar load: with the loop index uniform, testing all of
-// a small scene's triangles beats walking a BVH whose nodes diverge across lanes. The host picks
+// On llvmpipe a storage-buffer load is a per-lane gather, and so is a uniform-buffer load indexed
+// by a loop counter (llvmpipe 22.3 treats the counter as per lane: docs/performance/
+// lavapipe-profile.md); a uniform-buffer load at a constant offset is one scalar load. So scenes
+// of at most 64 triangles are tested in straight-line code at constant offsets, larger small
+// scenes in a loop; either beats walking a BVH whose nodes diverge across lanes. The host picks
 // this implementation of pathlab::trace instead of traverse.wgsl when the scene has at most
 // `BRUTE_FORCE_MAX_TRIANGLES` triangles, and sets the shader def BRUTE_TRIS to their number.
 //
@@ -23,6 +25,7 @@ var<private> brute_skip_tri: u32 = 0u;
 #endif
 
 const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
+// Scenes of at most 64 triangles get the unrolled tests of brute_trace, larger ones its loop.
 // Three vec4 per triangle, and at least one triangle's worth (a binding may not be empty).
 const BRUTE_VEC4S: u32 = 3u * max(BRUTE_TRIS, 1u);
 
@@ -31,33 +34,273 @@ const BRUTE_VEC4S: u32 = 3u * max(BRUTE_TRIS, 1u);
 
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
+// Triangle k against the ray, keeping the nearest hit in `best`.
+fn brute_test(k: u32, org: vec3<f32>, dir: vec3<f32>, best: ptr<function, Hit>) {
+    let a = brute_tris[3u * k];
+    let e1 = brute_tris[3u * k + 1u].xyz;
+    let e2 = brute_tris[3u * k + 2u].xyz;
+    let pv = cross(dir, e2);
+    let det = dot(e1, pv);
+    let inv = 1.0 / det;
+    let tv = org - a.xyz;
+    let u = dot(tv, pv) * inv;
+    let q = cross(tv, e1);
+    let v = dot(dir, q) * inv;
+    let t = dot(e2, q) * inv;
+    let tri = bitcast<u32>(a.w);
+    if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
+        && (t < (*best).t || tri < (*best).tri) && det != 0.0
+#ifdef ALPHA
+        && (t > brute_skip_t || (t == brute_skip_t && tri > brute_skip_tri))
+#endif
+        {
+        *best = Hit(t, tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0));
+    }
+}
+
 fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit {
     var best = Hit(t_max, 0xffffffffu, 0.0, 0.0);
-    for (var i = 0u; i < BRUTE_TRIS; i++) {
-        let a = brute_tris[3u * i];
-        let e1 = brute_tris[3u * i + 1u].xyz;
-        let e2 = brute_tris[3u * i + 2u].xyz;
-        let pv = cross(dir, e2);
-        let det = dot(e1, pv);
-        let inv = 1.0 / det;
-        let tv = org - a.xyz;
-        let u = dot(tv, pv) * inv;
-        let q = cross(tv, e1);
-        let v = dot(dir, q) * inv;
-        let t = dot(e2, q) * inv;
-        let tri = bitcast<u32>(a.w);
-        if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= best.t
-            && (t < best.t || tri < best.tri) && det != 0.0
-#ifdef ALPHA
-            && (t > brute_skip_t || (t == brute_skip_t && tri > brute_skip_tri))
+#if BRUTE_TRIS <= 64
+    // Straight-line tests at constant indices (scenes of at most 64 triangles): on llvmpipe a
+    // uniform-buffer load at a constant offset is one scalar load, while one indexed by a loop
+    // counter is an emulated 8-lane gather (the counter is per lane to it); measured 1.4× the
+    // samples per second on the Cornell box (README, "Where the time goes"). Any-hit queries
+    // stop at the first hit, checked after every eight triangles.
+#if BRUTE_TRIS > 0
+    brute_test(0u, org, dir, &best);
 #endif
-            {
-            best = Hit(t, tri, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0));
-            if any_hit {
-                return best;
-            }
+#if BRUTE_TRIS > 1
+    brute_test(1u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 2
+    brute_test(2u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 3
+    brute_test(3u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 4
+    brute_test(4u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 5
+    brute_test(5u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 6
+    brute_test(6u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 7
+    brute_test(7u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 8
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 8
+    brute_test(8u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 9
+    brute_test(9u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 10
+    brute_test(10u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 11
+    brute_test(11u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 12
+    brute_test(12u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 13
+    brute_test(13u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 14
+    brute_test(14u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 15
+    brute_test(15u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 16
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 16
+    brute_test(16u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 17
+    brute_test(17u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 18
+    brute_test(18u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 19
+    brute_test(19u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 20
+    brute_test(20u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 21
+    brute_test(21u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 22
+    brute_test(22u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 23
+    brute_test(23u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 24
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 24
+    brute_test(24u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 25
+    brute_test(25u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 26
+    brute_test(26u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 27
+    brute_test(27u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 28
+    brute_test(28u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 29
+    brute_test(29u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 30
+    brute_test(30u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 31
+    brute_test(31u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 32
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 32
+    brute_test(32u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 33
+    brute_test(33u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 34
+    brute_test(34u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 35
+    brute_test(35u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 36
+    brute_test(36u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 37
+    brute_test(37u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 38
+    brute_test(38u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 39
+    brute_test(39u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 40
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 40
+    brute_test(40u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 41
+    brute_test(41u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 42
+    brute_test(42u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 43
+    brute_test(43u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 44
+    brute_test(44u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 45
+    brute_test(45u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 46
+    brute_test(46u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 47
+    brute_test(47u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 48
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 48
+    brute_test(48u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 49
+    brute_test(49u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 50
+    brute_test(50u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 51
+    brute_test(51u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 52
+    brute_test(52u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 53
+    brute_test(53u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 54
+    brute_test(54u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 55
+    brute_test(55u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 56
+    if any_hit && best.tri != 0xffffffffu {
+        return best;
+    }
+#endif
+#if BRUTE_TRIS > 56
+    brute_test(56u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 57
+    brute_test(57u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 58
+    brute_test(58u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 59
+    brute_test(59u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 60
+    brute_test(60u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 61
+    brute_test(61u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 62
+    brute_test(62u, org, dir, &best);
+#endif
+#if BRUTE_TRIS > 63
+    brute_test(63u, org, dir, &best);
+#endif
+#else
+    for (var i = 0u; i < BRUTE_TRIS; i++) {
+        brute_test(i, org, dir, &best);
+        if any_hit && best.tri != 0xffffffffu {
+            return best;
         }
     }
+#endif
     return best;
 }
 
