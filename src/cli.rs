@@ -34,11 +34,17 @@ impl SceneArgs {
     /// the options.
     pub fn load(&self) -> Result<Scene> {
         let mut scene = load_scene(self.scene.as_deref())?;
-        self.env.apply(&mut scene)?;
+        self.apply(&mut scene)?;
+        Ok(scene)
+    }
+
+    /// Sets a loaded scene's environment and BSDF from the options.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        self.env.apply(scene)?;
         if let Some(bsdf) = self.bsdf {
             scene.bsdf = bsdf;
         }
-        Ok(scene)
+        Ok(())
     }
 }
 

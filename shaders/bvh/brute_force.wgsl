@@ -63,8 +63,8 @@ fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit
 #if BRUTE_TRIS <= 64
     // Straight-line tests at constant indices (scenes of at most 64 triangles): on llvmpipe a
     // uniform-buffer load at a constant offset is one scalar load, while one indexed by a loop
-    // counter is an emulated 8-lane gather (the counter is per lane to it); measured 1.4× the
-    // samples per second on the Cornell box (README, "Where the time goes"). Any-hit queries
+    // counter is an emulated 8-lane gather (the counter is per lane to it); 1.24× the samples
+    // per second on the Cornell box, side by side (README, "Where the time goes"). Any-hit queries
     // stop at the first hit, checked after every eight triangles.
 #if BRUTE_TRIS > 0
     brute_test(0u, org, dir, &best);

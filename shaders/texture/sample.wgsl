@@ -77,13 +77,20 @@ fn texture_lerp(a: vec4<f32>, b: vec4<f32>, t: f32) -> vec4<f32> {
     return a * (1.0 - t) + b * t;
 }
 
-// Linear RGBA of texture slot `slot` at `uv` (coordinates of the slot's TEXCOORD set);
-// white for TEXTURE_NO_SLOT.
-fn texture_slot_sample(slot: u32, uv: vec2<f32>) -> vec4<f32> {
-    if slot == TEXTURE_NO_SLOT {
-        return vec4<f32>(1.0);
-    }
-    let s = texture_slots[slot];
+// Where a lookup of slot `s` at `uv` reads: the transform, the wrap modes and the filter turned
+// into texel indices and weights. Nearest filtering reads (xa, ya) alone; bilinear blends the
+// four texels by (tx, ty).
+struct TextureTaps {
+    xa: i32,
+    xb: i32,
+    ya: i32,
+    yb: i32,
+    tx: f32,
+    ty: f32,
+    nearest: bool,
+}
+
+fn texture_taps(s: TextureSlot, uv: vec2<f32>) -> TextureTaps {
     let st = s.axis_u * uv.x + s.axis_v * uv.y + s.origin;
     let ws = s.flags & 3u;
     let wt = (s.flags >> 2u) & 3u;
@@ -92,23 +99,41 @@ fn texture_slot_sample(slot: u32, uv: vec2<f32>) -> vec4<f32> {
     let u = texture_reduce(st.x, ws) * f32(s.width);
     let v = texture_reduce(st.y, wt) * f32(s.height);
     if (s.flags & 16u) != 0u {
-        return texture_fetch(s, texture_wrap(i32(floor(u)), w, ws), texture_wrap(i32(floor(v)), h, wt));
+        let x = texture_wrap(i32(floor(u)), w, ws);
+        let y = texture_wrap(i32(floor(v)), h, wt);
+        return TextureTaps(x, x, y, y, 0.0, 0.0, true);
     }
     let fx = u - 0.5;
     let fy = v - 0.5;
     let x0 = floor(fx);
     let y0 = floor(fy);
-    let tx = fx - x0;
-    let ty = fy - y0;
     let ix = i32(x0);
     let iy = i32(y0);
-    let xa = texture_wrap(ix, w, ws);
-    let xb = texture_wrap(ix + 1, w, ws);
-    let ya = texture_wrap(iy, h, wt);
-    let yb = texture_wrap(iy + 1, h, wt);
-    let top = texture_lerp(texture_fetch(s, xa, ya), texture_fetch(s, xb, ya), tx);
-    let bottom = texture_lerp(texture_fetch(s, xa, yb), texture_fetch(s, xb, yb), tx);
-    return texture_lerp(top, bottom, ty);
+    return TextureTaps(
+        texture_wrap(ix, w, ws),
+        texture_wrap(ix + 1, w, ws),
+        texture_wrap(iy, h, wt),
+        texture_wrap(iy + 1, h, wt),
+        fx - x0,
+        fy - y0,
+        false,
+    );
+}
+
+// Linear RGBA of texture slot `slot` at `uv` (coordinates of the slot's TEXCOORD set);
+// white for TEXTURE_NO_SLOT.
+fn texture_slot_sample(slot: u32, uv: vec2<f32>) -> vec4<f32> {
+    if slot == TEXTURE_NO_SLOT {
+        return vec4<f32>(1.0);
+    }
+    let s = texture_slots[slot];
+    let k = texture_taps(s, uv);
+    if k.nearest {
+        return texture_fetch(s, k.xa, k.ya);
+    }
+    let top = texture_lerp(texture_fetch(s, k.xa, k.ya), texture_fetch(s, k.xb, k.ya), k.tx);
+    let bottom = texture_lerp(texture_fetch(s, k.xa, k.yb), texture_fetch(s, k.xb, k.yb), k.tx);
+    return texture_lerp(top, bottom, k.ty);
 }
 
 // The slot sampled at the hit (barycentrics b of triangle tri) through its own TEXCOORD set.
@@ -120,39 +145,20 @@ fn texture_slot_sample_at(slot: u32, tri: u32, b: vec2<f32>) -> vec4<f32> {
 }
 
 // The alpha channel alone of `texture_slot_sample_at` (alpha is never sRGB-encoded, so this is
-// its `.w` exactly): what the ray casters ask at every candidate hit of a MASK or BLEND
-// material (shaders/render/alpha.wgsl), kept small because it is inlined into their loops.
+// its `.w` exactly): what the ray casters ask of a MASK or BLEND material's hits
+// (shaders/render/alpha.wgsl), without the colour channels' loads and decoding.
 fn texture_slot_alpha_at(slot: u32, tri: u32, b: vec2<f32>) -> f32 {
     if slot == TEXTURE_NO_SLOT {
         return 1.0;
     }
     let s = texture_slots[slot];
-    let uv = surface_uv(tri, s.texcoord, b);
-    let st = s.axis_u * uv.x + s.axis_v * uv.y + s.origin;
-    let ws = s.flags & 3u;
-    let wt = (s.flags >> 2u) & 3u;
-    let w = i32(s.width);
-    let h = i32(s.height);
-    let u = texture_reduce(st.x, ws) * f32(s.width);
-    let v = texture_reduce(st.y, wt) * f32(s.height);
-    if (s.flags & 16u) != 0u {
-        return texture_alpha(s, texture_wrap(i32(floor(u)), w, ws), texture_wrap(i32(floor(v)), h, wt));
+    let k = texture_taps(s, surface_uv(tri, s.texcoord, b));
+    if k.nearest {
+        return texture_alpha(s, k.xa, k.ya);
     }
-    let fx = u - 0.5;
-    let fy = v - 0.5;
-    let x0 = floor(fx);
-    let y0 = floor(fy);
-    let tx = fx - x0;
-    let ty = fy - y0;
-    let ix = i32(x0);
-    let iy = i32(y0);
-    let xa = texture_wrap(ix, w, ws);
-    let xb = texture_wrap(ix + 1, w, ws);
-    let ya = texture_wrap(iy, h, wt);
-    let yb = texture_wrap(iy + 1, h, wt);
-    let top = texture_alpha(s, xa, ya) * (1.0 - tx) + texture_alpha(s, xb, ya) * tx;
-    let bottom = texture_alpha(s, xa, yb) * (1.0 - tx) + texture_alpha(s, xb, yb) * tx;
-    return top * (1.0 - ty) + bottom * ty;
+    let top = texture_alpha(s, k.xa, k.ya) * (1.0 - k.tx) + texture_alpha(s, k.xb, k.ya) * k.tx;
+    let bottom = texture_alpha(s, k.xa, k.yb) * (1.0 - k.tx) + texture_alpha(s, k.xb, k.yb) * k.tx;
+    return top * (1.0 - k.ty) + bottom * k.ty;
 }
 
 fn texture_alpha(s: TextureSlot, x: i32, y: i32) -> f32 {

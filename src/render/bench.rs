@@ -38,10 +38,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut scenes = vec![first];
     if args.scene.scene.is_none() {
         let mut m = crate::scene::builtin::cornell_box_materials();
-        args.scene.env.apply(&mut m)?;
-        if let Some(bsdf) = args.scene.bsdf {
-            m.bsdf = bsdf;
-        }
+        args.scene.apply(&mut m)?;
         scenes.push(m);
     }
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;

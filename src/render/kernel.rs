@@ -130,21 +130,19 @@ impl KernelFeatures {
 
     /// The smallest kernel for `scene` with the default options.
     pub fn of_scene(scene: &crate::scene::Scene) -> Self {
+        let f = crate::scene::SceneFeatures::of(scene);
         KernelFeatures {
-            area_lights: crate::scene::SceneFeatures::of(scene).area_lights,
+            area_lights: f.area_lights,
             sampler: SamplerKind::default(),
             brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
                 .then_some(scene.triangle_count() as u32),
             env: EnvFeature::of(scene.environment.as_ref()),
             punctual: !scene.punctual_lights.is_empty(),
             bsdf: scene.bsdf,
-            textures: scene_has_textures(scene),
-            attributes: (scene_has_textures(scene) || !scene.colors.is_empty())
+            textures: f.textures,
+            attributes: (f.textures || !scene.colors.is_empty())
                 .then(|| crate::texture::attributes::TriAttributeLayout::of(scene)),
-            alpha: scene
-                .materials
-                .iter()
-                .any(|m| m.alpha_mode != crate::scene::AlphaMode::Opaque),
+            alpha: f.alpha,
         }
     }
 
@@ -185,14 +183,6 @@ impl KernelFeatures {
         }
         s
     }
-}
-
-/// Whether any material references a texture.
-pub fn scene_has_textures(scene: &crate::scene::Scene) -> bool {
-    scene
-        .materials
-        .iter()
-        .any(|m| m.texture_refs().iter().any(Option::is_some))
 }
 
 /// Kernel options that are not scene features: each is a shader def of

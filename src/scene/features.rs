@@ -17,6 +17,8 @@ pub struct SceneFeatures {
     pub non_diffuse: bool,
     /// Two-sided emitters.
     pub two_sided_emitters: bool,
+    /// MASK or BLEND materials (the ray casters then test alpha).
+    pub alpha: bool,
 }
 
 impl SceneFeatures {
@@ -34,6 +36,7 @@ impl SceneFeatures {
             non_diffuse: scene.bsdf == crate::bsdf::BsdfKind::Lambert
                 && used(&|m| m.metallic > 0.0),
             two_sided_emitters: scene.area_lights.iter().any(|l| l.two_sided),
+            alpha: used(&|m| m.alpha_mode != super::AlphaMode::Opaque),
         }
     }
 
@@ -45,6 +48,7 @@ impl SceneFeatures {
             (self.textures, "textures"),
             (self.non_diffuse, "non_diffuse"),
             (self.two_sided_emitters, "two_sided_emitters"),
+            (self.alpha, "alpha"),
         ];
         all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
     }
