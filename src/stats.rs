@@ -38,15 +38,22 @@ pub fn luminance(rgb: [f32; 3]) -> f32 {
 
 /// Per-pixel running sums of `n` samples in channels (R, G, B, luminance).
 ///
-/// `sum[i][c]` is Σ x_c and `sum_sq[i][c]` is Σ x_c² over the `n` samples of pixel
+/// `sum[i][c]` is Σ x_c and `sum_sq[i][c]` is Σ x_c² over the samples of pixel
 /// `i = y * width + x` (row 0 at the top). Channel 3 must be the Rec. 709 luminance
 /// ([`luminance`]) of each sample, accumulated sample by sample.
+///
+/// A uniform render gives every pixel `n` samples and has `counts: None`; an adaptive render
+/// (src/render/adaptive.rs) gives each pixel its own count, `counts[i]`, and `n` is then the
+/// mean count rounded down (what a summary reports as its spp). Every statistic uses the
+/// pixel's own count ([`PixelSums::count`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PixelSums {
     pub width: u32,
     pub height: u32,
-    /// Samples per pixel, the same for every pixel.
+    /// Samples per pixel: every pixel's count, or the mean count when `counts` is set.
     pub n: u64,
+    /// Each pixel's own sample count, when they differ (adaptive sampling).
+    pub counts: Option<Vec<u64>>,
     pub sum: Vec<[f64; 4]>,
     pub sum_sq: Vec<[f64; 4]>,
 }
@@ -62,12 +69,15 @@ pub struct PixelSums {
 pub struct PixelStats {
     pub width: u32,
     pub height: u32,
+    /// Samples per pixel (the mean count when `counts` is set; see [`PixelSums`]).
     pub n: u64,
+    /// Each pixel's own sample count, when they differ (adaptive sampling).
+    pub counts: Option<Vec<u64>>,
     /// Sample mean x̄ = Σx / n (0 when n = 0).
     pub mean: Vec<[f32; 3]>,
     /// Unbiased sample variance of ONE sample, 1/(n−1) Σ(x − x̄)².
     pub variance: Vec<[f32; 3]>,
-    /// Standard error of the mean, sqrt(variance / n).
+    /// Standard error of the mean, sqrt(variance / n) with the pixel's own n.
     pub std_error: Vec<[f32; 3]>,
     /// Sample mean of the per-sample luminance (channel 3 of the sums).
     pub luminance_mean: Vec<f32>,
@@ -92,6 +102,7 @@ impl PixelSums {
             width,
             height,
             n: 0,
+            counts: None,
             sum: vec![[0.0; 4]; count],
             sum_sq: vec![[0.0; 4]; count],
         }
@@ -109,6 +120,7 @@ impl PixelSums {
             width,
             height,
             n,
+            counts: None,
             sum,
             sum_sq,
         };
@@ -126,7 +138,36 @@ impl PixelSums {
             self.sum.len(),
             self.sum_sq.len()
         );
+        if let Some(c) = &self.counts {
+            anyhow::ensure!(
+                c.len() == count,
+                "pixel sums for a {}x{} image need {count} sample counts, got {}",
+                self.width,
+                self.height,
+                c.len()
+            );
+        }
         Ok(())
+    }
+
+    /// Pixel `i`'s sample count.
+    pub fn count(&self, i: usize) -> u64 {
+        self.counts.as_ref().map_or(self.n, |c| c[i])
+    }
+
+    /// Gives pixel `i` `add[i]` more samples (the sums must already hold them), keeping `n` the
+    /// mean count. Counts that stay equal stay `None`.
+    pub fn add_counts(&mut self, add: &[u64]) {
+        let n = self.n;
+        if self.counts.is_none() && add.iter().all(|&a| a == add[0]) {
+            self.n += add.first().copied().unwrap_or(0);
+            return;
+        }
+        let counts = self.counts.get_or_insert_with(|| vec![n; add.len()]);
+        for (c, &a) in counts.iter_mut().zip(add) {
+            *c += a;
+        }
+        self.n = mean_count(counts);
     }
 
     /// Adds the sums of another, independent pass over the same image (n adds up).
@@ -154,7 +195,12 @@ impl PixelSums {
                 acc[c] += add[c];
             }
         }
-        self.n += other.n;
+        if self.counts.is_none() && other.counts.is_none() {
+            self.n += other.n;
+        } else {
+            let add: Vec<u64> = (0..self.sum.len()).map(|i| other.count(i)).collect();
+            self.add_counts(&add);
+        }
         Ok(())
     }
 
@@ -172,21 +218,23 @@ impl PixelSums {
             width: self.width,
             height: self.height,
             n: self.n,
+            counts: self.counts.clone(),
             mean: Vec::with_capacity(count),
             variance: Vec::with_capacity(count),
             std_error: Vec::with_capacity(count),
             luminance_mean: Vec::with_capacity(count),
             luminance_variance: Vec::with_capacity(count),
         };
-        let n = self.n as f64;
-        for (sum, sum_sq) in self.sum.iter().zip(&self.sum_sq) {
+        for (i, (sum, sum_sq)) in self.sum.iter().zip(&self.sum_sq).enumerate() {
+            let count = self.count(i);
+            let n = count as f64;
             let mut mean = [0.0f64; 4];
             let mut variance = [0.0f64; 4];
             for c in 0..4 {
-                (mean[c], variance[c]) = moments(self.n, sum[c], sum_sq[c]);
+                (mean[c], variance[c]) = moments(count, sum[c], sum_sq[c]);
             }
             let std_error = |v: f64| {
-                if self.n < 2 {
+                if count < 2 {
                     f64::INFINITY
                 } else {
                     (v / n).sqrt()
@@ -208,6 +256,14 @@ impl PixelSums {
         }
         stats
     }
+}
+
+/// The mean of `counts`, rounded down (0 for none).
+fn mean_count(counts: &[u64]) -> u64 {
+    if counts.is_empty() {
+        return 0;
+    }
+    (counts.iter().map(|&c| c as u128).sum::<u128>() / counts.len() as u128) as u64
 }
 
 /// Mean and unbiased variance of one channel from its sums, in f64.
@@ -237,6 +293,7 @@ impl PixelStats {
             width,
             height,
             n,
+            counts: None,
             mean: vec![[0.0; 3]; pixels],
             variance: vec![[0.0; 3]; pixels],
             std_error: vec![[0.0; 3]; pixels],
@@ -255,28 +312,46 @@ impl PixelStats {
         paste_rows(&mut self.luminance_variance, &tile.luminance_variance, at);
     }
 
+    /// Pixel `i`'s sample count.
+    pub fn count(&self, i: usize) -> u64 {
+        self.counts.as_ref().map_or(self.n, |c| c[i])
+    }
+
+    /// The variance of pixel `i`'s mean luminance: its per-sample variance over its count.
+    pub fn luminance_variance_of_mean(&self, i: usize) -> f64 {
+        self.luminance_variance[i] as f64 / self.count(i).max(1) as f64
+    }
+
     /// Mean over pixels of channel `c` (0–2 = R, G, B; 3 = luminance) and the standard error of
     /// that mean. Pixels are independent estimates, so the variance of the image mean is
-    /// Σ_i var_i / (n P²) with var_i the per-sample variance of pixel i.
+    /// Σ_i var_i / (n_i P²) with var_i the per-sample variance of pixel i and n_i its count.
     pub fn image_mean(&self, c: usize) -> (f64, f64) {
         let p = self.mean.len() as f64;
+        let n = |i: usize| self.count(i).max(1) as f64;
         let (mean, var_sum): (f64, f64) = if c == 3 {
             (
                 self.luminance_mean.iter().map(|&m| m as f64).sum(),
-                self.luminance_variance.iter().map(|&v| v as f64).sum(),
+                (0..self.mean.len())
+                    .map(|i| self.luminance_variance[i] as f64 / n(i))
+                    .sum(),
             )
         } else {
             (
                 self.mean.iter().map(|m| m[c] as f64).sum(),
-                self.variance.iter().map(|v| v[c] as f64).sum(),
+                (0..self.mean.len())
+                    .map(|i| self.variance[i][c] as f64 / n(i))
+                    .sum(),
             )
         };
-        (mean / p, (var_sum / self.n as f64).sqrt() / p)
+        (mean / p, var_sum.sqrt() / p)
     }
 
-    /// Whether the variance and standard-error fields are estimates (n ≥ 2).
+    /// Whether the variance and standard-error fields are estimates (every pixel has n ≥ 2).
     pub fn has_error_estimate(&self) -> bool {
-        self.n >= 2
+        match &self.counts {
+            None => self.n >= 2,
+            Some(c) => c.iter().all(|&n| n >= 2),
+        }
     }
 
     /// Mean over pixels of the per-pixel mean luminance, accumulated in f64.
@@ -307,13 +382,10 @@ impl PixelStats {
             return f64::INFINITY;
         }
         let pixels = self.luminance_variance.len() as f64;
-        let mean_var_of_mean = self
-            .luminance_variance
-            .iter()
-            .map(|&v| v as f64)
+        let mean_var_of_mean = (0..self.luminance_variance.len())
+            .map(|i| self.luminance_variance_of_mean(i))
             .sum::<f64>()
-            / pixels
-            / self.n as f64;
+            / pixels;
         let rms_error = mean_var_of_mean.sqrt();
         if rms_error == 0.0 {
             return 0.0;
@@ -382,19 +454,18 @@ pub fn nearest_rank_quantile(values: &mut [f64], q: f64) -> f64 {
 
 impl PixelStats {
     /// Each pixel's relative error of its mean luminance, s_i / (L̄_i + ε), with
-    /// s_i = sqrt(luminance variance / n) the standard error and ε from
+    /// s_i = sqrt(luminance variance / n_i) the standard error and ε from
     /// [`RELATIVE_ERROR_EPSILON`]; +∞ everywhere when n < 2. A pixel with zero error has 0.
     pub fn pixel_relative_errors(&self) -> Vec<f64> {
         if !self.has_error_estimate() {
             return vec![f64::INFINITY; self.luminance_variance.len()];
         }
         let eps = RELATIVE_ERROR_EPSILON * self.mean_luminance().max(0.0);
-        let n = self.n as f64;
-        self.luminance_variance
+        self.luminance_mean
             .iter()
-            .zip(&self.luminance_mean)
-            .map(|(&v, &m)| {
-                let se = (v as f64 / n).sqrt();
+            .enumerate()
+            .map(|(i, &m)| {
+                let se = self.luminance_variance_of_mean(i).sqrt();
                 if se == 0.0 {
                     0.0
                 } else {

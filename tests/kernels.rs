@@ -61,6 +61,8 @@ fn every_path_kernel_variant_validates() {
                             count_rays: brute_force == Some(32),
                             nan_every: if pixel_major { 4 } else { 0 },
                             pixel_major,
+                            // The per-pixel plan of adaptive sampling (not with pixel-major).
+                            adaptive: !pixel_major && area_lights,
                         };
                         compose(&f, &Estimator::default(), &o);
                     }

@@ -62,6 +62,7 @@ fn synthetic_stats(n: u64) -> PixelStats {
         width: 3,
         height: 2,
         n,
+        counts: None,
         luminance_mean: mean.iter().map(|&m| pathlab::stats::luminance(m)).collect(),
         luminance_variance: variance.iter().map(|&v| v[1]).collect(),
         mean,
@@ -199,6 +200,12 @@ fn exr_round_trips_every_layer_and_attribute_exactly() {
         bits(image.std_error.as_ref().unwrap()),
         bits(&stats.std_error)
     );
+    // The luminance's own variance (covariances included), not one made from R, G and B.
+    let lum_bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        lum_bits(image.luminance_variance.as_ref().unwrap()),
+        lum_bits(&stats.luminance_variance)
+    );
     assert_eq!(image.spp, Some(vec![37; 6]));
 
     let mut expected = meta.clone();
@@ -239,9 +246,11 @@ fn exr_layout_as_seen_by_the_exr_crate() {
             "stderr.B",
             "stderr.G",
             "stderr.R",
+            "stderr.Y",
             "variance.B",
             "variance.G",
-            "variance.R"
+            "variance.R",
+            "variance.Y"
         ]
     );
     for channel in &layer.channel_data.list {

@@ -13,6 +13,7 @@
 // be tested; PIXEL_MAJOR is the layout for passes of fewer samples per pixel than a workgroup
 // has lanes (huge images at 1 spp): the 64 invocations are 64 pixels of a row, wg.z is the
 // sample (and the slice), and each invocation adds its own sample, so no SIMD lane idles.
+// ADAPTIVE (src/render/adaptive.rs) gives each pixel its own samples in a pass from `plan`.
 // ---------------------------------------------------------------------------------------------
 
 #import pathlab::render::common::{params, luminance, all_finite}
@@ -21,6 +22,16 @@
 #import pathlab::integrator::estimate
 
 const LANES: u32 = #{LANES}u;
+
+#ifdef ADAPTIVE
+// Per pixel: the index of its first sample in this pass, and how many it takes. A dispatch's
+// `sample_base` is then its offset within the pass, so its sample k is the pixel's sample
+// x + sample_base + k, taken when sample_base + k < y. The dispatch runs only the workgroups
+// with samples left: workgroup i (wg.x + 65535 wg.y) is the eight pixels `groups[i]` names
+// (x | row << 16); the list ends in 0xffffffff, whose x lies past any image's width.
+@group(1) @binding(4) var<storage, read> plan: array<vec2<u32>>;
+@group(1) @binding(5) var<storage, read> groups: array<u32>;
+#endif
 
 var<workgroup> wg_sum: array<vec4<f32>, 64>;
 var<workgroup> wg_sq: array<vec4<f32>, 64>;
@@ -38,19 +49,33 @@ fn render(
     let px = vec2<u32>(wg.x * LANES * LANES + li, wg.y + params.row_offset);
     let k = wg.z;
 #else
+#ifdef ADAPTIVE
+    let g = groups[wg.x + 65535u * wg.y];
+    let px = vec2<u32>((g & 0xffffu) * LANES + lid.y, g >> 16u);
+#else
     let px = vec2<u32>(wg.x * LANES + lid.y, wg.y + params.row_offset);
+#endif
     let k = wg.z * LANES + lid.x;
 #endif
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
     var v = vec4<f32>(0.0);
-    if in_image && k < params.spp {
+    var first = params.sample_base;
+    var count = params.spp;
+#ifdef ADAPTIVE
+    if in_image {
+        let p = plan[pixel];
+        first = p.x + params.sample_base;
+        count = min(params.spp, p.y - min(p.y, params.sample_base));
+    }
+#endif
+    if in_image && k < count {
         var rays = 0u;
-        var s = sampler_start(pixel, params.sample_base + k, params.seed, params.total_spp);
+        var s = sampler_start(pixel, first + k, params.seed, params.total_spp);
         let l = estimate(px, &s, &rays);
         v = vec4<f32>(l, luminance(l));
 #ifdef NAN_EVERY
-        if (params.sample_base + k) % #{NAN_EVERY}u == 0u {
+        if (first + k) % #{NAN_EVERY}u == 0u {
             v.x = bitcast<f32>(0x7fc00000u | (pixel & 1u));
         }
 #endif

@@ -42,6 +42,10 @@ pub struct ConvergeArgs {
     /// Independent replicas (seeds 1..=R) per configuration, for the bias/variance split.
     #[arg(long, default_value_t = 4)]
     pub replicas: u32,
+    /// Adaptive sampling modes to compare, comma-separated: `none` (uniform), `pilot`,
+    /// `threshold` (src/render/adaptive.rs); each runs with every (independent) sampler.
+    #[arg(long, value_delimiter = ',', default_value = "none")]
+    pub adaptive: Vec<String>,
     /// Output folder for converge.csv, converge.json, the plots and reference.exr.
     #[arg(short, long = "output", default_value = "converge")]
     pub output: PathBuf,
@@ -57,6 +61,18 @@ pub fn run_cli(args: ConvergeArgs) -> Result<()> {
                 .map_err(|m| anyhow::anyhow!("--estimator {e}: {m}"))
         })
         .collect::<Result<Vec<_>>>()?;
+    let adaptive =
+        args.adaptive
+            .iter()
+            .map(|a| match a.trim() {
+                "none" => Ok(None),
+                other => <crate::render::adaptive::AdaptiveMode as clap::ValueEnum>::from_str(
+                    other, true,
+                )
+                .map(Some)
+                .map_err(|_| anyhow::anyhow!("--adaptive {a}: expected none, pilot or threshold")),
+            })
+            .collect::<Result<Vec<_>>>()?;
     let scene = args.scene.load()?;
     let camera = scene.camera(args.scene.camera)?;
     let ctx = GpuContext::new(args.scene.adapter.as_deref())?;
@@ -76,6 +92,7 @@ pub fn run_cli(args: ConvergeArgs) -> Result<()> {
             },
         },
         out_dir: args.output.clone(),
+        adaptive,
     };
     let result = super::run(&prepared, &camera, &opts, |l| println!("{l}"))?;
     println!("{}", result.reference_description);

@@ -41,10 +41,18 @@
 //! | `predicted_rel_rmse` | `predicted_rmse` / mean_p ref_p |
 //! | `prediction_method` | `sample-variance`: sqrt(mean_r mean_p s²_rp / n) from each replica's per-sample variance (independent samplers); `replica-spread`: sqrt(`variance`) (dependent samplers, R ≥ 2); `none` |
 //! | `efficiency` | 1 / (`mse` · `wall_seconds`) |
+//! | `rel_efficiency` | 1 / (`rel_mse` · `wall_seconds`): the equal-error figure of `ab.py` and of adaptive sampling, which spends samples by relative error |
 //! | `resolved` | `mse ≥ ref_var`: the error is at least the reference's own, so it is measured; below that the reference's noise dominates `mse_raw` and the row's true errors are not trustworthy (fits and the 1% time use resolved rows only) |
 //!
 //! mse = variance + bias² holds exactly by construction (mean_r of the squared error splits into
 //! the spread about the replica mean and the replica mean's error).
+//!
+//! ## Adaptive sampling
+//! `--adaptive none,pilot,threshold` runs each sampler (independent only, for the adaptive
+//! modes) also as an adaptive render ([`crate::render::adaptive`]); its rows name the sampler
+//! `independent+adaptive-pilot` and so on. An adaptive wave is a fresh render at a mean budget
+//! of `spp` samples per pixel (pilot included), waves from 16 spp, so its seconds are those of
+//! the whole budget; `bias2` then shows the threshold mode's bias.
 //!
 //! ## Slopes
 //! [`fit_slope`] is the least-squares slope of ln `rmse` on ln `spp` (and on ln `wall_seconds`)
@@ -56,6 +64,7 @@ pub mod cli;
 use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, ImageMeta};
 use crate::plot;
+use crate::render::adaptive::{self, AdaptiveGoal, AdaptiveMode};
 use crate::render::{PreparedScene, RenderSettings, Renderer};
 use crate::sampler::SamplerKind;
 use crate::scene::{Camera, Scene};
@@ -73,7 +82,7 @@ pub const REL_MSE_EPSILON: f64 = 1e-4;
 pub const REFERENCE_SEED: u32 = 0x5EED;
 
 /// The CSV columns, in order.
-pub const COLUMNS: [&str; 20] = [
+pub const COLUMNS: [&str; 21] = [
     "sampler",
     "estimator",
     "replicas",
@@ -94,6 +103,7 @@ pub const COLUMNS: [&str; 20] = [
     "prediction_method",
     "efficiency",
     "resolved",
+    "rel_efficiency",
 ];
 
 // The convergence study
@@ -119,6 +129,8 @@ pub struct ConvergeOptions {
     pub replicas: u32,
     pub reference: ReferenceSource,
     pub out_dir: PathBuf,
+    /// Every sampler also runs with each of these (`None`: uniform sampling).
+    pub adaptive: Vec<Option<AdaptiveMode>>,
 }
 
 /// One row of `converge.csv` (see the module documentation for the columns).
@@ -144,6 +156,7 @@ pub struct Wave {
     pub prediction_method: String,
     pub efficiency: f64,
     pub resolved: bool,
+    pub rel_efficiency: f64,
 }
 
 impl Wave {
@@ -173,6 +186,7 @@ impl Wave {
             self.prediction_method.clone(),
             self.efficiency.to_string(),
             self.resolved.to_string(),
+            self.rel_efficiency.to_string(),
         ]
     }
 }
@@ -293,14 +307,11 @@ pub(crate) fn image_error(image: &PixelStats, reference: &Reference) -> ImageErr
 }
 
 pub(crate) fn reference_from_stats(stats: &PixelStats) -> Reference {
-    let n = stats.n.max(1) as f64;
     let p = stats.luminance_variance.len().max(1) as f64;
     Reference {
         luminance: stats.luminance_mean.iter().map(|&l| l as f64).collect(),
-        var_of_mean: stats
-            .luminance_variance
-            .iter()
-            .map(|&v| v as f64 / n)
+        var_of_mean: (0..stats.luminance_variance.len())
+            .map(|i| stats.luminance_variance_of_mean(i))
             .sum::<f64>()
             / p,
     }
@@ -534,27 +545,80 @@ pub fn run(
     }
 
     // The configurations, each in waves of doubling spp
-    let configs: Vec<(Estimator, SamplerKind)> = opts
+    let modes: &[Option<AdaptiveMode>] = if opts.adaptive.is_empty() {
+        &[None]
+    } else {
+        &opts.adaptive
+    };
+    let configs: Vec<(Estimator, SamplerKind, Option<AdaptiveMode>)> = opts
         .estimators
         .iter()
-        .flat_map(|&e| opts.samplers.iter().map(move |&s| (e, s)))
+        .flat_map(|&e| {
+            opts.samplers
+                .iter()
+                .flat_map(move |&s| modes.iter().map(move |&a| (e, s, a)))
+        })
         .collect();
+    for &(estimator, sampler, mode) in &configs {
+        if let Some(mode) = mode {
+            if estimator != Estimator::default() {
+                bail!(
+                    "--adaptive {}: adaptive sampling renders with the path integrator only, not \
+                     {}",
+                    mode.name(),
+                    estimator.label()
+                );
+            }
+            adaptive::check(
+                sampler,
+                &AdaptiveGoal {
+                    spp: Some(16),
+                    ..Default::default()
+                },
+            )?;
+        }
+    }
     let share = opts.budget / configs.len() as f64;
     let mut waves = Vec::new();
     let mut fits = Vec::new();
-    for &(estimator, sampler) in &configs {
+    for &(estimator, sampler, mode) in &configs {
         let (_, reference, ref_mean) = references
             .iter()
             .find(|(i, _, _)| *i == estimator.integrator)
             .context("internal: no reference for an estimator's integrator")?;
-        let new_renderer = |seed: u32| {
-            Renderer::with_estimator(prepared, camera, &settings(opts, sampler, seed), estimator)
+        let new_renderer = |seed: u32| match mode {
+            Some(_) => Renderer::adaptive(prepared, camera, &settings(opts, sampler, seed)),
+            None => Renderer::with_estimator(
+                prepared,
+                camera,
+                &settings(opts, sampler, seed),
+                estimator,
+            ),
+        };
+        // One adaptive render of `spp` mean samples per pixel, from nothing.
+        let render_adaptive = |r: &mut Renderer, mode: AdaptiveMode, spp: u64| {
+            let goal = AdaptiveGoal {
+                spp: Some(spp),
+                ..Default::default()
+            };
+            adaptive::render_adaptive(r, mode, goal, |_| {}).map(|o| o.report)
         };
         // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
         // out of the measured seconds and the budget.
-        new_renderer(0)?.render_spp(1)?;
+        match mode {
+            Some(m) => {
+                render_adaptive(&mut new_renderer(0)?, m, 16)?;
+            }
+            None => {
+                new_renderer(0)?.render_spp(1)?;
+            }
+        }
+        let label = match mode {
+            Some(m) => format!("{}+adaptive-{}", sampler.name(), m.name()),
+            None => sampler.name().to_string(),
+        };
         let clock = Instant::now();
-        let fresh = sampler.needs_total();
+        let fresh = sampler.needs_total() || mode.is_some();
         let seeds: Vec<u32> = (1..=opts.replicas).collect();
         let mut renderers: Vec<Renderer> = Vec::new();
         if !fresh {
@@ -565,7 +629,7 @@ pub fn run(
         let mut wall = vec![0.0; seeds.len()];
         let mut cpu = vec![0.0; seeds.len()];
         let mut gpu = vec![0.0; seeds.len()];
-        let mut spp = 1u64;
+        let mut spp = if mode.is_some() { 16u64 } else { 1 };
         let mut last_wave_cost = 0.0;
         let mut mine = Vec::new();
         loop {
@@ -583,21 +647,27 @@ pub fn run(
                     &mut renderers[i]
                 };
                 let watch = Stopwatch::start();
-                let report = r.render_spp(spp)?;
+                let report = match mode {
+                    Some(m) => render_adaptive(r, m, spp)?,
+                    None => r.render_spp(spp)?,
+                };
                 cpu[i] += watch.cpu().unwrap_or(f64::NAN);
                 wall[i] += report.seconds;
                 gpu[i] += report.gpu_seconds.unwrap_or(f64::NAN);
                 images.push(r.sums()?.stats());
             }
-            let wave = measure(
-                sampler,
-                estimator,
-                spp,
-                &images,
-                reference,
-                *ref_mean,
-                [mean(&wall), mean(&cpu), mean(&gpu)],
-            );
+            let wave = Wave {
+                sampler: label.clone(),
+                ..measure(
+                    sampler,
+                    estimator,
+                    spp,
+                    &images,
+                    reference,
+                    *ref_mean,
+                    [mean(&wall), mean(&cpu), mean(&gpu)],
+                )
+            };
             // The per-pixel relative error one replica estimates from its own samples (only
             // independent samples' per-sample variance estimates the error of the mean).
             let per_pixel = match images.first() {
@@ -614,7 +684,7 @@ pub fn run(
             say(&format!(
                 "{:<12} {:<24} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})  \
                  {per_pixel}",
-                sampler.name(),
+                label,
                 estimator.label(),
                 spp,
                 wave.wall_seconds,
@@ -640,7 +710,7 @@ pub fn run(
         let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01, |w| w.wall_seconds);
         let (cpu_seconds_to_1pct, _) = seconds_to_reach(&resolved, 0.01, |w| w.cpu_seconds);
         fits.push(Fit {
-            sampler: sampler.name().to_string(),
+            sampler: label.clone(),
             estimator: estimator.label(),
             slope_spp: fit_slope(
                 &resolved
@@ -703,7 +773,7 @@ fn measure(
         mean_err2 += (xbar - refp).powi(2);
         sample_var += images
             .iter()
-            .map(|im| im.luminance_variance[px] as f64 / im.n.max(1) as f64)
+            .map(|im| im.luminance_variance_of_mean(px))
             .sum::<f64>()
             / r;
     }
@@ -747,6 +817,7 @@ fn measure(
         predicted_rel_rmse: predicted_rmse / ref_mean,
         prediction_method: method.to_string(),
         efficiency: 1.0 / (mse * wall_seconds),
+        rel_efficiency: 1.0 / (rel_mse * wall_seconds),
         resolved: mse >= reference.var_of_mean,
     }
 }

@@ -86,7 +86,9 @@ pub struct DiffImage {
 impl DiffImage {
     /// The image of `stats` (what `write_exr` would store), named `name`.
     pub fn from_stats(name: &str, stats: &crate::stats::PixelStats) -> Self {
-        let spp = u32::try_from(stats.n).unwrap_or(u32::MAX);
+        let spp = (0..stats.mean.len())
+            .map(|i| u32::try_from(stats.count(i)).unwrap_or(u32::MAX))
+            .collect();
         DiffImage {
             name: name.to_string(),
             width: stats.width,
@@ -94,7 +96,7 @@ impl DiffImage {
             mean: stats.mean.clone(),
             srgb8: None,
             std_error: stats.has_error_estimate().then(|| stats.std_error.clone()),
-            spp: Some(vec![spp; stats.mean.len()]),
+            spp: Some(spp),
         }
     }
 

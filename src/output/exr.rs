@@ -10,12 +10,18 @@
 //! | `R`, `G`, `B`                            | sample mean (the default layer viewers show)   |
 //! | `variance.R`, `variance.G`, `variance.B` | unbiased variance of one sample                |
 //! | `stderr.R`, `stderr.G`, `stderr.B`       | standard error of the mean, sqrt(variance / n) |
+//! | `variance.Y`, `stderr.Y`                 | the same of the per-sample luminance           |
 //! | `spp`                                    | samples per pixel, 32-bit unsigned integer     |
 //!
 //! The dotted names are the standard OpenEXR layer convention, so viewers (tev, oiiotool, Nuke,
 //! Blender) list `variance` and `stderr` as layers beside the default RGB. With fewer than two
 //! samples per pixel there is no variance estimate and the two error layers are left out.
-//! An `spp` above u32::MAX saturates in the channel; the text attribute keeps the exact count.
+//! The luminance channels are of the luminance accumulated sample by sample, so they include
+//! the covariances between colour channels that R, G and B alone cannot give (src/stats.rs):
+//! they are what the per-pixel relative error and `pathlab diff` use. `spp` is each pixel's own
+//! count, which differs between pixels after adaptive sampling; n in sqrt(variance / n) is that
+//! count. An `spp` above u32::MAX saturates in the channel; the text attribute keeps the exact
+//! (mean) count.
 //!
 //! # Attributes
 //!
@@ -48,6 +54,8 @@ pub struct ExrImage {
     pub variance: Option<Vec<[f32; 3]>>,
     /// `stderr.R/G/B`, if all three are present.
     pub std_error: Option<Vec<[f32; 3]>>,
+    /// `variance.Y`: the per-sample variance of the luminance, if present.
+    pub luminance_variance: Option<Vec<f32>>,
     /// The `spp` channel, if present.
     pub spp: Option<Vec<u32>>,
     /// Custom attributes of the layer: text values as written, and scalar numeric values
@@ -110,6 +118,7 @@ pub fn write_exr(path: &Path, stats: &PixelStats, meta: &ImageMeta) -> anyhow::R
         ("mean", stats.mean.len()),
         ("variance", stats.variance.len()),
         ("std_error", stats.std_error.len()),
+        ("luminance variance", stats.luminance_variance.len()),
     ] {
         anyhow::ensure!(
             len == count,
@@ -141,9 +150,28 @@ pub fn write_exr(path: &Path, stats: &PixelStats, meta: &ImageMeta) -> anyhow::R
     if stats.has_error_estimate() {
         planar("variance", "variance", &stats.variance);
         planar("stderr", "standard error", &stats.std_error);
+        let mut non_finite = 0u64;
+        let variance: Vec<f32> = stats
+            .luminance_variance
+            .iter()
+            .map(|&v| sanitize(v, &mut non_finite))
+            .collect();
+        let std_error: Vec<f32> = (0..count)
+            .map(|i| {
+                sanitize(
+                    stats.luminance_variance_of_mean(i).sqrt() as f32,
+                    &mut non_finite,
+                )
+            })
+            .collect();
+        warn_non_finite(path, "luminance variance", non_finite);
+        channels.push(AnyChannel::new("variance.Y", FlatSamples::F32(variance)));
+        channels.push(AnyChannel::new("stderr.Y", FlatSamples::F32(std_error)));
     }
-    let spp = u32::try_from(stats.n).unwrap_or(u32::MAX);
-    channels.push(AnyChannel::new("spp", FlatSamples::U32(vec![spp; count])));
+    let spp = (0..count)
+        .map(|i| u32::try_from(stats.count(i)).unwrap_or(u32::MAX))
+        .collect();
+    channels.push(AnyChannel::new("spp", FlatSamples::U32(spp)));
 
     let layer = Layer::new(
         (width, height),
@@ -392,6 +420,7 @@ pub fn read_exr_bytes(bytes: &[u8], name: &str) -> anyhow::Result<ExrImage> {
         mean,
         variance: rgb("variance.")?,
         std_error: rgb("stderr.")?,
+        luminance_variance: channel("variance.Y")?,
         spp,
         attributes,
     })

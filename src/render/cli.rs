@@ -52,6 +52,12 @@ pub struct RenderArgs {
     /// sampler only.
     #[arg(long)]
     pub target_error: Option<String>,
+    /// Adaptive sampling: `pilot` (the default; unbiased: a pilot stage, left out of the image,
+    /// decides each pixel's count) or `threshold` (biased, Cycles' noise threshold: a pixel
+    /// stops when its filtered error is below --target-error, or a threshold that halves).
+    /// --spp is then the mean budget per pixel. Path integrator, independent sampler.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "pilot")]
+    pub adaptive: Option<super::adaptive::AdaptiveMode>,
     /// Render in tiles of at most this many pixels, one after another (path integrator, --spp
     /// only). Default: tiles only when the image is larger than one storage binding holds.
     #[arg(long)]
@@ -174,9 +180,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
             && crate::render::check_size(&ctx, width, height).is_err();
     // Before the BVH is built or anything rendered.
     crate::render::check_host_memory(width, height, tiled)?;
+    if tiled && args.adaptive.is_some() {
+        bail!(
+            "image size {width}×{height} renders in tiles (larger than one storage binding, or              --tile-pixels), which --adaptive does not support"
+        );
+    }
     if tiled {
         let prepared = PreparedScene::new(&ctx, scene)?;
         return render_in_tiles(&args, &prepared, &camera, &settings, estimator, &paths);
+    }
+    if let Some(mode) = args.adaptive {
+        if estimator != Estimator::default() {
+            bail!(
+                "--adaptive renders with the path integrator only (not {})",
+                estimator.name()
+            );
+        }
+        let prepared = PreparedScene::new(&ctx, scene)?;
+        return render_adaptive(&args, &prepared, &camera, &settings, mode, target, &paths);
     }
     let prepared = PreparedScene::new(&ctx, scene)?;
     let scene = &prepared.scene;
@@ -270,6 +291,84 @@ pub fn run(args: RenderArgs) -> Result<()> {
             );
         }
         for p in &paths {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `render --adaptive`: the adaptive passes (src/render/adaptive.rs), then written as `render`
+/// writes, with the mode and its figures as attributes.
+fn render_adaptive(
+    args: &RenderArgs,
+    prepared: &PreparedScene,
+    camera: &Camera,
+    settings: &RenderSettings,
+    mode: super::adaptive::AdaptiveMode,
+    target: Option<super::target::TargetError>,
+    paths: &[PathBuf],
+) -> Result<()> {
+    use super::adaptive::{self, AdaptiveGoal};
+    let goal = AdaptiveGoal {
+        spp: args.spp.or(if args.time.is_none() && target.is_none() {
+            Some(64)
+        } else {
+            None
+        }),
+        time: args.time.map(Duration::from_secs_f64),
+        target,
+    };
+    adaptive::check(settings.sampler, &goal)?;
+    let mut renderer = Renderer::adaptive(prepared, camera, settings)?;
+    let outcome = adaptive::render_adaptive(&mut renderer, mode, goal, |_| {})?;
+    let stats = renderer.sums()?.stats();
+    let extra = vec![
+        ("adaptive".to_string(), mode.name().to_string()),
+        (
+            "adaptive_pilot_spp".to_string(),
+            outcome.pilot_spp.to_string(),
+        ),
+        (
+            "adaptive_cost_spp".to_string(),
+            format!("{:.3}", outcome.cost_spp),
+        ),
+    ];
+    let estimator = Estimator::default();
+    write_render(
+        args,
+        prepared,
+        estimator,
+        &outcome.report,
+        &stats,
+        paths,
+        extra,
+    )?;
+    if !args.quiet {
+        let pixels = settings.width as f64 * settings.height as f64;
+        eprintln!(
+            "{}: adaptive ({}, {}), {} spp on average ({}..{} per pixel; {:.1} spp drawn with \
+             the pilot's {}) at {}×{} in {:.2} s ({:.2} M samples/s) on {}; {}; stopped by {}",
+            prepared.scene.name,
+            mode.name(),
+            if mode.unbiased() {
+                "unbiased"
+            } else {
+                "biased"
+            },
+            outcome.report.spp,
+            outcome.min_count,
+            outcome.max_count,
+            outcome.cost_spp,
+            outcome.pilot_spp,
+            settings.width,
+            settings.height,
+            outcome.report.seconds,
+            outcome.cost_spp * pixels / outcome.report.seconds.max(1e-9) / 1e6,
+            prepared.ctx.info.name,
+            stats.error_summary().describe(),
+            outcome.stopped_by.describe()
+        );
+        for p in paths {
             eprintln!("wrote {}", p.display());
         }
     }

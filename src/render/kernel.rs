@@ -195,6 +195,9 @@ pub struct KernelOptions {
     pub nan_every: u32,
     /// One pixel per invocation, one sample per slice (passes under 8 spp).
     pub pixel_major: bool,
+    /// Each pixel takes its own samples of a pass from a plan (adaptive sampling, binding 4
+    /// of group 1; src/render/adaptive.rs).
+    pub adaptive: bool,
 }
 
 /// The root of every render kernel.
@@ -255,6 +258,7 @@ pub fn composition(
         .flag("AREA_LIGHTS", features.area_lights)
         .flag("COUNT_RAYS", options.count_rays)
         .flag("PIXEL_MAJOR", options.pixel_major)
+        .flag("ADAPTIVE", options.adaptive)
         .flag("ENV", features.env != EnvFeature::None)
         .flag("ENV_MAP", features.env == EnvFeature::Map)
         .flag("PUNCTUAL", features.punctual)

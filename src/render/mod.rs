@@ -9,6 +9,7 @@
 //! uploaded divided by a power of two ([`radiance_scale`]) that the fold multiplies back. The
 //! sample count is an integer (`u64`) on the host.
 
+pub mod adaptive;
 pub mod bench;
 pub mod cli;
 mod extreme;
@@ -174,6 +175,34 @@ pub struct Renderer<'a> {
     radiance_scale: f64,
     /// Sizes submissions from their measured time.
     pacer: Pacer,
+    /// Adaptive sampling (src/render/adaptive.rs).
+    plan: Option<Plan>,
+}
+
+/// The buffers and bookkeeping of adaptive passes ([`Renderer::planned_pass`]).
+struct Plan {
+    /// Per pixel, (first sample, samples) of the pass (binding 4 of group 1).
+    pixels: wgpu::Buffer,
+    /// The workgroups (8 pixels of a row, `x | row << 16`) that take samples, most samples
+    /// first (binding 5): dispatch i of a pass runs the first `active[i]`.
+    groups: wgpu::Buffer,
+    active: Vec<u32>,
+    /// Each pixel's samples in the GPU's sums not yet folded.
+    pending: Vec<u64>,
+}
+
+/// Most workgroups in a dispatch's x dimension; a planned pass with more runs rows of this many.
+const MAX_GROUPS_X: u32 = 65_535;
+
+/// Entries of a planned pass's workgroup list: one per 8 pixels of a row, padded to whole rows
+/// of [`MAX_GROUPS_X`] when there are more than one row's worth.
+fn plan_group_entries(width: u32, height: u32) -> usize {
+    let n = width.div_ceil(DISPATCH_SPP) as usize * height as usize;
+    if n <= MAX_GROUPS_X as usize {
+        n
+    } else {
+        n.div_ceil(MAX_GROUPS_X as usize) * MAX_GROUPS_X as usize
+    }
 }
 
 /// Checks an image size before any buffer is made.
@@ -292,6 +321,25 @@ impl<'a> Renderer<'a> {
             settings,
             estimator,
             KernelOptions::default(),
+        )
+    }
+
+    /// A path-tracing renderer whose passes give each pixel its own samples
+    /// ([`Renderer::planned_pass`]; adaptive sampling, src/render/adaptive.rs).
+    pub fn adaptive(
+        prepared: &'a PreparedScene<'a>,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<Self> {
+        Self::build(
+            prepared,
+            camera,
+            settings,
+            Estimator::default(),
+            KernelOptions {
+                adaptive: true,
+                ..KernelOptions::default()
+            },
         )
     }
 
@@ -466,6 +514,27 @@ impl<'a> Renderer<'a> {
             )?,
         ];
         let counters = storage_buffer_zeroed(ctx, "counters", 16, acc_usage)?;
+        let plan = if options.adaptive {
+            let groups = plan_group_entries(settings.width, settings.height) as u64;
+            Some(Plan {
+                pixels: storage_buffer_zeroed(
+                    ctx,
+                    "adaptive sampling plan",
+                    pixels * 8,
+                    wgpu::BufferUsages::COPY_DST,
+                )?,
+                groups: storage_buffer_zeroed(
+                    ctx,
+                    "adaptive sampling groups",
+                    groups * 4,
+                    wgpu::BufferUsages::COPY_DST,
+                )?,
+                active: Vec::new(),
+                pending: vec![0u64; pixels as usize],
+            })
+        } else {
+            None
+        };
         let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("params"),
             size: std::mem::size_of::<Params>() as u64,
@@ -479,12 +548,16 @@ impl<'a> Renderer<'a> {
             usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_entries = [
+        let mut frame_entries = vec![
             entry(0, &params_buf),
             entry(1, &accum[0]),
             entry(2, &accum[1]),
             entry(3, &counters),
         ];
+        if let Some(plan) = &plan {
+            frame_entries.push(entry(4, &plan.pixels));
+            frame_entries.push(entry(5, &plan.groups));
+        }
         let bind_groups = [
             ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("scene"),
@@ -573,6 +646,7 @@ impl<'a> Renderer<'a> {
             pixel_major,
             radiance_scale,
             pacer: Pacer::new(settings.pacing.target(ctx.is_cpu())),
+            plan,
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -650,6 +724,14 @@ impl<'a> Renderer<'a> {
         if self.pacer.target().is_none() {
             return self.dispatch(spp);
         }
+        self.paced_rows(spp)?;
+        self.samples_done += spp as u64;
+        Ok(())
+    }
+
+    /// The submissions of a pass of `spp` samples per pixel, tiles of rows as the pacer sizes
+    /// them, each waited for and timed (the sample count is the caller's to keep).
+    fn paced_rows(&mut self, spp: u32) -> Result<()> {
         let per = self.per_dispatch();
         let d = spp.div_ceil(per).max(1);
         let (w, h) = (self.base_params.width, self.base_params.height);
@@ -666,7 +748,93 @@ impl<'a> Renderer<'a> {
             }
             first += n;
         }
-        self.samples_done += spp as u64;
+        Ok(())
+    }
+
+    /// Most samples any pixel may take in one planned pass ([`Renderer::planned_pass`]): what
+    /// one pass's dispatches hold, and what keeps the pass within one fold.
+    pub(crate) fn planned_room(&self) -> u32 {
+        let max_pass = MAX_PASS_SPP / DISPATCH_SPP * self.per_dispatch();
+        (self.fold_spp() - self.unfolded).min(max_pass as u64) as u32
+    }
+
+    /// One adaptive pass: pixel i takes samples `plan[i][0] .. plan[i][0] + plan[i][1]` of its
+    /// sequence (at most [`Renderer::planned_room`] of them), the others none. The renderer
+    /// must have been built with [`Renderer::adaptive`].
+    pub(crate) fn planned_pass(&mut self, plan: &[[u32; 2]]) -> Result<()> {
+        let room = self.planned_room();
+        let per = self.per_dispatch();
+        let (width, height) = (self.base_params.width, self.base_params.height);
+        let Some(state) = self.plan.as_mut() else {
+            bail!("internal: a planned pass on a renderer built without a plan");
+        };
+        if plan.len() != state.pending.len() {
+            bail!(
+                "internal: a plan of {} pixels for an image of {}",
+                plan.len(),
+                state.pending.len()
+            );
+        }
+        let spp = plan.iter().map(|p| p[1]).max().unwrap_or(0);
+        if spp == 0 {
+            return Ok(());
+        }
+        if plan.iter().any(|p| p[0].checked_add(p[1]).is_none()) {
+            bail!("more than 2^32 samples per pixel are not supported");
+        }
+        if spp > room {
+            bail!("internal: a planned pass of {spp} samples in a pixel, at most {room} fit");
+        }
+        // The workgroups with samples to take, most first, so that dispatch i runs a prefix.
+        let columns = width.div_ceil(DISPATCH_SPP);
+        let mut groups: Vec<(u32, u32)> = Vec::new();
+        for row in 0..height {
+            for gx in 0..columns {
+                let first = (row * width + gx * DISPATCH_SPP) as usize;
+                let last = (first + DISPATCH_SPP as usize).min(((row + 1) * width) as usize);
+                let most = plan[first..last].iter().map(|p| p[1]).max().unwrap_or(0);
+                if most > 0 {
+                    groups.push((most, gx | row << 16));
+                }
+            }
+        }
+        groups.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        state.active = (0..spp.div_ceil(per))
+            .map(|i| groups.partition_point(|g| g.0 > i * per) as u32)
+            .collect();
+        // Past the list, a 2D dispatch's last row finds the sentinel, which names no pixel.
+        let mut ids: Vec<u32> = groups.iter().map(|g| g.1).collect();
+        ids.resize(plan_group_entries(width, height), u32::MAX);
+        self.ctx
+            .queue
+            .write_buffer(&state.pixels, 0, bytemuck::cast_slice(plan));
+        self.ctx
+            .queue
+            .write_buffer(&state.groups, 0, bytemuck::cast_slice(&ids));
+        for (p, q) in state.pending.iter_mut().zip(plan) {
+            *p += q[1] as u64;
+        }
+        self.submit(spp, 0, height, true)?;
+        self.unfolded += spp as u64;
+        if self.fold_due() {
+            self.fold()?;
+        }
+        self.ctx.wait()?;
+        if let Some(t) = self.timer.as_mut() {
+            t.collect(self.ctx)?;
+        }
+        Ok(())
+    }
+
+    /// Drops every sample so far and samples with `seed` from now on (adaptive sampling's pilot
+    /// stage is left out of the image this way).
+    pub(crate) fn restart_with_seed(&mut self, seed: u32) -> Result<()> {
+        self.fold()?;
+        self.restart()?;
+        self.base_params.seed = seed;
+        if let Some(plan) = self.plan.as_mut() {
+            plan.pending.fill(0);
+        }
         Ok(())
     }
 
@@ -674,10 +842,14 @@ impl<'a> Renderer<'a> {
     /// (the whole image for `render`; tiles of rows for the preview, which then sees the same
     /// dispatches, parameters and summation order); `timed` writes timestamps for the pass.
     pub(crate) fn submit(&mut self, spp: u32, first: u32, rows: u32, timed: bool) -> Result<()> {
-        let Some(base) = u32::try_from(self.samples_done + spp as u64)
-            .ok()
-            .map(|_| self.samples_done as u32)
-        else {
+        // A planned pass's dispatches count from the pass's start; the plan holds each pixel's
+        // first sample.
+        let done = if self.plan.is_some() {
+            0
+        } else {
+            self.samples_done
+        };
+        let Some(base) = u32::try_from(done + spp as u64).ok().map(|_| done as u32) else {
             bail!("more than 2^32 samples per pixel are not supported");
         };
         let per = self.per_dispatch();
@@ -737,7 +909,19 @@ impl<'a> Renderer<'a> {
             } else {
                 (DISPATCH_SPP, p.spp.div_ceil(DISPATCH_SPP).max(1))
             };
-            pass.dispatch_workgroups(self.base_params.width.div_ceil(columns), rows, slices);
+            match &self.plan {
+                // A planned pass runs the workgroups with samples left, from the group list.
+                Some(plan) if spp > 0 => {
+                    let groups = plan.active.get(i as usize).copied().unwrap_or(0);
+                    if groups > 0 {
+                        let x = groups.min(MAX_GROUPS_X);
+                        pass.dispatch_workgroups(x, groups.div_ceil(x), slices);
+                    }
+                }
+                _ => {
+                    pass.dispatch_workgroups(self.base_params.width.div_ceil(columns), rows, slices)
+                }
+            }
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
@@ -761,6 +945,9 @@ impl<'a> Renderer<'a> {
     pub fn render(&mut self, stop: Stop, mut progress: impl FnMut(u64)) -> Result<RenderReport> {
         if stop.spp.is_none() && stop.time.is_none() {
             bail!("a render needs a stopping rule: a sample count, a time limit or both");
+        }
+        if self.plan.is_some() {
+            bail!("internal: an adaptive renderer renders through render::adaptive");
         }
         if let Some(n) = stop.spp.filter(|&n| n > MAX_SPP) {
             bail!(
@@ -829,6 +1016,9 @@ impl<'a> Renderer<'a> {
         self.totals = totals;
         self.unfolded = 0;
         self.additions.fill(0);
+        if let Some(plan) = self.plan.as_mut() {
+            plan.pending.fill(0);
+        }
         self.generation += 1;
         let mut enc = self
             .ctx
@@ -868,7 +1058,10 @@ impl<'a> Renderer<'a> {
                 }
             }
         }
-        totals.n += self.unfolded;
+        match &self.plan {
+            Some(plan) => totals.add_counts(&plan.pending),
+            None => totals.n += self.unfolded,
+        }
         Ok(())
     }
 

@@ -137,6 +137,8 @@ pub enum StoppedBy {
     Target,
     SppLimit,
     TimeLimit,
+    /// Every pixel's filtered error is below the threshold (`--adaptive threshold`).
+    Converged,
 }
 
 impl StoppedBy {
@@ -145,6 +147,7 @@ impl StoppedBy {
             StoppedBy::Target => "the target error",
             StoppedBy::SppLimit => "the --spp limit",
             StoppedBy::TimeLimit => "the --time limit",
+            StoppedBy::Converged => "every pixel reaching the threshold",
         }
     }
 }
