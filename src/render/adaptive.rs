@@ -177,6 +177,7 @@ pub fn render_adaptive(
             let need = goal
                 .target
                 .map(|t| budget_for_target(&weights, &pilot_stats, t));
+            log::debug!("adaptive pilot: the target needs a mean of {need:?} spp, the budget leaves {left:?}");
             let (goal_mean, by_target) = match (left, need) {
                 (Some(l), Some(n)) if n <= l => (Some(n), true),
                 (None, Some(n)) => (Some(n), true),
@@ -198,7 +199,7 @@ pub fn render_adaptive(
                 progress(counts.iter().sum::<u64>() / pixels as u64);
                 if goal_mean.is_some_and(|g| mean >= g) {
                     break if by_target {
-                        StoppedBy::Target
+                        StoppedBy::PredictedTarget
                     } else {
                         StoppedBy::SppLimit
                     };
@@ -426,15 +427,14 @@ pub fn allocation(weights: &[f64], mean: f64) -> Vec<u64> {
 }
 
 /// The mean final-stage count at which the pilot predicts `target` is met: pixel i with n_i
-/// samples has the predicted variance of its mean σ̂_i² / n_i (σ̂ from its neighbourhood, as
-/// for the weights), and the figure of `target` is evaluated on those. Bisection over the
-/// mean, up to 2^24.
+/// samples has the predicted variance of its mean σ̂_i² / n_i (σ̂ the pilot's own in that pixel,
+/// as the final figure will use the final stage's own; pooled ones spread a light's edge into
+/// its dark neighbours and asked 100 times the samples), and the figure of `target` is
+/// evaluated on those. Bisection over the mean, up to 2^24.
 pub fn budget_for_target(weights: &[f64], pilot: &PixelStats, target: TargetError) -> f64 {
-    let (w, h) = (pilot.width as usize, pilot.height as usize);
     let eps = epsilon(pilot);
     let var: Vec<f64> = pilot.luminance_variance.iter().map(|&v| v as f64).collect();
     let mean: Vec<f64> = pilot.luminance_mean.iter().map(|&m| m as f64).collect();
-    let var: Vec<f64> = pooled(w, h, &var).iter().map(|(v, k)| v / k).collect();
     let image_mean = pilot.mean_luminance();
     let figure = |m: f64| -> f64 {
         let counts = allocation(weights, m);

@@ -139,6 +139,9 @@ pub enum StoppedBy {
     TimeLimit,
     /// Every pixel's filtered error is below the threshold (`--adaptive threshold`).
     Converged,
+    /// The budget the pilot predicted for the target (`--adaptive pilot`: decided before the
+    /// final stage, so the figure reached is near the target, not at or below it).
+    PredictedTarget,
 }
 
 impl StoppedBy {
@@ -148,6 +151,7 @@ impl StoppedBy {
             StoppedBy::SppLimit => "the --spp limit",
             StoppedBy::TimeLimit => "the --time limit",
             StoppedBy::Converged => "every pixel reaching the threshold",
+            StoppedBy::PredictedTarget => "the budget the pilot predicted for the target",
         }
     }
 }
