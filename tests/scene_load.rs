@@ -388,7 +388,7 @@ fn orientation_test_trs_and_matrix_nodes() {
 }
 
 /// The Khronos sample with a million triangles (a copy in tests/data, CC0): every triangle, normal
-/// and material id loads, within a generous 2 s (it takes well under 0.1 s here).
+/// and material id loads (the load time is printed, not asserted: timing is `bench`'s business).
 #[test]
 fn big_sample_loads_every_triangle() {
     let path = data("MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb");
@@ -403,7 +403,6 @@ fn big_sample_loads_every_triangle() {
     assert_eq!(s.triangle_count(), 1_040_409);
     assert_eq!(s.normals.len(), s.triangle_count());
     assert_eq!(s.material_ids.len(), s.triangle_count());
-    assert!(seconds < 2.0, "took {seconds} s");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -687,15 +687,6 @@ fn case_furnace(env: &Env) -> Result<Vec<Row>> {
 // 7. Long accumulation
 // ---------------------------------------------------------------------------------------------
 
-/// Relative error of the mean of `n` copies of `x` summed naively in f32.
-pub fn naive_f32_mean_error(x: f32, n: u64) -> f64 {
-    let mut s = 0.0f32;
-    for _ in 0..n {
-        s += x;
-    }
-    (s as f64 / n as f64 - x as f64).abs() / x as f64
-}
-
 fn case_long(env: &Env) -> Result<Vec<Row>> {
     // Max depth 1 in the furnace: every sample is exactly L_e (an f32), so the f64 reference of
     // the mean is L_e itself, with no statistical error to hide behind. 2^22 samples per pixel
@@ -718,26 +709,17 @@ fn case_long(env: &Env) -> Result<Vec<Row>> {
             (sums.sum[i][c] / sums.n as f64 - want).abs() / want
         })
         .fold(0.0f64, f64::max);
-    let naive = naive_f32_mean_error(le, spp);
-    Ok(vec![
-        bool_row(
-            7,
-            format!("{spp} spp × 8 pixels, mean vs the f64 reference"),
-            "relative error ≤ 1e-6",
-            format!(
-                "{worst:.2e} ({} spp done, {} dropped, {secs:.1} s)",
-                report.spp, report.dropped_samples
-            ),
-            worst <= 1e-6 && report.spp == spp && report.dropped_samples == 0,
+    // The check can fail: with the host's folds turned off it reads 4e-6 (tests/README.md).
+    Ok(vec![bool_row(
+        7,
+        format!("{spp} spp × 8 pixels, mean vs the f64 reference"),
+        "relative error ≤ 1e-6",
+        format!(
+            "{worst:.2e} ({} spp done, {} dropped, {secs:.1} s)",
+            report.spp, report.dropped_samples
         ),
-        bool_row(
-            7,
-            "the same samples summed naively in f32 (the check can fail)",
-            "relative error > 1e-6",
-            format!("{naive:.2e}"),
-            naive > 1e-6,
-        ),
-    ])
+        worst <= 1e-6 && report.spp == spp && report.dropped_samples == 0,
+    )])
 }
 
 // ---------------------------------------------------------------------------------------------
