@@ -197,13 +197,13 @@ fn preview_matches_render(
 
 #[test]
 fn preview_saves_the_image_render_writes() {
-    if !has_xvfb_run() {
-        eprintln!(
-            "SKIPPED preview_saves_the_image_render_writes: xvfb-run is not installed \
-             (apt-get install xvfb xauth, as .ci/setup does)"
-        );
-        return;
-    }
+    // The README's bit-for-bit claim rests on this test: without a virtual X server it fails,
+    // it never passes unrun.
+    assert!(
+        has_xvfb_run(),
+        "xvfb-run is not installed: this test needs it (apt-get install xvfb xauth, as .ci/setup \
+         does); the headless build (--no-default-features) has no preview and no such test"
+    );
     // 36 spp: four whole dispatches and a partial one; a non-square image catches row/column
     // mix-ups between the accumulator, the display and the screenshot.
     // A 1 ms frame budget makes the passes run as tiles of a few rows.
