@@ -110,3 +110,49 @@ fn two_processes_share_the_caches_and_a_corrupt_cache_is_rewritten() {
         );
     }
 }
+
+/// Where the caches go without `PATHLAB_CACHE_DIR`: `$XDG_CACHE_HOME/pathlab`, else
+/// `~/.cache/pathlab`, Mesa's shader cache in its `mesa` folder (filled by the run), and a
+/// `MESA_SHADER_CACHE_DIR` the user set is left alone (pathlab's folder is then not made).
+#[test]
+fn cache_folders_follow_xdg_then_home_and_respect_mesa_shader_cache_dir() {
+    let root = common::temp_dir("cache-folders");
+    let run = |vars: &[(&str, &Path)], name: &str| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_pathlab"));
+        cmd.args(["render", "--width", "8", "--spp", "1", "-q", "-o"])
+            .arg(root.join(name))
+            .env_remove("PATHLAB_CACHE_DIR")
+            .env_remove("MESA_SHADER_CACHE_DIR")
+            .env_remove("XDG_CACHE_HOME");
+        for (k, v) in vars {
+            cmd.env(k, v);
+        }
+        succeeded(cmd.output().unwrap(), name);
+    };
+    let (xdg, home, mesa) = (root.join("xdg"), root.join("home"), root.join("mesa-own"));
+    run(&[("XDG_CACHE_HOME", &xdg), ("HOME", &home)], "xdg.png");
+    assert!(
+        !files(&xdg.join("pathlab").join("mesa")).is_empty(),
+        "Mesa's cache under $XDG_CACHE_HOME/pathlab/mesa"
+    );
+    assert!(!home.join(".cache").exists(), "XDG_CACHE_HOME comes first");
+    run(&[("HOME", &home)], "home.png");
+    assert!(
+        !files(&home.join(".cache").join("pathlab").join("mesa")).is_empty(),
+        "Mesa's cache under ~/.cache/pathlab/mesa"
+    );
+    let other = root.join("home2");
+    run(
+        &[("HOME", &other), ("MESA_SHADER_CACHE_DIR", &mesa)],
+        "mesa.png",
+    );
+    assert!(
+        !files(&mesa).is_empty(),
+        "the user's MESA_SHADER_CACHE_DIR is used"
+    );
+    assert!(
+        !other.join(".cache").join("pathlab").join("mesa").exists(),
+        "pathlab's Mesa folder is not made when the user chose one"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}

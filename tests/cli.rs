@@ -67,24 +67,52 @@ fn unknown_output_format_writes_nothing_and_fails() {
     assert!(!bad.exists());
 }
 
+/// Each bad value is refused with its own message (so a run that failed for another reason,
+/// say no adapter, does not pass), exit status 1 for pathlab's checks and 2 for clap's.
 #[test]
 fn unknown_flag_and_bad_values_fail_cleanly() {
-    for args in [
-        vec!["render", "--no-such-flag"],
-        vec!["render", "--spp", "0"],
-        vec!["render", "--width", "0", "--spp", "1"],
-        vec!["render", "--max-depth", "0", "--spp", "1"],
-        vec!["render", "--sampler", "bogus"],
-        vec!["render", "--sampler", "stratified", "--time", "1"],
-        vec![
-            "render", "--width", "100000", "--height", "100000", "--spp", "1",
-        ],
+    for (args, code, says) in [
+        (
+            vec!["render", "--no-such-flag"],
+            2,
+            "unexpected argument '--no-such-flag'",
+        ),
+        (vec!["render", "--spp", "0"], 1, "--spp must be at least 1"),
+        (
+            vec!["render", "--width", "0", "--spp", "1"],
+            1,
+            "image size 0×1: both sides must be at least 1 pixel",
+        ),
+        (
+            vec!["render", "--max-depth", "0", "--spp", "1"],
+            1,
+            "--max-depth must be at least 1",
+        ),
+        (
+            vec!["render", "--sampler", "bogus"],
+            2,
+            "invalid value 'bogus' for '--sampler",
+        ),
+        (
+            vec!["render", "--sampler", "stratified", "--time", "1"],
+            1,
+            "--sampler stratified places a planned number of samples: give --spp",
+        ),
+        (
+            vec![
+                "render", "--width", "100000", "--height", "100000", "--spp", "1",
+            ],
+            1,
+            "image size 100000×100000 needs about",
+        ),
     ] {
-        let out = pathlab().args(&args).output().unwrap();
+        let png = tmp("bad-value.png");
+        let out = pathlab().args(&args).arg("-o").arg(&png).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} should fail");
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: wanted {says:?} in {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert!(!err.trim().is_empty(), "{args:?}: no message");
+        assert!(!png.exists(), "{args:?} wrote a file");
     }
 }
 
@@ -135,6 +163,7 @@ fn grid_sampler_and_rectangle_strategies_are_checked_by_render() {
     }
     // Accepted: the Cornell box's light is one parallelogram.
     let ok = tmp("centre.png");
+    let ok_exr = tmp("centre.exr");
     let out = pathlab()
         .args([
             "render",
@@ -151,6 +180,9 @@ fn grid_sampler_and_rectangle_strategies_are_checked_by_render() {
             "-o",
         ])
         .arg(&ok)
+        .arg("-o")
+        .arg(&ok_exr)
+        .args(["--tonemap", "clamp", "--height", "8"])
         .output()
         .unwrap();
     assert!(
@@ -158,7 +190,28 @@ fn grid_sampler_and_rectangle_strategies_are_checked_by_render() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(ok.exists());
+    // The EXR says which estimator and sampler rendered it, and the PNG is its mean.
+    let e = pathlab::output::read_exr(&ok_exr).unwrap();
+    let meta = e.meta().unwrap();
+    assert_eq!(meta.spp, 1);
+    assert_eq!(
+        e.attributes.get("integrator").map(String::as_str),
+        Some("direct/light-centre")
+    );
+    assert_eq!(
+        e.attributes.get("sampler").map(String::as_str),
+        Some("grid")
+    );
+    let img = image::open(&ok).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (8, 8));
+    for (i, p) in img.pixels().enumerate() {
+        assert_eq!(
+            p.0,
+            e.mean[i].map(pathlab::output::encode_srgb8),
+            "pixel {i}"
+        );
+    }
+    assert!(img.pixels().any(|p| p.0 != [0, 0, 0]), "the box is lit");
 }
 
 /// `render --tile-pixels` (what images larger than one storage binding use automatically): the

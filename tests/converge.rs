@@ -418,3 +418,122 @@ fn slope_fit_recovers_a_power_law() {
     assert!(fit_slope(&pts[..1]).is_none());
     assert!(fit_slope(&[(1.0, 1.0), (1.0, 2.0)]).is_none());
 }
+
+/// The RMSE column of `dir/converge.csv` for `sampler`, wave by wave.
+fn rmse_column(dir: &std::path::Path, sampler: &str) -> Vec<String> {
+    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[col("sampler")] == sampler)
+        .map(|r| r[col("rmse")].to_string())
+        .collect()
+}
+
+/// `converge --reference` reads a reference instead of rendering one: against the reference a
+/// first study wrote, a second study of the same configuration measures the same errors (same
+/// seeds, same reference, to its f32 rounding in the file); the lhs and fixed samplers run (replica-spread predictions;
+/// lhs's error falling with spp); and a reference of another size is refused, naming both sizes.
+#[test]
+fn converge_reuses_a_reference_runs_lhs_and_fixed_and_refuses_a_wrong_size() {
+    let first = tmp("reuse-first");
+    let base = [
+        "converge",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--budget",
+        "2",
+        "--replicas",
+        "2",
+        "--max-depth",
+        "4",
+    ];
+    let out = pathlab()
+        .args(base)
+        .args(["--reference-spp", "64", "--sampler", "lhs,fixed", "-o"])
+        .arg(&first)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("no --reference given"), "{stdout}");
+    // fixed: one sequence for every pixel, so its image error is that of one draw per replica
+    // and need not fall between 1 and 4 spp (it rose from 0.53 to 0.58 in one run); lhs's falls.
+    for sampler in ["lhs", "fixed"] {
+        let rmse: Vec<f64> = rmse_column(&first, sampler)
+            .iter()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert!(rmse.len() >= 3, "{sampler}: waves 1, 2, 4 spp at least");
+        assert!(
+            sampler == "fixed" || rmse[2] < 0.8 * rmse[0],
+            "{sampler}: RMSE {} at 4 spp against {} at 1 spp",
+            rmse[2],
+            rmse[0]
+        );
+    }
+    let csv = std::fs::read_to_string(first.join("converge.csv")).unwrap();
+    assert!(
+        csv.lines().skip(1).all(|l| l.contains(",replica-spread,")),
+        "{csv}"
+    );
+
+    let second = tmp("reuse-second");
+    let reference = first.join("reference.exr");
+    let out = pathlab()
+        .args(base)
+        .args(["--sampler", "lhs", "--reference"])
+        .arg(&reference)
+        .arg("-o")
+        .arg(&second)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!stdout.contains("no --reference given"), "{stdout}");
+    assert!(
+        !second.join("reference.exr").exists(),
+        "rendered a reference anyway"
+    );
+    let (a, b) = (rmse_column(&first, "lhs"), rmse_column(&second, "lhs"));
+    let n = a.len().min(b.len());
+    assert!(n >= 3);
+    // Equal to the f32 rounding of the reference the EXR stores (1e-6 relative here); another
+    // reference of 64 spp would move them by its own noise, far more than 1e-4.
+    for (x, y) in a[..n].iter().zip(&b[..n]) {
+        let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+        assert!(
+            (x - y).abs() <= 1e-4 * x,
+            "RMSE {x} in the first study, {y} against its reference read back"
+        );
+    }
+
+    let out = pathlab()
+        .args(["converge", "--width", "8", "--height", "8", "--reference"])
+        .arg(&reference)
+        .arg("-o")
+        .arg(tmp("reuse-wrong-size"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is 16×16, but the study renders 8×8 (give --width 16 --height 16)"),
+        "{err}"
+    );
+    assert!(!tmp("reuse-wrong-size").join("converge.csv").exists());
+    let _ = std::fs::remove_dir_all(&first);
+    let _ = std::fs::remove_dir_all(&second);
+}
