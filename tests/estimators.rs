@@ -52,6 +52,41 @@ fn masked_variance(stats: &PixelStats, keep: &[bool]) -> f64 {
     sum / n.max(1) as f64
 }
 
+/// The ratio of `a`'s to `b`'s mean per-pixel luminance variance over the pixels where `keep`
+/// is true (all pixels: `None`), with its standard error as a ratio estimator over pixels:
+/// SE(ā/b̄) ≈ sd_p(a_p − R b_p) / (b̄ √K). The two renders have independent seeds; the spread
+/// over pixels also holds how the per-pixel ratio varies across the image, so this overstates
+/// the sampling error (conservative bands).
+fn variance_ratio(a: &PixelStats, b: &PixelStats, keep: Option<&[bool]>) -> (f64, f64) {
+    let pairs: Vec<(f64, f64)> = a
+        .luminance_variance
+        .iter()
+        .zip(&b.luminance_variance)
+        .enumerate()
+        .filter(|(i, _)| keep.is_none_or(|k| k[*i]))
+        .map(|(_, (&x, &y))| (x as f64, y as f64))
+        .collect();
+    let k = pairs.len() as f64;
+    let (ma, mb) = (
+        pairs.iter().map(|p| p.0).sum::<f64>() / k,
+        pairs.iter().map(|p| p.1).sum::<f64>() / k,
+    );
+    let r = ma / mb;
+    let d2 = pairs.iter().map(|&(x, y)| (x - r * y).powi(2)).sum::<f64>() / (k - 1.0);
+    (r, d2.sqrt() / (mb * k.sqrt()))
+}
+
+/// Asserts that a variance ratio measured here is the README's `claimed` figure within 4 of its
+/// standard errors (plus half a unit of the README's last digit, `rounding`).
+fn assert_ratio(name: &str, (r, se): (f64, f64), claimed: f64, rounding: f64) {
+    let z = ((r - claimed).abs() - rounding).max(0.0) / se;
+    println!("{name}: variance ratio {r:.4} ± {se:.2e}, README {claimed}: {z:.2} σ");
+    assert!(
+        z < 4.0,
+        "{name}: variance ratio {r:.4} ± {se:.2e} is {z:.2} σ from the README's {claimed}"
+    );
+}
+
 /// Pixels away from the emitters seen directly: in direct lighting the camera jitter across a
 /// light's edge gives every strategy the same large variance there (the light's radiance, 12.5
 /// in luminance, against ≲ 1 for lit surfaces), which would swamp the comparison of how each
@@ -540,16 +575,34 @@ fn direct_strategies_agree_on_the_cornell_box_and_with_the_path_tracer() {
             masked_variance(st, &keep) / m_light
         );
     }
-    // Light sampling beats uniform hemisphere sampling by far on a small light (measured: 900
-    // times less variance), and sampling the light's solid angle beats sampling its area
-    // (measured: 0.82 of it; the 1/r² and cosine at the light are no longer left to chance).
+    // The README's table ("Estimators compared"): each ratio to light-area away from the
+    // emitters, within 4 standard errors (see `variance_ratio`). Uniform hemisphere sampling
+    // of a small light is far worse; sampling the light's solid angle beats its area (the 1/r²
+    // and the cosine at the light are no longer left to chance).
     let by = |s: Strategy| &results.iter().find(|(e, _)| e.strategy == s).unwrap().1;
-    let m_uniform = masked_variance(by(Strategy::Uniform), &keep);
-    assert!(
-        m_uniform > 50.0 * m_light,
-        "uniform {m_uniform:.3e} vs light-area {m_light:.3e}"
+    let keep = Some(&keep[..]);
+    for (s, claimed, rounding) in [
+        (Strategy::Uniform, 897.0, 0.5),
+        (Strategy::Cosine, 642.0, 0.5),
+        (Strategy::Bsdf, 646.0, 0.5),
+        (Strategy::LightSolidAngle, 0.82, 0.005),
+        (Strategy::MisBalance, 1.05, 0.005),
+        (Strategy::MisPower, 0.99, 0.005),
+    ] {
+        assert_ratio(
+            &format!("direct/{s}"),
+            variance_ratio(by(s), light, keep),
+            claimed,
+            rounding,
+        );
+    }
+    assert_ratio(
+        "path at max depth 2",
+        variance_ratio(&path, light, keep),
+        0.99,
+        0.005,
     );
-    let m_solid = masked_variance(by(Strategy::LightSolidAngle), &keep);
+    let m_solid = masked_variance(by(Strategy::LightSolidAngle), keep.unwrap());
     assert!(
         m_solid < m_light,
         "light-solid-angle {m_solid:.3e} vs light-area {m_light:.3e}"
@@ -560,17 +613,18 @@ fn direct_strategies_agree_on_the_cornell_box_and_with_the_path_tracer() {
 // The control variate: unbiased, and what it buys with and without occlusion
 // ---------------------------------------------------------------------------------------------
 
-fn cv_against_light_area(name: &str, scene: &Scene, size: u32, spp: u64) -> f64 {
+fn cv_against_light_area(name: &str, scene: &Scene, size: u32, spp: u64) -> (f64, f64) {
     let la = est(Integrator::Irradiance, Strategy::LightArea);
     let cv = est(Integrator::Irradiance, Strategy::Cv);
     let a = render(scene, &settings(size, 2, 7), la, spp);
     let b = render(scene, &settings(size, 2, 8), cv, spp);
     agree(&format!("{name} light-area"), &a, &format!("{name} cv"), &b);
-    let ratio = mean_variance(&b) / mean_variance(&a);
+    let ratio = variance_ratio(&b, &a, None);
     println!(
-        "{name}: irradiance variance light-area {:.4e}, cv {:.4e}, cv / light-area {ratio:.4}",
+        "{name}: irradiance variance light-area {:.4e}, cv {:.4e}, cv / light-area {:.4}",
         mean_variance(&a),
-        mean_variance(&b)
+        mean_variance(&b),
+        ratio.0
     );
     ratio
 }
@@ -582,18 +636,13 @@ fn control_variate_is_unbiased_and_reduces_variance() {
     // Nothing occludes the plane: E_visible = E_unoccluded, so the correction term is 0 and
     // all the variance left is E's variation across each pixel's footprint (the camera ray is
     // jittered over the pixel); measured 1.0e-3 of light-area's.
+    // The README's figures, within 4 standard errors (see `variance_ratio`).
     let r_plane = cv_against_light_area("plane", &plane, PLANE_SIZE, 64);
-    assert!(
-        r_plane < 1e-2,
-        "cv/light-area variance on the plane: {r_plane}"
-    );
+    assert_ratio("plane cv / light-area", r_plane, 1.0e-3, 0.05e-3);
     // The boxes occlude the light from part of the floor and walls: the correction term is
-    // non-zero there, so the control variate helps less, but it still must not hurt.
+    // non-zero there, so the control variate helps less (README: 0.57).
     let r_box = cv_against_light_area("cornell", &builtin::cornell_box(), BOX_SIZE, BOX_SPP);
-    assert!(
-        r_box < 1.0,
-        "cv/light-area variance on the Cornell box: {r_box}"
-    );
+    assert_ratio("cornell cv / light-area", r_box, 0.57, 0.005);
 }
 
 /// Every irradiance strategy on the Cornell box agrees with light-area sampling (4σ); prints
