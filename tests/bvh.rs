@@ -558,7 +558,7 @@ fn a_single_triangle_is_one_wrapped_leaf() {
 
 /// 300k more rays over 30 adversarial soups: `cargo test --release --test bvh -- --ignored`.
 #[test]
-#[ignore]
+#[ignore = "slow (300k rays, minutes on lavapipe): run with -- --ignored"]
 fn stress_adversarial_soups_match_brute_force() {
     let mut total = 0;
     for seed in 100..130 {
@@ -578,4 +578,28 @@ fn stress_adversarial_soups_match_brute_force() {
         total += rays.len();
     }
     assert_eq!(total, 300_000);
+}
+
+/// The README's "52 bytes per triangle for nodes and triangles together" for the million-triangle
+/// Khronos sample (tests/data, CC0): the build is deterministic, so the figure is asserted to
+/// the README's rounding (±0.5 byte).
+#[test]
+fn the_million_triangle_sample_takes_52_bytes_per_triangle() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb"
+    );
+    let scene = pathlab::scene::gltf::load(std::path::Path::new(path)).unwrap();
+    let bvh = built(&scene.positions);
+    let s = &bvh.stats;
+    eprintln!(
+        "MetalRoughSpheresNoTextures: {} bytes per triangle",
+        s.bytes_per_triangle
+    );
+    assert_eq!(s.triangles, 1_040_409);
+    assert!(
+        (s.bytes_per_triangle - 52.0).abs() <= 0.5,
+        "{} bytes per triangle",
+        s.bytes_per_triangle
+    );
 }

@@ -308,17 +308,7 @@ fn exposure_scales_the_png_by_two_to_the_stops() {
             tmp(&format!("exposure{stops}.exr")),
         );
         ok(pathlab()
-            .args([
-                "render",
-                "--width",
-                "16",
-                "--height",
-                "16",
-                "--spp",
-                "4",
-                "--tonemap",
-                "clamp",
-            ])
+            .args("render --width 16 --height 16 --spp 4 --tonemap clamp".split(' '))
             .arg(format!("--exposure={stops}"))
             .arg("-o")
             .arg(&png)

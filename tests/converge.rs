@@ -16,35 +16,32 @@ fn tmp(name: &str) -> PathBuf {
     common::temp_path(&format!("converge-{name}"))
 }
 
-#[test]
-fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
-    let dir = tmp("run");
+/// `pathlab converge` of the 16×16 box (depth 4, 2 replicas) for `budget` seconds with `extra`
+/// options into `dir`; asserts it succeeded and returns its stdout.
+fn converge(budget: &str, extra: &[&str], dir: &std::path::Path) -> String {
     let out = pathlab()
         .args([
-            "converge",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "--budget",
-            "4",
-            "--reference-spp",
-            "64",
-            "--replicas",
-            "2",
-            "--max-depth",
-            "4",
-            "-o",
+            "converge", "--width", "16", "--height", "16", "--budget", budget,
         ])
-        .arg(&dir)
+        .args(["--replicas", "2", "--max-depth", "4"])
+        .args(extra)
+        .arg("-o")
+        .arg(dir)
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    stdout
+}
+
+#[test]
+fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
+    let dir = tmp("run");
+    let stdout = converge("4", &["--reference-spp", "64"], &dir);
     assert!(
         stdout.contains("no --reference given"),
         "says it renders its own reference: {stdout}"
@@ -439,30 +436,10 @@ fn rmse_column(dir: &std::path::Path, sampler: &str) -> Vec<String> {
 #[test]
 fn converge_reuses_a_reference_runs_lhs_and_fixed_and_refuses_a_wrong_size() {
     let first = tmp("reuse-first");
-    let base = [
-        "converge",
-        "--width",
-        "16",
-        "--height",
-        "16",
-        "--budget",
+    let stdout = converge(
         "2",
-        "--replicas",
-        "2",
-        "--max-depth",
-        "4",
-    ];
-    let out = pathlab()
-        .args(base)
-        .args(["--reference-spp", "64", "--sampler", "lhs,fixed", "-o"])
-        .arg(&first)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+        &["--reference-spp", "64", "--sampler", "lhs,fixed"],
+        &first,
     );
     assert!(stdout.contains("no --reference given"), "{stdout}");
     // fixed: one sequence for every pixel, so its image error is that of one draw per replica
@@ -488,19 +465,11 @@ fn converge_reuses_a_reference_runs_lhs_and_fixed_and_refuses_a_wrong_size() {
 
     let second = tmp("reuse-second");
     let reference = first.join("reference.exr");
-    let out = pathlab()
-        .args(base)
-        .args(["--sampler", "lhs", "--reference"])
-        .arg(&reference)
-        .arg("-o")
-        .arg(&second)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+    let reference_arg = reference.display().to_string();
+    let stdout = converge(
+        "2",
+        &["--sampler", "lhs", "--reference", &reference_arg],
+        &second,
     );
     assert!(!stdout.contains("no --reference given"), "{stdout}");
     assert!(
