@@ -580,7 +580,7 @@ fn direct_strategies_agree_on_the_cornell_box_and_with_the_path_tracer() {
     // of a small light is far worse; sampling the light's solid angle beats its area (the 1/r²
     // and the cosine at the light are no longer left to chance).
     let by = |s: Strategy| &results.iter().find(|(e, _)| e.strategy == s).unwrap().1;
-    let keep = Some(&keep[..]);
+    let mask = Some(&keep[..]);
     for (s, claimed, rounding) in [
         (Strategy::Uniform, 897.0, 0.5),
         (Strategy::Cosine, 642.0, 0.5),
@@ -591,18 +591,18 @@ fn direct_strategies_agree_on_the_cornell_box_and_with_the_path_tracer() {
     ] {
         assert_ratio(
             &format!("direct/{s}"),
-            variance_ratio(by(s), light, keep),
+            variance_ratio(by(s), light, mask),
             claimed,
             rounding,
         );
     }
     assert_ratio(
         "path at max depth 2",
-        variance_ratio(&path, light, keep),
+        variance_ratio(&path, light, mask),
         0.99,
         0.005,
     );
-    let m_solid = masked_variance(by(Strategy::LightSolidAngle), keep.unwrap());
+    let m_solid = masked_variance(by(Strategy::LightSolidAngle), &keep);
     assert!(
         m_solid < m_light,
         "light-solid-angle {m_solid:.3e} vs light-area {m_light:.3e}"
