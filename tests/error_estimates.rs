@@ -92,13 +92,22 @@ fn predicted_standard_error_matches_the_spread_of_the_mean_over_seeds() {
 }
 
 fn render(scene: &'static PreparedScene<'static>, seed: u32, spp: u64) -> PixelStats {
+    render_with(scene, SamplerKind::Independent, seed, spp)
+}
+
+fn render_with(
+    scene: &'static PreparedScene<'static>,
+    sampler: SamplerKind,
+    seed: u32,
+    spp: u64,
+) -> PixelStats {
     let camera = scene.scene.camera(None).unwrap();
     let settings = RenderSettings {
         width: 32,
         height: 32,
         max_depth: 8,
         seed,
-        sampler: SamplerKind::Independent,
+        sampler,
         ..Default::default()
     };
     let mut r = Renderer::new(scene, &camera, &settings).unwrap();
@@ -106,13 +115,9 @@ fn render(scene: &'static PreparedScene<'static>, seed: u32, spp: u64) -> PixelS
     r.sums().unwrap().stats()
 }
 
-/// Cornell box, 32×32, independent sampler, 64 spp: the RMSE predicted from the samples,
-/// sqrt(mean_p s²_p / n), against the true RMSE against a 2048-spp reference of another seed with
-/// the reference's own error (its predicted mean-square error) subtracted in quadrature. Eight
-/// replicas (seeds 1..8) are averaged, both sides; they agree within 20%.
-#[test]
-fn cornell_box_predicted_and_true_rmse_agree_at_64_spp() {
-    let scene = common::prepare(pathlab::scene::builtin::cornell_box());
+/// The Cornell box's 2048-spp reference (seed 0xBEEF): its luminance and its own mean-square
+/// error (predicted from its samples), subtracted from the observed MSE below.
+fn reference(scene: &'static PreparedScene<'static>) -> (Vec<f64>, f64) {
     let reference = render(scene, 0xBEEF, 2048);
     let pixels = reference.luminance_mean.len() as f64;
     let ref_mse = reference
@@ -121,32 +126,119 @@ fn cornell_box_predicted_and_true_rmse_agree_at_64_spp() {
         .map(|&v| v as f64 / reference.n as f64)
         .sum::<f64>()
         / pixels;
-    let (mut predicted, mut observed) = (0.0, 0.0);
-    let replicas = 8;
-    for seed in 1..=replicas {
-        let img = render(scene, seed, 64);
-        predicted += img
+    let mean = reference.luminance_mean.iter().map(|&m| m as f64).collect();
+    (mean, ref_mse)
+}
+
+/// One replica: its per-pixel luminance means and the per-pixel variance of those means that
+/// its own samples predict (s²/n; unused by the replica-spread predictor).
+struct Replica {
+    mean: Vec<f64>,
+    var_of_mean: Vec<f64>,
+}
+
+fn replica(img: &PixelStats) -> Replica {
+    Replica {
+        mean: img.luminance_mean.iter().map(|&m| m as f64).collect(),
+        var_of_mean: img
             .luminance_variance
             .iter()
             .map(|&v| v as f64 / img.n as f64)
-            .sum::<f64>()
-            / pixels;
-        observed += img
-            .luminance_mean
-            .iter()
-            .zip(&reference.luminance_mean)
-            .map(|(&x, &r)| (x as f64 - r as f64).powi(2))
-            .sum::<f64>()
-            / pixels;
+            .collect(),
     }
-    let predicted_rmse = (predicted / replicas as f64).sqrt();
-    let true_rmse = (observed / replicas as f64 - ref_mse).max(0.0).sqrt();
-    let ratio = predicted_rmse / true_rmse;
-    println!(
-        "predicted RMSE {predicted_rmse:.5}, true RMSE {true_rmse:.5} (reference MSE {ref_mse:.3e}), ratio {ratio:.3}"
-    );
+}
+
+/// Predicted over true RMSE of `replicas` against `reference` (whose own MSE `ref_mse` is taken
+/// off the observed MSE): the prediction from each replica's samples, or with `spread` the
+/// unbiased variance of each pixel over the replicas.
+fn rmse_ratio(replicas: &[&Replica], reference: &[f64], ref_mse: f64, spread: bool) -> f64 {
+    let (r, px) = (replicas.len() as f64, reference.len() as f64);
+    let mut predicted = 0.0;
+    let mut observed = 0.0;
+    for (p, &truth) in reference.iter().enumerate() {
+        let mean = replicas.iter().map(|x| x.mean[p]).sum::<f64>() / r;
+        predicted += if spread {
+            replicas
+                .iter()
+                .map(|x| (x.mean[p] - mean).powi(2))
+                .sum::<f64>()
+                / (r - 1.0)
+        } else {
+            replicas.iter().map(|x| x.var_of_mean[p]).sum::<f64>() / r
+        };
+        observed += replicas
+            .iter()
+            .map(|x| (x.mean[p] - truth).powi(2))
+            .sum::<f64>()
+            / r;
+    }
+    (predicted / px / (observed / px - ref_mse)).sqrt()
+}
+
+/// Asserts predicted/true RMSE = 1 within 4 standard errors, the standard error by the
+/// jackknife over the (independent) replicas. Returns the ratio and its standard error.
+fn assert_prediction(
+    name: &str,
+    replicas: &[Replica],
+    reference: &[f64],
+    ref_mse: f64,
+    spread: bool,
+) -> (f64, f64) {
+    let all: Vec<&Replica> = replicas.iter().collect();
+    let ratio = rmse_ratio(&all, reference, ref_mse, spread);
+    let r = replicas.len() as f64;
+    let leave_one_out: Vec<f64> = (0..replicas.len())
+        .map(|i| {
+            let rest: Vec<&Replica> = all
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, x)| *x)
+                .collect();
+            rmse_ratio(&rest, reference, ref_mse, spread)
+        })
+        .collect();
+    let m = leave_one_out.iter().sum::<f64>() / r;
+    let se = ((r - 1.0) / r * leave_one_out.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt();
+    let z = (ratio - 1.0) / se;
+    println!("{name}: predicted/true RMSE {ratio:.3} ± {se:.3} (jackknife), {z:.2} σ");
     assert!(
-        (ratio - 1.0).abs() < 0.2,
-        "predicted RMSE {predicted_rmse:.5} vs true {true_rmse:.5}"
+        z.abs() < 4.0,
+        "{name}: predicted/true RMSE {ratio:.3} ± {se:.3} is {z:.2} σ from 1"
+    );
+    (ratio, se)
+}
+
+/// Cornell box, 32×32, independent sampler, 64 spp: the RMSE predicted from the samples,
+/// sqrt(mean_p s²_p / n), against the true RMSE against a 2048-spp reference of another seed with
+/// the reference's own error subtracted. Sixteen replicas (seeds 1..16), both sides averaged;
+/// the ratio is 1 within 4 standard errors (see [`assert_prediction`]).
+#[test]
+fn cornell_box_predicted_and_true_rmse_agree_at_64_spp() {
+    let scene = common::prepare(pathlab::scene::builtin::cornell_box());
+    let (reference, ref_mse) = reference(scene);
+    let replicas: Vec<Replica> = (1..=16)
+        .map(|seed| replica(&render(scene, seed, 64)))
+        .collect();
+    assert_prediction("independent, 64 spp", &replicas, &reference, ref_mse, false);
+}
+
+/// The replica-spread predictor `pathlab converge` uses for dependent samplers: the unbiased
+/// variance of each pixel over R = 16 replicas (seeds 1..16) of the Sobol sampler at 16 spp,
+/// averaged over pixels, predicts the mean-square error against the reference. Ratio of RMSEs 1
+/// within 4 standard errors (see [`assert_prediction`]).
+#[test]
+fn replica_spread_predicts_the_error_of_a_dependent_sampler() {
+    let scene = common::prepare(pathlab::scene::builtin::cornell_box());
+    let (reference, ref_mse) = reference(scene);
+    let replicas: Vec<Replica> = (1..=16)
+        .map(|seed| replica(&render_with(scene, SamplerKind::Sobol, seed, 16)))
+        .collect();
+    assert_prediction(
+        "sobol replica spread, 16 spp",
+        &replicas,
+        &reference,
+        ref_mse,
+        true,
     );
 }
