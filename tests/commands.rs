@@ -85,6 +85,10 @@ fn mean_and_var(img: &ExrImage) -> (f64, f64) {
 fn same_mean(a: &ExrImage, b: &ExrImage, what: &str) {
     let ((ma, va), (mb, vb)) = (mean_and_var(a), mean_and_var(b));
     let z = (ma - mb) / (va + vb).sqrt();
+    eprintln!(
+        "{what}: {ma:.5} vs {mb:.5}, combined standard error {:.2}% of the mean, {z:.2} σ",
+        100.0 * (va + vb).sqrt() / mb
+    );
     assert!(
         z.abs() < 4.0,
         "{what}: image means {ma:.5} and {mb:.5} are {z:.2} σ apart"
@@ -92,20 +96,21 @@ fn same_mean(a: &ExrImage, b: &ExrImage, what: &str) {
 }
 
 /// The file `scenes/cornell-box.gltf` is the built-in box: rendered from the command line it
-/// gives the built-in box's image (the same mean within 4 σ, independent seeds).
+/// gives the built-in box's image (the same mean within 4 σ, independent seeds; σ is 0.5% of
+/// the mean at 64 × 64 and 256 spp, so a 2% brighter light in the file fails).
 #[test]
 fn a_scene_file_renders_as_the_builtin_scene_it_describes() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell-box.gltf");
     let args = |seed| {
         [
-            "--width", "24", "--height", "24", "--spp", "32", "--seed", seed,
+            "--width", "64", "--height", "64", "--spp", "256", "--seed", seed,
         ]
     };
     let (from_file, err) = render_exr(Some(file), "file-box.exr", &args("1"));
-    assert!(err.contains("cornell-box.gltf: 32 spp at 24×24"), "{err}");
+    assert!(err.contains("cornell-box.gltf: 256 spp at 64×64"), "{err}");
     let (builtin, err) = render_exr(None, "builtin-box.exr", &args("2"));
     assert!(
-        err.contains("cornell-box (built-in): 32 spp at 24×24"),
+        err.contains("cornell-box (built-in): 256 spp at 64×64"),
         "{err}"
     );
     assert!(from_file
@@ -235,7 +240,7 @@ fn adapter_option_and_variable_pick_the_adapter() {
 #[test]
 fn russian_roulette_flags_change_the_paths_not_the_mean() {
     let args = [
-        "--width", "24", "--height", "24", "--spp", "32", "--seed", "4",
+        "--width", "48", "--height", "48", "--spp", "64", "--seed", "4",
     ];
     let (rr4, _) = render_exr(None, "rr-default.exr", &args);
     let (none, _) = render_exr(None, "rr-off.exr", &[&args[..], &["--no-rr"]].concat());
