@@ -417,3 +417,34 @@ fn passes_smaller_than_a_dispatch_fold_every_32_additions() {
     // 8 passes of 8 samples: 8 additions, the only fold is the one `sums` makes.
     assert_eq!(folds(8), (0, 1));
 }
+
+// ---------------------------------------------------------------------------------------------
+// A time-limited render sizes its passes from the time left, so a small image's pass of
+// thousands of samples cannot overrun a short --time (16×16 took 3.3 s for --time 0.5 before)
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn time_limited_passes_start_small_and_at_most_double() {
+    let scene = common::prepare(builtin::cornell_box());
+    let camera = scene.scene.camera(None).unwrap();
+    let mut r = Renderer::new(scene, &camera, &settings(16, 16, 2, false, 1)).unwrap();
+    // Without a time limit the first pass of a 16×16 image is thousands of samples per pixel.
+    assert!(r.pass_spp() >= 1024, "pass {}", r.pass_spp());
+    let mut seen = Vec::new();
+    let stop = pathlab::render::Stop {
+        spp: Some(4096),
+        time: Some(std::time::Duration::from_secs(3600)),
+    };
+    r.render(stop, |done| seen.push(done)).unwrap();
+    assert_eq!(
+        seen[0], 8,
+        "the first pass is one row of workgroups' samples"
+    );
+    for w in seen.windows(2) {
+        assert!(
+            w[1] <= 3 * w[0],
+            "a pass at most doubles the samples: {seen:?}"
+        );
+    }
+    assert_eq!(*seen.last().unwrap(), 4096);
+}

@@ -972,7 +972,8 @@ impl<'a> Renderer<'a> {
             let k = remaining
                 .map_or(self.pass_spp as u64, |r| r.min(self.pass_spp as u64))
                 .min(room)
-                .min(self.paced_spp());
+                .min(self.paced_spp())
+                .min(self.timed_spp(stop.time, start.elapsed()));
             self.paced_dispatch(k as u32)?;
             self.unfolded += k;
             if self.fold_due() {
@@ -995,6 +996,29 @@ impl<'a> Renderer<'a> {
                 .zip(self.timer.as_ref())
                 .map(|(s, t)| t.seconds - s),
         })
+    }
+
+    /// Most samples per pixel the next pass of a render limited to `limit` may take, `elapsed`
+    /// into it: a small image's pass of thousands of samples per pixel would overrun a short
+    /// `--time` by seconds, so the first pass takes one row of workgroups' samples
+    /// ([`DISPATCH_SPP`]) and each later one at most what the time left allows at the rate
+    /// measured so far, and at most twice the samples already taken.
+    fn timed_spp(&self, limit: Option<Duration>, elapsed: Duration) -> u64 {
+        let Some(limit) = limit else {
+            return u64::MAX;
+        };
+        let done = self.samples_done;
+        if done == 0 {
+            return DISPATCH_SPP as u64;
+        }
+        let rate = elapsed.as_secs_f64() / done as f64;
+        let left = limit.saturating_sub(elapsed).as_secs_f64();
+        let fits = if rate > 0.0 {
+            (left / rate) as u64
+        } else {
+            u64::MAX
+        };
+        fits.min(2 * done).max(DISPATCH_SPP as u64)
     }
 
     /// Adds the GPU counters to the running totals and clears them.

@@ -479,7 +479,8 @@ impl Scene {
     }
 
     pub fn total_light_power(&self) -> f32 {
-        self.area_lights.iter().map(|l| l.power).sum()
+        // A fold from +0: `Sum` of an empty f32 iterator is −0, which `info` printed as -0.0000.
+        self.area_lights.iter().fold(0.0, |a, l| a + l.power)
     }
 
     /// The camera to render with: `index` when given (an error if out of range), else the
