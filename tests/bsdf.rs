@@ -1,5 +1,5 @@
 //! BSDFs (src/bsdf/): the WGSL twins compute what the Rust twins compute; `bsdf_sample` draws
-//! from the density `bsdf_pdf` claims (Pearson's χ² at significance α = 10⁻³, fixed seeds) and
+//! from the density `bsdf_pdf` claims (Pearson's χ² at significance α = 10⁻⁴, fixed seeds) and
 //! the test rejects wrong densities; the density integrates to one (less the reflections below
 //! the horizon that sampling drops) and vanishes below the horizon; the BRDF is reciprocal;
 //! directional albedos are at most one (and, with the energy compensation, close to one for
@@ -386,7 +386,7 @@ fn chi2_sets() -> Vec<(&'static str, BsdfKind, BsdfParams, Vec3)> {
     ]
 }
 
-/// bsdf_sample against bsdf_pdf, χ² at α = 10⁻³ over 16 × 32 (cos θ, φ) bins plus a "no
+/// bsdf_sample against bsdf_pdf, χ² at α = 10⁻⁴ over 16 × 32 (cos θ, φ) bins plus a "no
 /// sample" bin (reflections below the horizon), 400 000 samples per case, expected counts by
 /// the quadrature (1024 nodes per side).
 #[test]
@@ -405,7 +405,7 @@ fn sample_matches_pdf_chi_square() {
 }
 
 /// The χ² test has power: against densities with the same total mass but a common mistake's
-/// shape it fails (each at α = 10⁻³): the specular density without the reflection's Jacobian
+/// shape it fails (each at α = 10⁻⁴): the specular density without the reflection's Jacobian
 /// 1 / (4 wo·h) (i.e. D_v(h) itself), and the normal distribution's reflection density
 /// D(h) cos θh / (4 wo·h) in place of the visible normals' (at a grazing wo).
 #[test]

@@ -2,7 +2,7 @@
 //! a constant environment against exact values, an importance-sampled map against f64
 //! quadrature and its own histogram, and the map combined with area lights by next-event
 //! estimation. Statistical checks: within 4 standard errors of the image mean (fixed seeds);
-//! χ² at α = 10⁻³.
+//! χ² at α = 10⁻⁴.
 
 mod common;
 

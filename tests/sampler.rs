@@ -33,8 +33,9 @@ fn chi2_critical(k: f64, z: f64) -> f64 {
     k * (1.0 - c + z * c.sqrt()).powi(3)
 }
 
-/// z for α = 10⁻³ (one-sided).
-const Z_1E3: f64 = 3.090_232;
+/// z for α = 10⁻⁴ (one-sided): 43 χ² tests at this α fail by chance with probability 0.43%
+/// together (tests/README.md, family-wise rate).
+const Z_1E4: f64 = 3.719_016;
 
 fn chi2(counts: &[u64], expected: f64) -> f64 {
     counts
@@ -538,7 +539,7 @@ fn permutation_is_a_bijection_with_uniform_positions() {
             assert!(image.iter().all(|&t| t < n));
         }
     }
-    // The position of a fixed index over random keys is uniform: χ² at α = 10⁻³.
+    // The position of a fixed index over random keys is uniform: χ² at α = 10⁻⁴.
     for n in [3u32, 5, 12, 50, 64, 97] {
         let keys = 2000 * n;
         for i in [0, n / 2, n - 1] {
@@ -548,7 +549,7 @@ fn permutation_is_a_bijection_with_uniform_positions() {
                 counts[permute(i, n, mask(n), h[0], h[1]) as usize] += 1;
             }
             let stat = chi2(&counts, keys as f64 / n as f64);
-            let crit = chi2_critical((n - 1) as f64, Z_1E3).max(if n == 3 { 13.8 } else { 0.0 });
+            let crit = chi2_critical((n - 1) as f64, Z_1E4).max(if n == 3 { 18.42 } else { 0.0 });
             assert!(stat < crit, "n {n} index {i}: χ² {stat:.1} ≥ {crit:.1}");
         }
     }
@@ -557,7 +558,7 @@ fn permutation_is_a_bijection_with_uniform_positions() {
 #[test]
 fn independent_is_uniform_by_chi_square() {
     // 2^18 points in a 32 × 32 histogram (1023 degrees of freedom) and 2^18 1D values in 256 bins,
-    // each at α = 10⁻³; then the other samplers' marginals over many pixels at the same test.
+    // each at α = 10⁻⁴; then the other samplers' marginals over many pixels at the same test.
     // Each pixel has its own seed so that `fixed`, which shares one stream among pixels, is
     // tested on as many distinct streams as the others.
     // `grid` is a quadrature rule, not random: its points are tested exactly below.
@@ -576,7 +577,7 @@ fn independent_is_uniform_by_chi_square() {
         }
         let n = 1024.0 * 64.0 * 4.0;
         let (s2, s1) = (chi2(&h2, n / 1024.0), chi2(&h1, n / 256.0));
-        let (c2, c1) = (chi2_critical(1023.0, Z_1E3), chi2_critical(255.0, Z_1E3));
+        let (c2, c1) = (chi2_critical(1023.0, Z_1E4), chi2_critical(255.0, Z_1E4));
         eprintln!(
             "{}: χ² 2D {s2:.1} (< {c2:.1}), 1D {s1:.1} (< {c1:.1})",
             kind.name()

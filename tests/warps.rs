@@ -1,5 +1,5 @@
 //! Warps (src/warp.rs): each draws from the density it claims (Pearson's χ² goodness of fit at
-//! significance 10⁻³, fixed seeds), each density integrates to 1, every sample lies in its
+//! significance 10⁻⁴, fixed seeds), each density integrates to 1, every sample lies in its
 //! domain, and the WGSL twin (shaders/warp.wgsl) computes what the Rust twin computes.
 
 mod common;

@@ -1,4 +1,4 @@
-//! Pearson's χ² goodness-of-fit test at significance 10⁻³, shared by the tests of sampling
+//! Pearson's χ² goodness-of-fit test at significance 10⁻⁴, shared by the tests of sampling
 //! routines (warps, BSDFs, the environment map).
 
 /// Upper critical value of χ² with `k` degrees of freedom at the significance whose one-sided
@@ -8,12 +8,13 @@ pub fn chi2_critical(k: f64, z: f64) -> f64 {
     k * (1.0 - c + z * c.sqrt()).powi(3)
 }
 
-/// z for α = 10⁻³ (one-sided).
-pub const Z_1E3: f64 = 3.090_232;
+/// z for α = 10⁻⁴ (one-sided): 43 χ² tests at this α fail by chance with probability 0.43%
+/// together (tests/README.md, family-wise rate).
+pub const Z_1E4: f64 = 3.719_016;
 
 /// Pearson's statistic over bins with `observed` and `expected` counts (the expectations summing
 /// to `n` samples), after pooling bins whose expectation is below 5 (smallest first, into one
-/// bin at a time until it reaches 5). Asserts it is below the 10⁻³ critical value for the
+/// bin at a time until it reaches 5). Asserts it is below the 10⁻⁴ critical value for the
 /// degrees of freedom left, and that no sample fell where the expectation is zero.
 pub fn chi2_test(name: &str, n: usize, observed: &[u64], expected: &[f64]) {
     let total: f64 = expected.iter().sum();
@@ -48,14 +49,14 @@ pub fn chi2_test(name: &str, n: usize, observed: &[u64], expected: &[f64]) {
     }
     let stat: f64 = bins.iter().map(|&(o, e)| (o - e).powi(2) / e).sum();
     let dof = (bins.len() - 1) as f64;
-    let crit = chi2_critical(dof, Z_1E3);
+    let crit = chi2_critical(dof, Z_1E4);
     println!(
-        "{name}: χ² = {stat:.1} over {} bins (10⁻³ critical value {crit:.1})",
+        "{name}: χ² = {stat:.1} over {} bins (10⁻⁴ critical value {crit:.1})",
         bins.len()
     );
     assert!(
         stat < crit,
-        "{name}: χ² = {stat:.1} over {} bins exceeds the 10⁻³ critical value {crit:.1}",
+        "{name}: χ² = {stat:.1} over {} bins exceeds the 10⁻⁴ critical value {crit:.1}",
         bins.len()
     );
 }
