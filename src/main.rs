@@ -44,6 +44,9 @@ enum Command {
     /// integrator and strategy, save and reset).
     #[cfg(feature = "preview")]
     Preview(pathlab::preview::PreviewArgs),
+    /// Combine render states (shards of `render --samples A..B`, checkpoints) into one image
+    /// and state: refuses other renders' states and overlapping ranges, reports gaps.
+    Merge(pathlab::render::merge::MergeArgs),
     /// Run the stress suite (numerical extremes) and print case, expected, measured, verdict.
     Stress(pathlab::stress::cli::StressArgs),
 }
@@ -93,6 +96,7 @@ fn main() {
         Some(Command::Figures(a)) => pathlab::figures::cli::run_cli(a),
         #[cfg(feature = "preview")]
         Some(Command::Preview(a)) => pathlab::preview::window::run(a),
+        Some(Command::Merge(a)) => pathlab::render::merge::run(&a),
         Some(Command::Stress(a)) => pathlab::stress::cli::run_cli(&a),
     };
     if let Some(dir) = cold {

@@ -56,6 +56,158 @@ pub struct RenderArgs {
     /// only). Default: tiles only when the image is larger than one storage binding holds.
     #[arg(long)]
     pub tile_pixels: Option<u64>,
+    /// Write the render state (sums, sums of squares, counts; see `render::state`) to this file,
+    /// atomically, every --checkpoint-every seconds and at the end; SIGINT/SIGTERM then stop
+    /// after the pass in flight, write the state and the outputs, and say how to resume.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Seconds between two checkpoints (0: after every pass).
+    #[arg(long, value_name = "SECONDS", default_value_t = super::state::DEFAULT_CHECKPOINT_SECONDS)]
+    pub checkpoint_every: f64,
+    /// Continue the render whose state this file holds (written by --checkpoint) to the
+    /// --spp / --time / --target-error goal; checkpoints go on to the same file unless
+    /// --checkpoint names another.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
+    /// Render only samples A..B−1 of every pixel of a render of --spp TOTAL samples (a shard:
+    /// the samplers place them as part of the whole set), and write its state to --checkpoint;
+    /// `pathlab merge` combines the shards.
+    #[arg(long, value_name = "A..B")]
+    pub samples: Option<String>,
+}
+
+/// Parses `A..B` (`--samples`): A < B.
+pub fn parse_samples(s: &str) -> Result<std::ops::Range<u64>> {
+    let parsed = s
+        .split_once("..")
+        .and_then(|(a, b)| Some((a.trim().parse::<u64>().ok()?, b.trim().parse::<u64>().ok()?)));
+    match parsed {
+        Some((a, b)) if a < b => Ok(a..b),
+        Some((a, b)) => bail!("--samples {a}..{b}: the range is empty (A must be less than B)"),
+        None => bail!("--samples {s}: expected A..B, sample indices A < B, e.g. 0..64"),
+    }
+}
+
+/// What `--checkpoint`, `--resume` and `--samples` ask of a render, checked before any work.
+struct Persistence {
+    /// Where states are written.
+    checkpoint: Option<PathBuf>,
+    every: Duration,
+    /// The state to continue, read and checked.
+    resume: Option<(PathBuf, super::state::RenderState)>,
+    samples: Option<std::ops::Range<u64>>,
+}
+
+impl Persistence {
+    fn of(args: &RenderArgs) -> Result<Option<Persistence>> {
+        if args.checkpoint.is_none() && args.resume.is_none() && args.samples.is_none() {
+            return Ok(None);
+        }
+        if !(args.checkpoint_every >= 0.0 && args.checkpoint_every.is_finite()) {
+            bail!(
+                "--checkpoint-every must be a number of seconds (0 or more), not {}",
+                args.checkpoint_every
+            );
+        }
+        if args.tile_pixels.is_some() {
+            bail!("--checkpoint, --resume and --samples do not work with --tile-pixels");
+        }
+        let samples = args.samples.as_deref().map(parse_samples).transpose()?;
+        if let Some(r) = &samples {
+            let Some(total) = args.spp else {
+                bail!(
+                    "--samples {}..{} renders part of a render: give that render's total with                      --spp TOTAL",
+                    r.start,
+                    r.end
+                );
+            };
+            if r.end > total {
+                bail!("--samples {}..{} goes past --spp {total}", r.start, r.end);
+            }
+            if args.time.is_some() || args.target_error.is_some() {
+                bail!("--samples renders a fixed range: not with --time or --target-error");
+            }
+        }
+        let checkpoint = args.checkpoint.clone().or_else(|| args.resume.clone());
+        let Some(path) = &checkpoint else {
+            bail!("--samples writes its shard's state: give --checkpoint FILE");
+        };
+        super::state::check_writable(path, "--checkpoint")?;
+        let resume = match &args.resume {
+            Some(p) => Some((p.clone(), super::state::RenderState::read(p)?)),
+            None => None,
+        };
+        Ok(Some(Persistence {
+            checkpoint,
+            every: Duration::from_secs_f64(args.checkpoint_every),
+            resume,
+            samples,
+        }))
+    }
+
+    /// Sets `renderer` up: the resumed state (checked against this render's `identity`) or the
+    /// shard's first sample, the planned total, the checkpoints and the signal handlers.
+    fn apply(
+        self,
+        renderer: &mut Renderer,
+        identity: super::state::Identity,
+        args: &RenderArgs,
+    ) -> Result<Option<std::sync::Arc<std::sync::atomic::AtomicBool>>> {
+        let first = self.samples.as_ref().map_or(0, |r| r.start);
+        if self.samples.is_some() {
+            renderer.set_declared_total(args.spp);
+        }
+        if self.resume.is_none() {
+            renderer.start_at(first)?;
+        }
+        if let Some((path, state)) = self.resume {
+            let name = path.display().to_string();
+            identity.check_same("this render", &state.header.identity, &name)?;
+            let h = &state.header;
+            let held = state.sums.n + h.partial.as_ref().map_or(0, |p| p.unfolded);
+            if h.begin != first || held != h.end - h.begin {
+                bail!(
+                    "{name} holds samples {}..{}{}; this render starts at sample {first}{}",
+                    h.begin,
+                    h.end,
+                    if held != h.end - h.begin {
+                        " with gaps"
+                    } else {
+                        ""
+                    },
+                    if first > 0 { " (--samples)" } else { "" }
+                );
+            }
+            if let Some(goal) = self.samples.as_ref().map(|r| r.end).or(args.spp) {
+                if h.end > goal {
+                    bail!(
+                        "{name} already holds samples {}..{}, past this render's goal of {goal}",
+                        h.begin,
+                        h.end
+                    );
+                }
+            }
+            renderer.resume_from(state)?;
+        }
+        let scene = renderer.prepared.scene.name.clone();
+        let flag = match self.checkpoint {
+            Some(path) => {
+                renderer.set_checkpoint(Some(super::state::Checkpointer::new(
+                    path, self.every, identity, scene,
+                )));
+                let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+                for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+                    // A second signal ends the process at once.
+                    signal_hook::flag::register_conditional_shutdown(signal, 1, flag.clone())?;
+                    signal_hook::flag::register(signal, flag.clone())?;
+                }
+                renderer.set_interrupt(flag.clone());
+                Some(flag)
+            }
+            None => None,
+        };
+        Ok(flag)
+    }
 }
 
 pub fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
@@ -80,26 +232,8 @@ pub fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
 
 /// Refuses an output path whose folder is missing, is not a folder, or cannot be written, before
 /// anything is rendered (a long render must not be lost at the end).
-fn check_writable(path: &std::path::Path) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        bail!(
-            "-o {}: the folder {} does not exist (create it first)",
-            path.display(),
-            dir.display()
-        );
-    }
-    if path.is_dir() {
-        bail!("-o {}: is a folder, not a file", path.display());
-    }
-    let probe = dir.join(format!(".pathlab-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("-o {}: cannot write in {}", path.display(), dir.display()))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
+pub fn check_writable(path: &std::path::Path) -> Result<()> {
+    super::state::check_writable(path, "-o")
 }
 
 /// `pathlab render`.
@@ -144,6 +278,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
         None => None,
     };
     let paths = output_paths(&args)?;
+    // A state to resume is read and checked, and the checkpoint's folder probed, before the
+    // scene is loaded or anything rendered.
+    let persistence = Persistence::of(&args)?;
     let estimator = args.technique.estimator()?;
     let scene = args.scene.load()?;
     for u in crate::scene::SceneFeatures::of(&scene).unsupported() {
@@ -169,7 +306,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
         bail!("--tile-pixels must be at least 1");
     }
     let tiled = args.tile_pixels.is_some()
-        || height <= crate::render::MAX_HEIGHT
+        || persistence.is_none()
+            && height <= crate::render::MAX_HEIGHT
             && width <= crate::render::MAX_WIDTH
             && crate::render::check_size(&ctx, width, height).is_err();
     // Before the BVH is built or anything rendered.
@@ -181,14 +319,32 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let prepared = PreparedScene::new(&ctx, scene)?;
     let scene = &prepared.scene;
     let mut renderer = Renderer::with_estimator(&prepared, &camera, &settings, estimator)?;
+    let shard = persistence.as_ref().and_then(|p| p.samples.clone());
+    let interrupt = match persistence {
+        Some(p) => {
+            let identity = super::state::Identity::of(
+                &prepared,
+                &camera,
+                &settings,
+                estimator,
+                &renderer.features,
+                args.spp,
+            );
+            p.apply(&mut renderer, identity, &args)?
+        }
+        None => None,
+    };
     let stop = Stop {
-        spp: args.spp.or(if args.time.is_none() && target.is_none() {
-            Some(64)
-        } else {
-            None
-        }),
+        spp: shard.as_ref().map(|r| r.end).or(args.spp).or(
+            if args.time.is_none() && target.is_none() {
+                Some(64)
+            } else {
+                None
+            },
+        ),
         time: args.time.map(Duration::from_secs_f64),
     };
+    let mut state_written: Option<PathBuf> = None;
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = if show {
         let bar = match stop.spp {
@@ -224,7 +380,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     // A failure while sampling (a lost device) still writes what was folded into the host's
     // totals before it, so a long render is not lost whole.
-    let ((report, outcome), sums) = match result.and_then(|r| Ok((r, renderer.sums()?))) {
+    // The state first, unfolded sums and all (a fold here would change the rounding of a
+    // render resumed from it), then the outputs from everything.
+    let result = result.and_then(|r| Ok((r, renderer.write_checkpoint()?)));
+    let result = result.map(|(r, written)| {
+        state_written = written;
+        r
+    });
+    let ((mut report, outcome), sums) = match result.and_then(|r| Ok((r, renderer.sums()?))) {
         Ok(done) => done,
         Err(e) => {
             let meta = image_meta(&args, &prepared, estimator, None, vec![]);
@@ -238,7 +401,20 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     };
     let stats = sums.stats();
-    write_render(&args, &prepared, estimator, &report, &stats, &paths, vec![])?;
+    // Samples this run's outputs hold (a shard's B − A).
+    report.spp = sums.n;
+    let interrupted = interrupt.is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
+    let mut extra = vec![];
+    if renderer.sample_begin() > 0 || shard.is_some() {
+        extra.push((
+            "samples".to_string(),
+            format!("{}..{}", renderer.sample_begin(), renderer.samples_done()),
+        ));
+    }
+    if interrupted {
+        extra.push(("incomplete".to_string(), "interrupted".to_string()));
+    }
+    write_render(&args, &prepared, estimator, &report, &stats, &paths, extra)?;
     if !args.quiet {
         eprintln!(
             "{}: {} spp at {}×{} in {:.2} s ({:.2} M samples/s) on {}; {}; \
@@ -272,6 +448,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
         for p in &paths {
             eprintln!("wrote {}", p.display());
         }
+        if let Some(p) = &state_written {
+            eprintln!(
+                "wrote the render state {} (samples {}..{})",
+                p.display(),
+                renderer.sample_begin(),
+                renderer.samples_done()
+            );
+        }
+    }
+    if interrupted {
+        let state = state_written.map_or("?".into(), |p| p.display().to_string());
+        bail!(
+            "interrupted by a signal after samples {}..{} of every pixel: the state is in {state} \
+             and the outputs were written; to finish, run the same command with --resume {state}",
+            renderer.sample_begin(),
+            renderer.samples_done()
+        );
     }
     Ok(())
 }

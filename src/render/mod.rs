@@ -14,9 +14,11 @@ pub mod cli;
 mod extreme;
 pub mod interactive;
 pub mod kernel;
+pub mod merge;
 mod pacing;
 mod prepared;
 pub mod scene_data;
+pub mod state;
 pub mod target;
 mod timer;
 
@@ -174,6 +176,14 @@ pub struct Renderer<'a> {
     radiance_scale: f64,
     /// Sizes submissions from their measured time.
     pacer: Pacer,
+    /// The first sample index this render holds (a shard's `A` of `--samples A..B`; 0 otherwise).
+    sample_begin: u64,
+    /// The sampler's planned total when it is not the stop's sample count (a shard's `--spp`).
+    declared_total: Option<u64>,
+    /// Writes the state at intervals (`--checkpoint`).
+    checkpoint: Option<state::Checkpointer>,
+    /// Set by SIGINT/SIGTERM: the render stops after the pass in flight.
+    interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Checks an image size before any buffer is made.
@@ -573,6 +583,10 @@ impl<'a> Renderer<'a> {
             pixel_major,
             radiance_scale,
             pacer: Pacer::new(settings.pacing.target(ctx.is_cpu())),
+            sample_begin: 0,
+            declared_total: None,
+            checkpoint: None,
+            interrupt: None,
         };
         let t = Instant::now();
         r.dispatch(0)?;
@@ -583,6 +597,50 @@ impl<'a> Renderer<'a> {
 
     pub fn samples_done(&self) -> u64 {
         self.samples_done
+    }
+
+    /// The first sample index this render holds (see [`Renderer::start_at`]).
+    pub fn sample_begin(&self) -> u64 {
+        self.sample_begin
+    }
+
+    /// Starts at sample index `first` instead of 0 (a shard of `--samples first..`): the samples
+    /// are those of one render of the same settings from that index on. Before the first pass.
+    pub fn start_at(&mut self, first: u64) -> Result<()> {
+        if self.samples_done != 0 || self.unfolded != 0 {
+            bail!("internal: a render picks its first sample before its first pass");
+        }
+        self.samples_done = first;
+        self.sample_begin = first;
+        Ok(())
+    }
+
+    /// Plans `total` samples per pixel for the sampler (the kernels' `total_spp`) whatever the
+    /// stop says: a shard places its samples as part of the whole render's set.
+    pub fn set_declared_total(&mut self, total: Option<u64>) {
+        self.declared_total = total;
+    }
+
+    /// Writes the state with `checkpoint` between passes from now on.
+    pub fn set_checkpoint(&mut self, checkpoint: Option<state::Checkpointer>) {
+        self.checkpoint = checkpoint;
+    }
+
+    /// The checkpoint writer, if any.
+    pub fn checkpoint_mut(&mut self) -> Option<&mut state::Checkpointer> {
+        self.checkpoint.as_mut()
+    }
+
+    /// Stops the render after the pass in flight once `flag` is set (a signal handler's flag).
+    pub fn set_interrupt(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) {
+        self.interrupt = Some(flag);
+    }
+
+    /// Whether the interrupt flag is set.
+    pub fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst))
     }
 
     pub fn pass_spp(&self) -> u32 {
@@ -767,7 +825,10 @@ impl<'a> Renderer<'a> {
                 "{n} samples per pixel: at most {MAX_SPP} (the kernels' sample index is 32 bits)"
             );
         }
-        self.base_params.total_spp = stop.spp.map_or(0, |n| n.min(u32::MAX as u64) as u32);
+        self.base_params.total_spp = self
+            .declared_total
+            .or(stop.spp)
+            .map_or(0, |n| n.min(u32::MAX as u64) as u32);
         let start = Instant::now();
         let gpu_start = self.timer.as_ref().map(|t| t.seconds);
         loop {
@@ -777,7 +838,7 @@ impl<'a> Renderer<'a> {
                 break;
             }
             if let Some(t) = stop.time {
-                if start.elapsed() >= t && self.samples_done > 0 {
+                if start.elapsed() >= t && self.samples_done > self.sample_begin {
                     break;
                 }
             }
@@ -796,6 +857,14 @@ impl<'a> Renderer<'a> {
                 t.collect(self.ctx)?;
             }
             progress(self.samples_done);
+            if let Some(mut c) = self.checkpoint.take() {
+                let written = c.after_pass(self);
+                self.checkpoint = Some(c);
+                written?;
+            }
+            if self.interrupted() {
+                break;
+            }
         }
         self.read_counters()?;
         Ok(RenderReport {
@@ -846,29 +915,17 @@ impl<'a> Renderer<'a> {
     /// Adds the GPU's f32 sums (every slice, times the radiance scale) to `totals` in f64,
     /// leaving the GPU's buffers as they are.
     pub(crate) fn add_gpu_sums(&self, totals: &mut PixelSums) -> Result<()> {
-        let n = totals.sum.len();
-        let m = n * self.slices as usize;
+        let m = totals.sum.len() * self.slices as usize;
         let s: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[0], m)?;
         let q: Vec<[f32; 4]> = read_pod(self.ctx, &self.accum[1], m)?;
-        let (k, k2) = (
+        fold_slices(
+            totals,
+            &s,
+            &q,
+            self.slices,
             self.radiance_scale,
-            self.radiance_scale * self.radiance_scale,
+            self.unfolded,
         );
-        for (i, t) in totals.sum.iter_mut().enumerate() {
-            for z in 0..self.slices as usize {
-                for c in 0..4 {
-                    t[c] += s[z * n + i][c] as f64 * k;
-                }
-            }
-        }
-        for (i, t) in totals.sum_sq.iter_mut().enumerate() {
-            for z in 0..self.slices as usize {
-                for c in 0..4 {
-                    t[c] += q[z * n + i][c] as f64 * k2;
-                }
-            }
-        }
-        totals.n += self.unfolded;
         Ok(())
     }
 
@@ -877,6 +934,34 @@ impl<'a> Renderer<'a> {
         self.fold()?;
         Ok(self.totals.clone())
     }
+}
+
+/// The fold: adds the GPU's f32 sums `s` and squares `q` (`slices` copies of the image, one
+/// after another) of `unfolded` samples per pixel to `totals` in f64, times `scale` (squares:
+/// `scale²`), slice by slice in order. The renderer and the state files' merge share it, so a
+/// state's partial sums fold exactly as the render would have folded them.
+pub(crate) fn fold_slices(
+    totals: &mut PixelSums,
+    s: &[[f32; 4]],
+    q: &[[f32; 4]],
+    slices: u32,
+    scale: f64,
+    unfolded: u64,
+) {
+    let n = totals.sum.len();
+    for (sums, gpu, k) in [
+        (&mut totals.sum, s, scale),
+        (&mut totals.sum_sq, q, scale * scale),
+    ] {
+        for (i, t) in sums.iter_mut().enumerate() {
+            for z in 0..slices as usize {
+                for c in 0..4 {
+                    t[c] += gpu[z * n + i][c] as f64 * k;
+                }
+            }
+        }
+    }
+    totals.n += unfolded;
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {

@@ -137,6 +137,8 @@ pub enum StoppedBy {
     Target,
     SppLimit,
     TimeLimit,
+    /// SIGINT or SIGTERM (a render with `--checkpoint`).
+    Interrupted,
 }
 
 impl StoppedBy {
@@ -145,6 +147,7 @@ impl StoppedBy {
             StoppedBy::Target => "the target error",
             StoppedBy::SppLimit => "the --spp limit",
             StoppedBy::TimeLimit => "the --time limit",
+            StoppedBy::Interrupted => "a signal",
         }
     }
 }
@@ -193,7 +196,14 @@ pub fn render_to_target(
     let mut seconds = 0.0;
     loop {
         let done = renderer.samples_done();
-        let next = (2 * done).max(4).min(max_spp);
+        // Chunks end at 4, 8, 16, … spp: a render resumed inside a chunk ends it where the
+        // uninterrupted one did.
+        let next = if done < 4 {
+            4
+        } else {
+            (done + 1).next_power_of_two()
+        }
+        .min(max_spp);
         let time = limit.time.map(|t| {
             t.saturating_sub(start.elapsed())
                 .max(Duration::from_millis(1))
@@ -206,8 +216,12 @@ pub fn render_to_target(
             &mut progress,
         )?;
         seconds += report.seconds;
-        let reached = target.metric.of(&renderer.sums()?.stats());
-        let stopped_by = if reached <= target.value {
+        // Read without folding: a fold here would split the GPU's sums where a resumed render
+        // (`--resume`) does not, and change the image's rounding.
+        let reached = target.metric.of(&renderer.peek_sums()?.stats());
+        let stopped_by = if renderer.interrupted() {
+            Some(StoppedBy::Interrupted)
+        } else if reached <= target.value {
             Some(StoppedBy::Target)
         } else if renderer.samples_done() >= max_spp {
             Some(StoppedBy::SppLimit)
