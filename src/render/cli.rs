@@ -27,7 +27,7 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub path: crate::cli::PathArgs,
     /// Output files, .png (sRGB, tone mapped) and/or .exr (linear float, with variance layers).
-    /// Default: <scene name>.png in the current folder.
+    /// Default: <scene name>.png in the current folder (none for a --samples shard).
     #[arg(short, long = "output")]
     pub output: Vec<PathBuf>,
     /// Exposure in stops for the PNG.
@@ -211,7 +211,10 @@ impl Persistence {
 }
 
 pub fn output_paths(args: &RenderArgs) -> Result<Vec<PathBuf>> {
-    let paths = if args.output.is_empty() {
+    // A shard's output is its state (--checkpoint); images only when asked for.
+    let paths = if args.output.is_empty() && args.samples.is_some() {
+        vec![]
+    } else if args.output.is_empty() {
         let stem = args
             .scene
             .scene

@@ -111,3 +111,43 @@ pub fn bare_plane() -> Scene {
     s.collect_area_lights();
     s
 }
+
+/// The `pathlab` binary of this build, as a command.
+pub fn pathlab() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_pathlab"))
+}
+
+/// Runs `pathlab ARGS` in `dir` and panics, with its output, unless it succeeds.
+pub fn pathlab_ok(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    let out = pathlab().current_dir(dir).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "pathlab {} failed: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Runs `pathlab ARGS` in `dir`, expects it to fail with a message and no panic, and returns
+/// its standard error.
+pub fn pathlab_err(dir: &std::path::Path, args: &[&str]) -> String {
+    let out = pathlab().current_dir(dir).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "pathlab {} succeeded",
+        args.join(" ")
+    );
+    assert!(
+        !err.contains("panicked"),
+        "pathlab {} panicked: {err}",
+        args.join(" ")
+    );
+    assert!(
+        err.contains("error:"),
+        "pathlab {}: no error message: {err}",
+        args.join(" ")
+    );
+    err
+}
