@@ -77,10 +77,14 @@ fn resume(dir: &Path, state: &str) -> Vec<u8> {
     std::fs::read(dir.join(state)).unwrap()
 }
 
-#[test]
-fn resume_after_sigint_equals_the_uninterrupted_render() {
-    let dir = temp_dir("checkpoint-sigint");
-    let mut child = spawn(&dir, &args("int.state", &["-o", "int.exr"]));
+/// SIGINT after the first checkpoint of a render with `extra` options, then `--resume`: the
+/// final state file is `reference`'s byte for byte.
+fn sigint_then_resume(name: &str, extra: &[&str], reference: &[u8]) {
+    let dir = temp_dir(name);
+    let mut child = spawn(
+        &dir,
+        &args("int.state", &[extra, &["-o", "int.exr"]].concat()),
+    );
     wait_for(&dir.join("int.state"), &mut child);
     // No unsafe signal code in the test: the system's kill(1) sends SIGINT.
     let sent = std::process::Command::new("kill")
@@ -108,10 +112,31 @@ fn resume_after_sigint_equals_the_uninterrupted_render() {
         "stopped early: {}",
         state.header.end
     );
-    assert!(
-        resume(&dir, "int.state") == reference(),
-        "the resumed render differs"
+    let resumed = args(
+        "int.state",
+        &[extra, &["--resume", "int.state", "-o", "r.exr"]].concat(),
     );
+    pathlab_ok(&dir, &resumed);
+    let got = std::fs::read(dir.join("int.state")).unwrap();
+    assert!(got == reference, "{name}: the resumed render differs");
+}
+
+#[test]
+fn resume_after_sigint_equals_the_uninterrupted_render() {
+    sigint_then_resume("checkpoint-sigint", &[], reference());
+}
+
+/// The same for a `--target-error` render (chunks of doubling spp, the error read between them).
+#[test]
+fn resume_of_a_target_error_render_after_sigint_is_bit_for_bit() {
+    let target = ["--target-error", "p95:0.5%"];
+    let dir = temp_dir("checkpoint-target-reference");
+    pathlab_ok(
+        &dir,
+        &args("whole.state", &[&target[..], &["-o", "w.exr"]].concat()),
+    );
+    let reference = std::fs::read(dir.join("whole.state")).unwrap();
+    sigint_then_resume("checkpoint-target", &target, &reference);
 }
 
 /// SIGKILL at three moments (fixed pseudo-random delays after the first checkpoint): each time

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{pathlab_ok, temp_dir};
+use common::{assert_success, pathlab_ok, temp_dir};
 use pathlab::render::state::RenderState;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -92,11 +92,7 @@ fn slurm_job_array_renders_shards_and_the_merge_equals_one_render() {
         .current_dir(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "submit.sh failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "deploy/slurm/submit.sh");
     let ids = String::from_utf8_lossy(&out.stdout).trim().to_string();
     let (array, merge) = ids.split_once(' ').expect("submit.sh prints two job ids");
     println!("submitted array job {array} and merge job {merge}");

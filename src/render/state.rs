@@ -240,8 +240,7 @@ pub fn scene_hash(scene: &Scene) -> u64 {
         origin,
         environment,
         bsdf,
-        ..
-    } = scene;
+    } = scene; // no `..`: a new field of Scene must be added here (or named as left out)
     let _ = write!(
         h,
         "{positions:?}{normals:?}{texcoords:?}{texcoords1:?}{colors:?}{tangents:?}\
@@ -554,9 +553,16 @@ impl Checkpointer {
 
     /// Writes `renderer`'s state now.
     pub fn write(&mut self, renderer: &Renderer) -> Result<()> {
-        renderer
-            .state(&self.identity, &self.scene)?
-            .write(&self.path)?;
+        let t = Instant::now();
+        let state = renderer.state(&self.identity, &self.scene)?;
+        state.write(&self.path)?;
+        log::info!(
+            "checkpoint {}: samples {}..{} in {:.3} s",
+            self.path.display(),
+            state.header.begin,
+            state.header.end,
+            t.elapsed().as_secs_f64()
+        );
         self.written += 1;
         self.last = Instant::now();
         Ok(())

@@ -120,13 +120,17 @@ pub fn pathlab() -> std::process::Command {
 /// Runs `pathlab ARGS` in `dir` and panics, with its output, unless it succeeds.
 pub fn pathlab_ok(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
     let out = pathlab().current_dir(dir).args(args).output().unwrap();
+    assert_success(&out, &format!("pathlab {}", args.join(" ")));
+    out
+}
+
+/// Panics, with `what` and the command's standard error, unless `out` is a success.
+pub fn assert_success(out: &std::process::Output, what: &str) {
     assert!(
         out.status.success(),
-        "pathlab {} failed: {}",
-        args.join(" "),
+        "{what} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    out
 }
 
 /// Runs `pathlab ARGS` in `dir`, expects it to fail with a message and no panic, and returns
