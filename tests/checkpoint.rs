@@ -245,3 +245,36 @@ fn unwritable_checkpoint_folder_is_refused_before_rendering() {
         assert!(!dir.join("out.exr").exists());
     }
 }
+
+/// A checkpoint that fails mid-render (its folder removed after the first one, as a full disk
+/// would fail it) ends the render with the error, unless `--checkpoint-keep-going` asked to
+/// render on: then it warns and the render completes and writes its output.
+#[test]
+fn failing_checkpoint_ends_the_render_unless_asked_to_keep_going() {
+    for keep in [false, true] {
+        let dir = temp_dir(&format!("checkpoint-failing-{keep}"));
+        std::fs::create_dir(dir.join("states")).unwrap();
+        let mut extra = vec!["-o", "out.exr"];
+        if keep {
+            extra.push("--checkpoint-keep-going");
+        }
+        let mut child = spawn(&dir, &args("states/x.state", &extra));
+        wait_for(&dir.join("states/x.state"), &mut child);
+        std::fs::remove_dir_all(dir.join("states")).unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("cannot write the render state states/x.state"),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        if keep {
+            assert!(out.status.success(), "{err}");
+            assert!(err.contains("the render goes on"), "{err}");
+            assert!(dir.join("out.exr").exists());
+        } else {
+            assert!(!out.status.success());
+            assert!(err.contains("--checkpoint-keep-going"), "{err}");
+        }
+    }
+}

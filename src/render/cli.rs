@@ -64,6 +64,10 @@ pub struct RenderArgs {
     /// Seconds between two checkpoints (0: after every pass).
     #[arg(long, value_name = "SECONDS", default_value_t = super::state::DEFAULT_CHECKPOINT_SECONDS)]
     pub checkpoint_every: f64,
+    /// A checkpoint that cannot be written (a full disk) is a warning and the render goes on;
+    /// without this it ends the render with the error.
+    #[arg(long)]
+    pub checkpoint_keep_going: bool,
     /// Continue the render whose state this file holds (written by --checkpoint) to the
     /// --spp / --time / --target-error goal; checkpoints go on to the same file unless
     /// --checkpoint names another.
@@ -192,9 +196,9 @@ impl Persistence {
         let scene = renderer.prepared.scene.name.clone();
         let flag = match self.checkpoint {
             Some(path) => {
-                renderer.set_checkpoint(Some(super::state::Checkpointer::new(
-                    path, self.every, identity, scene,
-                )));
+                let mut c = super::state::Checkpointer::new(path, self.every, identity, scene);
+                c.keep_going = args.checkpoint_keep_going;
+                renderer.set_checkpoint(Some(c));
                 let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
                 for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
                     // A second signal ends the process at once.
@@ -461,13 +465,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     if interrupted {
-        let state = state_written.map_or("?".into(), |p| p.display().to_string());
-        bail!(
-            "interrupted by a signal after samples {}..{} of every pixel: the state is in {state} \
-             and the outputs were written; to finish, run the same command with --resume {state}",
-            renderer.sample_begin(),
-            renderer.samples_done()
-        );
+        let (from, to) = (renderer.sample_begin(), renderer.samples_done());
+        match state_written {
+            Some(p) => bail!(
+                "interrupted by a signal after samples {from}..{to} of every pixel: the state is \
+                 in {0} and the outputs were written; to finish, run the same command with \
+                 --resume {0}",
+                p.display()
+            ),
+            None => bail!(
+                "interrupted by a signal after samples {from}..{to} of every pixel: the outputs \
+                 were written, the state could not be (see the warning above)"
+            ),
+        }
     }
     Ok(())
 }

@@ -537,6 +537,9 @@ pub struct Checkpointer {
     last: Instant,
     /// States written so far.
     pub written: u64,
+    /// A write that fails warns and the render goes on (`--checkpoint-keep-going`), instead of
+    /// ending it.
+    pub keep_going: bool,
 }
 
 impl Checkpointer {
@@ -548,6 +551,7 @@ impl Checkpointer {
             scene,
             last: Instant::now(),
             written: 0,
+            keep_going: false,
         }
     }
 
@@ -568,25 +572,43 @@ impl Checkpointer {
         Ok(())
     }
 
+    /// [`Checkpointer::write`], where a failure ends the render unless `keep_going`, which
+    /// warns instead; whether the state was written.
+    pub fn write_or_warn(&mut self, renderer: &Renderer) -> Result<bool> {
+        match self.write(renderer) {
+            Ok(()) => Ok(true),
+            Err(e) if self.keep_going => {
+                log::warn!("{e:#}; the render goes on (--checkpoint-keep-going)");
+                self.last = Instant::now();
+                Ok(false)
+            }
+            Err(e) => Err(e.context(
+                "the checkpoint failed, so the render stops (--checkpoint-keep-going renders on \
+                 without it)",
+            )),
+        }
+    }
+
     /// Called after each pass: writes when the interval has elapsed.
     pub(crate) fn after_pass(&mut self, renderer: &Renderer) -> Result<()> {
         if self.last.elapsed() >= self.every {
-            self.write(renderer)?;
+            self.write_or_warn(renderer)?;
         }
         Ok(())
     }
 }
 
 impl Renderer<'_> {
-    /// Writes the state to the checkpoint file now, if there is one; returns its path.
+    /// Writes the state to the checkpoint file now, if there is one; returns its path (`None`
+    /// also where the write failed and the checkpoint keeps going).
     pub fn write_checkpoint(&mut self) -> Result<Option<PathBuf>> {
         let Some(mut c) = self.checkpoint.take() else {
             return Ok(None);
         };
-        let written = c.write(self);
+        let written = c.write_or_warn(self);
         let path = c.path.clone();
         self.checkpoint = Some(c);
-        written.map(|()| Some(path))
+        written.map(|w| w.then_some(path))
     }
 
     /// The render's state now, at a pass boundary: the folded totals and, when the GPU holds
