@@ -19,9 +19,17 @@ SLURMD_PORT="${PATHLAB_SLURMD_PORT:-16818}"
 die() { echo "local-cluster.sh: $*" >&2; exit 1; }
 
 stop() {
-    for pidfile in "$DIR/run/slurmd.pid" "$DIR/run/slurmctld.pid"; do
+    # munged only where this script started it (start_munge copies its pid file here).
+    for pidfile in "$DIR/run/slurmd.pid" "$DIR/run/slurmctld.pid" "$DIR/run/munged.pid"; do
         if [ -s "$pidfile" ]; then
-            kill "$(cat "$pidfile")" 2>/dev/null || true
+            local pid
+            pid="$(cat "$pidfile")"
+            kill "$pid" 2>/dev/null || true
+            # Until it has exited (slurmctld saves its state first), so its port is free.
+            for _ in $(seq 100); do
+                [ -e "/proc/$pid" ] && ! grep -q '^State:.*Z' "/proc/$pid/status" 2>/dev/null || break
+                sleep 0.1
+            done
             rm -f "$pidfile"
         fi
     done
@@ -48,6 +56,8 @@ start_munge() {
             sleep 0.1
         done
         munge -n | unmunge >/dev/null || die "munge does not answer (munged log: /var/log/munge/munged.log)"
+        mkdir -p "$DIR/run"
+        cp /run/munge/munged.pid "$DIR/run/munged.pid" 2>/dev/null || true
     fi
 }
 
