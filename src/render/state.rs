@@ -774,3 +774,138 @@ pub fn merge(mut states: Vec<NamedState>, allow_gaps: bool) -> Result<RenderStat
         partial_sums: None,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn identity() -> Identity {
+        Identity {
+            scene_hash: "0123456789abcdef".into(),
+            width: 3,
+            height: 2,
+            camera: "c".into(),
+            integrator: "path".into(),
+            sampler: "independent".into(),
+            max_depth: 4,
+            rr_depth: Some(3),
+            seed: 1,
+            total_spp: 0,
+            version: "0".into(),
+            kernel: "k".into(),
+        }
+    }
+
+    /// A state of samples `begin..end` whose sums are made-up values of that range.
+    fn state(begin: u64, end: u64, partial: bool) -> RenderState {
+        let n = end - begin;
+        let folded = if partial { n - 1 } else { n };
+        let sum: Vec<[f64; 4]> = (0..6)
+            .map(|i| [0.1 * i as f64 + begin as f64, 1.0 / 3.0, 2.5, end as f64])
+            .collect();
+        let sum_sq = sum.iter().map(|s| s.map(|x| x * x)).collect();
+        let sums = PixelSums::new(3, 2, folded, sum, sum_sq).unwrap();
+        let (partial, partial_sums) = if partial {
+            let s = (0..12).map(|i| [i as f32 * 0.25; 4]).collect();
+            let q = (0..12).map(|i| [i as f32; 4]).collect();
+            let p = Partial {
+                slices: 2,
+                pixel_major: false,
+                unfolded: 1,
+                additions: vec![1, 0],
+                radiance_scale: 0.5,
+            };
+            (Some(p), Some((s, q)))
+        } else {
+            (None, None)
+        };
+        RenderState {
+            header: Header {
+                identity: identity(),
+                scene: "s".into(),
+                begin,
+                end,
+                dropped_samples: begin,
+                partial,
+            },
+            sums,
+            partial_sums,
+        }
+    }
+
+    fn named(s: RenderState, name: &str) -> NamedState {
+        NamedState {
+            name: name.into(),
+            state: s,
+        }
+    }
+
+    #[test]
+    fn states_round_trip_and_every_damage_is_named() {
+        for partial in [false, true] {
+            let s = state(8, 24, partial);
+            let bytes = s.to_bytes().unwrap();
+            assert_eq!(RenderState::from_bytes(&bytes, "f").unwrap(), s);
+            // Every truncation and every flipped byte is refused, never read as a state.
+            for cut in [0, 7, 8, 20, bytes.len() / 2, bytes.len() - 1] {
+                let e = RenderState::from_bytes(&bytes[..cut], "f.state").unwrap_err();
+                assert!(format!("{e:#}").contains("f.state"), "{e:#}");
+            }
+            for at in (0..bytes.len()).step_by(7) {
+                let mut b = bytes.clone();
+                b[at] ^= 0x40;
+                let e = RenderState::from_bytes(&b, "f.state").unwrap_err();
+                assert!(format!("{e:#}").contains("f.state"), "byte {at}: {e:#}");
+            }
+        }
+    }
+
+    #[test]
+    fn merge_is_independent_of_order_and_refuses_overlaps_and_other_renders() {
+        let parts = [(0, 8), (8, 16), (16, 24)];
+        let forward: Vec<NamedState> = parts
+            .iter()
+            .map(|&(a, b)| named(state(a, b, a == 8), &format!("{a}")))
+            .collect();
+        let backward: Vec<NamedState> = parts
+            .iter()
+            .rev()
+            .map(|&(a, b)| named(state(a, b, a == 8), &format!("{a}")))
+            .collect();
+        let (m1, m2) = (
+            merge(forward, false).unwrap(),
+            merge(backward, false).unwrap(),
+        );
+        assert_eq!(m1.to_bytes().unwrap(), m2.to_bytes().unwrap());
+        assert_eq!((m1.header.begin, m1.header.end, m1.sums.n), (0, 24, 24));
+        assert_eq!(m1.header.dropped_samples, 8 + 16);
+        let overlap = merge(
+            vec![
+                named(state(0, 8, false), "a"),
+                named(state(4, 12, false), "b"),
+            ],
+            false,
+        );
+        let e = format!("{:#}", overlap.unwrap_err());
+        assert!(
+            e.contains("a (samples 0..8) and b (samples 4..12) overlap"),
+            "{e}"
+        );
+        let gap = merge(
+            vec![
+                named(state(0, 8, false), "a"),
+                named(state(16, 24, false), "b"),
+            ],
+            false,
+        );
+        assert!(format!("{:#}", gap.unwrap_err()).contains("8..16"));
+        let mut other = state(8, 16, false);
+        other.header.identity.max_depth = 5;
+        let e = merge(
+            vec![named(state(0, 8, false), "a"), named(other, "b")],
+            false,
+        )
+        .unwrap_err();
+        assert!(format!("{e:#}").contains("max_depth (a: 4, b: 5)"), "{e:#}");
+    }
+}
