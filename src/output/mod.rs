@@ -111,7 +111,7 @@ pub fn write_outputs(
 // Atomic file writing
 
 /// The directory a file at `path` goes into ("." for a bare file name).
-fn parent_dir(path: &Path) -> &Path {
+pub(crate) fn parent_dir(path: &Path) -> &Path {
     match path.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),
@@ -173,6 +173,11 @@ pub(crate) fn write_atomically(
         file.sync_all()?;
         drop(file);
         fs::rename(&temp, path)?;
+        // The rename survives a crash once the folder is flushed too (not possible on every
+        // platform: a failure here is ignored).
+        if let Ok(dir) = File::open(parent_dir(path)) {
+            let _ = dir.sync_all();
+        }
         Ok(())
     })();
     result.map_err(|error: anyhow::Error| {

@@ -423,8 +423,10 @@ impl RenderState {
     /// Writes the state to `path` atomically: a temporary file in the same folder, flushed to
     /// disk, renamed over `path`, and the folder flushed.
     pub fn write(&self, path: &Path) -> Result<()> {
+        use std::io::Write;
         let bytes = self.to_bytes()?;
-        write_atomically(path, &bytes)
+        crate::output::write_atomically(path, |w| Ok(w.write_all(&bytes)?))
+            .with_context(|| format!("cannot write the render state {}", path.display()))
     }
 
     /// Samples per pixel it holds.
@@ -463,48 +465,18 @@ fn expected_len(h: &Header) -> Option<u64> {
     rows.checked_add(partial)
 }
 
-/// The folder a file is written in (`.` for a bare name).
-fn folder_of(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-fn temp_path(path: &Path) -> PathBuf {
+/// A probe file beside `path` for [`check_writable`].
+fn probe_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map_or("state".into(), |n| n.to_string_lossy().into_owned());
-    folder_of(path).join(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, `fsync` and a
-/// rename: a reader (or a crash) sees the old file or the new one, never part of one.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let tmp = temp_path(path);
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)?;
-        // The rename is durable once the folder is flushed (not possible everywhere: ignored).
-        if let Ok(d) = std::fs::File::open(folder_of(path)) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("cannot write the render state {}", path.display()))
+    crate::output::parent_dir(path).join(format!(".{name}.probe-{}", std::process::id()))
 }
 
 /// Refuses, before anything is rendered, a state path (`option` names it) whose folder is
 /// missing or cannot be written, or that is a folder.
 pub fn check_writable(path: &Path, option: &str) -> Result<()> {
-    let dir = folder_of(path);
+    let dir = crate::output::parent_dir(path);
     if !dir.is_dir() {
         bail!(
             "{option} {}: the folder {} does not exist (create it first)",
@@ -515,7 +487,7 @@ pub fn check_writable(path: &Path, option: &str) -> Result<()> {
     if path.is_dir() {
         bail!("{option} {}: is a folder, not a file", path.display());
     }
-    let probe = temp_path(path);
+    let probe = probe_path(path);
     std::fs::write(&probe, b"").with_context(|| {
         format!(
             "{option} {}: cannot write in {}",
