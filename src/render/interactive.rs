@@ -82,6 +82,7 @@ impl Renderer<'_> {
         self.additions.fill(0);
         self.generation += 1;
         self.samples_done = 0;
+        self.sample_begin = 0;
         self.rays = 0;
         self.dropped = 0;
         self.ctx.wait()
