@@ -142,6 +142,8 @@ pub enum StoppedBy {
     /// The budget the pilot predicted for the target (`--adaptive pilot`: decided before the
     /// final stage, so the figure reached is near the target, not at or below it).
     PredictedTarget,
+    /// SIGINT or SIGTERM (a render with `--checkpoint`).
+    Interrupted,
 }
 
 impl StoppedBy {
@@ -152,6 +154,7 @@ impl StoppedBy {
             StoppedBy::TimeLimit => "the --time limit",
             StoppedBy::Converged => "every pixel reaching the threshold",
             StoppedBy::PredictedTarget => "the budget the pilot predicted for the target",
+            StoppedBy::Interrupted => "a signal",
         }
     }
 }
@@ -200,7 +203,14 @@ pub fn render_to_target(
     let mut seconds = 0.0;
     loop {
         let done = renderer.samples_done();
-        let next = (2 * done).max(4).min(max_spp);
+        // Chunks end at 4, 8, 16, … spp: a render resumed inside a chunk ends it where the
+        // uninterrupted one did.
+        let next = if done < 4 {
+            4
+        } else {
+            (done + 1).next_power_of_two()
+        }
+        .min(max_spp);
         let time = limit.time.map(|t| {
             t.saturating_sub(start.elapsed())
                 .max(Duration::from_millis(1))
@@ -213,8 +223,12 @@ pub fn render_to_target(
             &mut progress,
         )?;
         seconds += report.seconds;
-        let reached = target.metric.of(&renderer.sums()?.stats());
-        let stopped_by = if reached <= target.value {
+        // Read without folding: a fold here would split the GPU's sums where a resumed render
+        // (`--resume`) does not, and change the image's rounding.
+        let reached = target.metric.of(&renderer.peek_sums()?.stats());
+        let stopped_by = if renderer.interrupted() {
+            Some(StoppedBy::Interrupted)
+        } else if reached <= target.value {
             Some(StoppedBy::Target)
         } else if renderer.samples_done() >= max_spp {
             Some(StoppedBy::SppLimit)
