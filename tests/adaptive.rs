@@ -184,8 +184,16 @@ fn the_pilot_mode_is_unbiased_and_spends_its_budget_where_the_error_is() {
     let z = mean_pixel_z(&a, &u, 1.0);
     assert!(z.abs() < 4.0, "per-pixel z: {z:.2}");
     // The same test sees the image made 3% brighter.
-    let z = mean_pixel_z(&a, &u, 1.03);
-    assert!(z > 4.0, "3% brighter: z = {z:.2}");
+    let z3 = mean_pixel_z(&a, &u, 1.03);
+    assert!(z3 > 4.0, "3% brighter: z = {z3:.2}");
+    // The threshold mode at the same budget, for the README's figure (printed, not asserted:
+    // its bias is a property of the mode, measured here, not a bound the suite keeps).
+    let (t, _) = adaptive_render(AdaptiveMode::Threshold, 3, spp_goal(128));
+    eprintln!(
+        "per-pixel z against the uniform render: pilot {z:.2} (3% brighter {z3:.2}), \
+         threshold {:.2}",
+        mean_pixel_z(&t.stats(), &u, 1.0)
+    );
 }
 
 /// Σ_i z_i / sqrt(P) of the per-pixel luminance z scores of `scale` · `a` against `b`.

@@ -229,18 +229,26 @@ pub fn render_adaptive(
                 if out_of_time(&start) {
                     break StoppedBy::TimeLimit;
                 }
+                if budget.is_some_and(|b| drawn >= b) {
+                    break StoppedBy::SppLimit;
+                }
                 let errors = filtered_errors(&stats);
                 let mut target: Vec<u64> = counts
                     .iter()
                     .zip(&errors)
-                    .map(|(&n, &e)| if e > tau { n + (n / 2).max(8) } else { n })
+                    .map(|(&n, &e)| if e <= tau { n } else { n + (n / 2).max(8) })
                     .collect();
                 if target == counts {
-                    // Every pixel is below the threshold.
-                    if fixed.is_some() || tau.is_nan() || tau <= 0.0 {
+                    // Every pixel is below the threshold: a fixed one is reached, else it
+                    // halves (at least down to the median error, so one step can be many).
+                    if fixed.is_some() {
                         break StoppedBy::Converged;
                     }
-                    tau *= 0.5;
+                    let mut e = errors;
+                    tau = (0.5 * tau).min(crate::stats::nearest_rank_quantile(&mut e, 0.5));
+                    if tau.is_nan() || tau <= 0.0 {
+                        break StoppedBy::Converged;
+                    }
                     continue;
                 }
                 // The last pass takes the budget's rest, shared in proportion to what each

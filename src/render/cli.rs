@@ -523,11 +523,13 @@ fn render_adaptive(
     paths: &[PathBuf],
 ) -> Result<()> {
     use super::adaptive::{self, AdaptiveGoal};
+    // As for uniform renders: 64 spp without any goal, and a target alone stops at
+    // TARGET_DEFAULT_MAX_SPP (here a mean) at the latest.
     let goal = AdaptiveGoal {
-        spp: args.spp.or(if args.time.is_none() && target.is_none() {
-            Some(64)
-        } else {
-            None
+        spp: args.spp.or(match (args.time, target) {
+            (None, None) => Some(64),
+            (None, Some(_)) => Some(super::target::TARGET_DEFAULT_MAX_SPP),
+            _ => None,
         }),
         time: args.time.map(Duration::from_secs_f64),
         target,
