@@ -83,7 +83,7 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("triangles"),
-            contents: bytemuck::cast_slice(&brute_force_triangles(&scene)),
+            contents: bytemuck::cast_slice(&brute_force_triangles(&scene.positions)),
             usage: wgpu::BufferUsages::UNIFORM,
         });
     let ray_buf = storage_buffer(

@@ -366,7 +366,7 @@ fn stiff_render(off: glam::Vec3) -> f64 {
 }
 
 /// Near the origin (|offset| 23) the floor is what the light gives it: |z| < 4 (see
-/// [`stiff_render`]); far from it (2.3e3) every pixel is still finite.
+/// [`stiff_render`]).
 #[test]
 fn stiff_scene_stays_finite_and_matches_the_closed_form() {
     let z = stiff_render(glam::Vec3::new(10.0, -20.0, 5.0));
@@ -374,21 +374,23 @@ fn stiff_scene_stays_finite_and_matches_the_closed_form() {
         z.abs() < 4.0,
         "the floor under the tiny light: {z:.2} σ off"
     );
-    // Far from the origin, but not so far that a 1e-3 light is lost to f32 rounding (ulp 6e-5).
-    stiff_render(glam::Vec3::new(1.0e3, -2.0e3, 5.0e2));
 }
 
-/// The same closed form 2.3e3 from the origin. Fails today: the floor reads +4.3% (10 σ) too
-/// bright at this offset (+1.3% at a third of it, +0.4% at a tenth): a bias of the renderer in
-/// f32 far from the origin, which the stress suite's far-from-origin rows (+2.2–2.4%) also show.
+/// The same closed form 2.3e2, 7.6e2, 2.3e3 and 2.3e4 units from the origin (at 2.3e4 the 1e-3
+/// light is two f32 ulps across; the closed form uses its stored vertices). The kernels see the
+/// scene relative to its render origin (`PreparedScene::shift`); in world coordinates
+/// `offset_ray`'s margin, 3e-5 × |p|, lifted the shading point toward the light and the floor
+/// read +0.4% (1.2 σ), +1.4% (4.0 σ), +4.3% (10.1 σ) and 0 (the point lifted past the light)
+/// here (tests/README.md).
 #[test]
-#[ignore = "known bias far from the origin (+4.3%, 10 σ): see tests/README.md"]
 fn stiff_scene_far_from_the_origin_matches_the_closed_form() {
-    let z = stiff_render(glam::Vec3::new(1.0e3, -2.0e3, 5.0e2));
-    assert!(
-        z.abs() < 4.0,
-        "the floor under the tiny light: {z:.2} σ off"
-    );
+    for s in [0.1, 1.0 / 3.0, 1.0, 10.0] {
+        let z = stiff_render(s * glam::Vec3::new(1.0e3, -2.0e3, 5.0e2));
+        assert!(
+            z.abs() < 4.0,
+            "the floor under the tiny light at {s} × (1e3, -2e3, 5e2): {z:.2} σ off"
+        );
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -106,7 +106,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<()> {
         let (fw, fh) = (full_width as f32, full_height as f32);
         let (w, h) = (tile.width as f32, tile.height as f32);
-        let full = camera_params(camera, full_width, full_height);
+        let full = camera_params(camera, self.prepared.shift, full_width, full_height);
         let tan = full.tan_half_fov;
         let aspect = full.aspect;
         let right = Vec3::from_array(full.cam_right);

@@ -89,7 +89,12 @@ impl Renderer<'_> {
 
     /// Looks through `camera` from now on and restarts the accumulation.
     pub fn set_camera(&mut self, camera: &Camera) -> Result<()> {
-        let c = camera_params(camera, self.base_params.width, self.base_params.height);
+        let c = camera_params(
+            camera,
+            self.prepared.shift,
+            self.base_params.width,
+            self.base_params.height,
+        );
         let p = &mut self.base_params;
         p.cam_pos = c.cam_pos;
         p.tan_half_fov = c.tan_half_fov;

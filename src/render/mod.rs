@@ -282,9 +282,11 @@ pub fn check_host_memory_within(
     Ok(())
 }
 
-fn camera_params(cam: &Camera, width: u32, height: u32) -> Params {
+/// The kernel's camera for `cam`, its position relative to the render origin `shift`
+/// ([`PreparedScene::shift`]).
+fn camera_params(cam: &Camera, shift: glam::Vec3, width: u32, height: u32) -> Params {
     Params {
-        cam_pos: cam.position.to_array(),
+        cam_pos: (cam.position - shift).to_array(),
         tan_half_fov: (0.5 * cam.yfov).tan(),
         cam_forward: cam.forward.to_array(),
         aspect: width as f32 / height as f32,
@@ -574,7 +576,8 @@ impl<'a> Renderer<'a> {
 
         let radiance_scale = prepared.radiance_scale;
         let bounds = scene.bounds();
-        let mut base_params = camera_params(camera, settings.width, settings.height);
+        let mut base_params =
+            camera_params(camera, prepared.shift, settings.width, settings.height);
         base_params.max_depth = settings.max_depth;
         base_params.rr_depth = settings.rr_depth.unwrap_or(0);
         base_params.seed = settings.seed;
@@ -595,7 +598,7 @@ impl<'a> Renderer<'a> {
         base_params.punctual_prob = prepared.light_choice.punctual;
         base_params.punctual_count = prepared.punctual_count;
         if let Some(r) = rect {
-            base_params.rect_corner = r.corner.to_array();
+            base_params.rect_corner = (r.corner - prepared.shift).to_array();
             base_params.rect_edge_u = r.edge_u.to_array();
             base_params.rect_edge_v = r.edge_v.to_array();
             base_params.rect_normal = r.normal.to_array();

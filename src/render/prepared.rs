@@ -9,6 +9,7 @@ use crate::gpu::util::storage_buffer;
 use crate::gpu::GpuContext;
 use crate::scene::{Scene, SceneFeatures};
 use anyhow::Result;
+use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use super::kernel::BRUTE_FORCE_MAX_TRIANGLES;
@@ -42,6 +43,10 @@ pub(crate) struct SceneBuffers {
 pub struct PreparedScene<'a> {
     pub ctx: &'a GpuContext,
     pub scene: Scene,
+    /// The world point at the kernels' origin: they see every position (geometry, lights,
+    /// cameras) minus this ([`render_origin`]); zero for a scene near the world's origin.
+    pub shift: Vec3,
+    /// The BVH of the positions the kernels see (world positions − `shift`).
     pub bvh: Bvh,
     pub features: SceneFeatures,
     /// Emission is uploaded divided by this power of two (see [`radiance_scale`]).
@@ -61,14 +66,19 @@ pub struct PreparedScene<'a> {
 impl<'a> PreparedScene<'a> {
     /// Builds the BVH and uploads the scene: shading data, materials (emission in the scaled
     /// units), the light table, the BVH, and for small scenes the brute-force triangles.
-    pub fn new(ctx: &'a GpuContext, scene: Scene) -> Result<Self> {
-        let bvh = Bvh::build(&scene.positions);
-        Self::with_bvh(ctx, scene, bvh)
-    }
-
-    /// [`PreparedScene::new`] with a BVH already built.
-    pub fn with_bvh(ctx: &'a GpuContext, mut scene: Scene, bvh: Bvh) -> Result<Self> {
-        let mut data = SceneData::new(&scene);
+    ///
+    /// The kernels see the scene translated by −[`PreparedScene::shift`] ([`render_origin`]):
+    /// geometry, lights and cameras alike, so that a scene far from the world's origin renders
+    /// with the precision it has near it; `scene` keeps its world coordinates.
+    pub fn new(ctx: &'a GpuContext, mut scene: Scene) -> Result<Self> {
+        let shift = render_origin(&scene);
+        let local: Vec<[Vec3; 3]> = scene
+            .positions
+            .iter()
+            .map(|t| t.map(|p| p - shift))
+            .collect();
+        let bvh = Bvh::build(&local);
+        let mut data = SceneData::new(&scene, &local);
         let kernel_features = super::kernel::KernelFeatures::of_scene(&scene);
         let max_binding = ctx.limits.max_storage_buffer_binding_size;
         let textures = if kernel_features.textures {
@@ -99,7 +109,7 @@ impl<'a> PreparedScene<'a> {
         }
         let usage = wgpu::BufferUsages::empty();
         // The kernel declares at least one triangle's worth (a binding may not be empty).
-        let mut brute = scene_data::brute_force_triangles(&scene);
+        let mut brute = scene_data::brute_force_triangles(&local);
         brute.resize(brute.len().max(3), [0.0; 4]);
         let features = SceneFeatures::of(&scene);
         let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
@@ -123,8 +133,15 @@ impl<'a> PreparedScene<'a> {
             None => None,
         };
         let env_size = env_texels.as_ref().map_or((0, 0), |e| (e.1, e.2));
-        let punctual =
-            crate::light::punctual::gpu_lights(&scene.punctual_lights, radius, radiance_scale);
+        let punctual_local: Vec<_> = scene
+            .punctual_lights
+            .iter()
+            .map(|l| crate::scene::PunctualLight {
+                position: l.position - shift,
+                ..l.clone()
+            })
+            .collect();
+        let punctual = crate::light::punctual::gpu_lights(&punctual_local, radius, radiance_scale);
         let area_power = (!data.lights.is_empty()).then(|| scene.total_light_power() as f64);
         let punctual_power = (!punctual.is_empty()).then(|| {
             scene
@@ -216,10 +233,40 @@ impl<'a> PreparedScene<'a> {
             punctual_count: punctual.len() as u32,
             env_size,
             scene,
+            shift,
             bvh,
             features,
             radiance_scale,
             buffers,
         })
+    }
+}
+
+/// The world point that the kernels' coordinates are relative to: the centre of the scene's
+/// bounding box rounded, per axis, to a multiple of the power of two g ≥ 4 × the box's largest
+/// extent (0 when the centre is within g/2 of the world's origin: such a scene keeps its world
+/// coordinates, bit for bit).
+///
+/// Why: `offset_ray` (shaders/render/common.wgsl) moves every spawned ray off its surface by
+/// 3e-5 × max(|p|, scene size), as the rounding error of a hit point grows with |p|. In world
+/// coordinates far from the origin that margin is large next to the scene: 0.06 at 2e3, which
+/// lifted the shading point 12% of the way to the tiny light of tests/render.rs's stiff scene and
+/// biased it +4.3% (10 σ). In these coordinates every |p| is at most g/2 + extent/2 ≤ 4.5 × the
+/// scene's size, wherever it lies. A multiple of g (≥ each coordinate's ulp) subtracts
+/// exactly from every coordinate at least half the shift (Sterbenz): the geometry is the scene's,
+/// not a rounded copy.
+pub fn render_origin(scene: &Scene) -> Vec3 {
+    let b = scene.bounds();
+    let extent = b.extent().max_element();
+    if !(extent.is_finite() && extent > 0.0) {
+        return Vec3::ZERO;
+    }
+    let g = (4.0 * extent).max(f32::MIN_POSITIVE).log2().ceil().exp2();
+    let centre = 0.5 * (b.min + b.max);
+    let shift = (centre / g).round() * g;
+    if shift.is_finite() {
+        shift
+    } else {
+        Vec3::ZERO
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::scene::Scene;
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 
 /// Shading data of one triangle, indexed by the triangle's index in the scene.
 #[repr(C)]
@@ -59,9 +60,9 @@ pub struct GpuLight {
 
 /// Triangles for the brute-force traversal (`shaders/bvh/brute_force.wgsl`): per triangle
 /// (p0, index as bits), (p1 − p0, 0), (p2 − p0, 0).
-pub fn brute_force_triangles(scene: &Scene) -> Vec<[f32; 4]> {
-    let mut out = Vec::with_capacity(3 * scene.triangle_count());
-    for (i, p) in scene.positions.iter().enumerate() {
+pub fn brute_force_triangles(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
+    let mut out = Vec::with_capacity(3 * positions.len());
+    for (i, p) in positions.iter().enumerate() {
         let e1 = p[1] - p[0];
         let e2 = p[2] - p[0];
         out.push([p[0].x, p[0].y, p[0].z, f32::from_bits(i as u32)]);
@@ -110,10 +111,12 @@ pub struct SceneData {
 }
 
 impl SceneData {
-    pub fn new(scene: &Scene) -> Self {
+    /// The shading data of `scene` whose triangles the kernels see at `positions` (the scene's,
+    /// translated: `PreparedScene::shift`).
+    pub fn new(scene: &Scene, positions: &[[Vec3; 3]]) -> Self {
         let mut shade_tris: Vec<ShadeTri> = (0..scene.triangle_count())
             .map(|i| {
-                let p = &scene.positions[i];
+                let p = &positions[i];
                 let n = &scene.normals[i];
                 let g = crate::geometry::triangle_normal(p);
                 ShadeTri {
@@ -159,7 +162,7 @@ impl SceneData {
             .iter()
             .enumerate()
             .map(|(i, l)| {
-                let p = &scene.positions[l.triangle as usize];
+                let p = &positions[l.triangle as usize];
                 shade_tris[l.triangle as usize].light_pmf = pmf[i] as f32;
                 GpuLight {
                     corner: p[0].to_array(),
