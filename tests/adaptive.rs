@@ -20,7 +20,6 @@ use pathlab::render::target::{parse_target, StoppedBy};
 use pathlab::render::{PreparedScene, Renderer};
 use pathlab::scene::builtin;
 use pathlab::stats::{PixelStats, PixelSums};
-use std::process::Command;
 use std::sync::OnceLock;
 
 const SIZE: u32 = 24;
@@ -238,17 +237,15 @@ fn the_threshold_mode_stops_at_its_target() {
     assert!(outcome.cost_spp < outcome.max_count as f64);
 }
 
-fn pathlab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_pathlab"))
-}
-
 #[test]
 fn the_command_line_writes_per_pixel_counts_and_refuses_what_it_cannot_do() {
     let _ = ctx();
     let dir = common::temp_dir("adaptive-cli");
     let exr = dir.join("a.exr");
-    let out = pathlab()
-        .args([
+    let exr_arg = exr.to_str().unwrap();
+    common::pathlab_ok(
+        &dir,
+        &[
             "render",
             "--adaptive",
             "--spp",
@@ -257,14 +254,8 @@ fn the_command_line_writes_per_pixel_counts_and_refuses_what_it_cannot_do() {
             "16",
             "-q",
             "-o",
-        ])
-        .arg(&exr)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+            exr_arg,
+        ],
     );
     let img = pathlab::output::read_exr(&exr).unwrap();
     let spp = img.spp.unwrap();
@@ -291,16 +282,20 @@ fn the_command_line_writes_per_pixel_counts_and_refuses_what_it_cannot_do() {
             vec!["--tile-pixels", "64"],
             "which --adaptive does not support",
         ),
+        (
+            vec!["--checkpoint", "adaptive.state"],
+            "--adaptive renders in one go",
+        ),
     ] {
         let bad = dir.join("bad.png");
-        let out = pathlab()
-            .args(["render", "--adaptive", "--spp", "8", "--width", "16", "-o"])
-            .arg(&bad)
-            .args(&args)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} must be refused");
+        let base = ["render", "--adaptive", "--spp", "8", "--width", "16", "-o"];
+        let all: Vec<&str> = base
+            .iter()
+            .copied()
+            .chain([bad.to_str().unwrap()])
+            .chain(args.iter().copied())
+            .collect();
+        let err = common::pathlab_err(&dir, &all);
         assert!(err.contains(says), "{args:?}: {err}");
         assert!(!bad.exists(), "{args:?}: no output file");
     }

@@ -38,9 +38,9 @@
 //! Both modes need independent samples (the per-sample variance must estimate the error of the
 //! mean): `--sampler independent`.
 
-use super::target::{ErrorMetric, StoppedBy, TargetError};
+use super::target::{StoppedBy, TargetError};
 use super::{RenderReport, Renderer};
-use crate::stats::{PixelStats, RELATIVE_ERROR_EPSILON};
+use crate::stats::PixelStats;
 use anyhow::{bail, Result};
 use std::time::{Duration, Instant};
 
@@ -346,32 +346,43 @@ fn run_to(
     }
 }
 
-/// ε of the relative error of `stats` (see [`RELATIVE_ERROR_EPSILON`]).
-fn epsilon(stats: &PixelStats) -> f64 {
-    RELATIVE_ERROR_EPSILON * stats.mean_luminance().max(0.0)
-}
-
 /// Radius of the neighbourhood the pilot mode pools: 5 × 5 pixels.
 pub const POOL_RADIUS: usize = 2;
 
-/// The sums of `values` over each pixel's (2 [`POOL_RADIUS`] + 1)² neighbourhood (clipped at
-/// the image's edges), with the neighbour count.
-fn pooled(width: usize, height: usize, values: &[f64]) -> Vec<(f64, f64)> {
-    let r = POOL_RADIUS;
+/// `fold` of `values` over each pixel's (2 `radius` + 1)² neighbourhood, clipped at the image's
+/// edges, from `init`.
+fn neighbourhood<T: Copy>(
+    (width, height): (usize, usize),
+    radius: usize,
+    values: &[f64],
+    init: T,
+    fold: impl Fn(T, f64) -> T,
+) -> Vec<T> {
     let mut out = Vec::with_capacity(values.len());
     for y in 0..height {
         for x in 0..width {
-            let (mut s, mut k) = (0.0, 0.0);
-            for yy in y.saturating_sub(r)..(y + r + 1).min(height) {
-                for xx in x.saturating_sub(r)..(x + r + 1).min(width) {
-                    s += values[yy * width + xx];
-                    k += 1.0;
+            let mut acc = init;
+            for yy in y.saturating_sub(radius)..(y + radius + 1).min(height) {
+                for xx in x.saturating_sub(radius)..(x + radius + 1).min(width) {
+                    acc = fold(acc, values[yy * width + xx]);
                 }
             }
-            out.push((s, k));
+            out.push(acc);
         }
     }
     out
+}
+
+/// The sums of `values` over each pixel's (2 [`POOL_RADIUS`] + 1)² neighbourhood, with the
+/// neighbour count.
+fn pooled(width: usize, height: usize, values: &[f64]) -> Vec<(f64, f64)> {
+    neighbourhood(
+        (width, height),
+        POOL_RADIUS,
+        values,
+        (0.0, 0.0),
+        |(s, k), v| (s + v, k + 1.0),
+    )
 }
 
 /// Pixels darker than this fraction of the image's mean luminance count as that dark in the
@@ -440,32 +451,12 @@ pub fn allocation(weights: &[f64], mean: f64) -> Vec<u64> {
 /// its dark neighbours and asked 100 times the samples), and the figure of `target` is
 /// evaluated on those. Bisection over the mean, up to 2^24.
 pub fn budget_for_target(weights: &[f64], pilot: &PixelStats, target: TargetError) -> f64 {
-    let eps = epsilon(pilot);
-    let var: Vec<f64> = pilot.luminance_variance.iter().map(|&v| v as f64).collect();
-    let mean: Vec<f64> = pilot.luminance_mean.iter().map(|&m| m as f64).collect();
-    let image_mean = pilot.mean_luminance();
-    let figure = |m: f64| -> f64 {
-        let counts = allocation(weights, m);
-        match target.metric {
-            ErrorMetric::Rms => {
-                let v = var
-                    .iter()
-                    .zip(&counts)
-                    .map(|(v, &n)| v / n as f64)
-                    .sum::<f64>()
-                    / var.len().max(1) as f64;
-                v.sqrt() / image_mean
-            }
-            ErrorMetric::Quantile(q) => {
-                let mut e: Vec<f64> = var
-                    .iter()
-                    .zip(&counts)
-                    .zip(&mean)
-                    .map(|((v, &n), &l)| (v / n as f64).sqrt() / (l + eps))
-                    .collect();
-                crate::stats::nearest_rank_quantile(&mut e, q)
-            }
-        }
+    // The pilot's statistics with the allocated counts: the figure is then the one the final
+    // image is judged by (`ErrorMetric::of`), on the pilot's variances.
+    let mut predicted = pilot.clone();
+    let mut figure = |m: f64| -> f64 {
+        predicted.counts = Some(allocation(weights, m));
+        target.metric.of(&predicted)
     };
     let (mut lo, mut hi) = (1.0, 2.0);
     while figure(hi) > target.value && hi < (1u64 << 24) as f64 {
@@ -486,19 +477,6 @@ pub fn budget_for_target(weights: &[f64], pilot: &PixelStats, target: TargetErro
 /// Each pixel's filtered relative error: the largest per-pixel relative error in its 3 × 3
 /// neighbourhood (what the threshold mode compares with its threshold).
 pub fn filtered_errors(stats: &PixelStats) -> Vec<f64> {
-    let (w, h) = (stats.width as usize, stats.height as usize);
-    let e = stats.pixel_relative_errors();
-    let mut out = Vec::with_capacity(e.len());
-    for y in 0..h {
-        for x in 0..w {
-            let mut m = 0f64;
-            for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                    m = m.max(e[yy * w + xx]);
-                }
-            }
-            out.push(m);
-        }
-    }
-    out
+    let size = (stats.width as usize, stats.height as usize);
+    neighbourhood(size, 1, &stats.pixel_relative_errors(), 0f64, f64::max)
 }
