@@ -1,7 +1,13 @@
 #!/usr/bin/env python3
 """Writes scenes/cornell-box.gltf: the classic Cornell box as one glTF 2.0 file, and
 scenes/cornell-box-materials.gltf: the same box with glTF materials (GGX walls, a metal and a
-glossy block, a checkerboard-textured floor), the benchmark of `pathlab bench`.
+glossy block, a checkerboard-textured floor), the benchmark of `pathlab bench`, and
+scenes/cornell-box-lamp.gltf: the Lambertian box with a second, bright light hidden under a lamp
+shade (a cap open at the bottom, standing on short gaps above the floor), the scene of
+concentrated noise for adaptive sampling: light leaves the shade only through the gaps after a
+bounce off the floor inside it, so the floor around the shade is lit by paths that BSDF sampling
+finds rarely and light sampling never, while the rest of the box is lit smoothly by the ceiling
+light.
 
 Python 3 standard library only. Run it from anywhere: `python3 scenes/make_cornell_box.py`.
 
@@ -42,6 +48,12 @@ LIGHT = [(343.0 * S, LIGHT_Y, 227.0 * S), (343.0 * S, LIGHT_Y, 332.0 * S),
 # Block footprints (x, z) from the Cornell data, and their heights.
 SHORT_BLOCK = ([(130.0, 65.0), (82.0, 225.0), (240.0, 272.0), (290.0, 114.0)], 165.0)
 TALL_BLOCK = ([(423.0, 247.0), (265.0, 296.0), (314.0, 456.0), (472.0, 406.0)], 330.0)
+
+# The lamp variant: a shade over x 3.7..4.7, z 0.6..1.6 (front left as the camera sees it), its
+# walls from y = LAMP_GAP to LAMP_TOP, and a downward-facing emitter just under its top.
+LAMP_X, LAMP_Z, LAMP_GAP, LAMP_TOP = (3.7, 4.7), (0.6, 1.6), 0.08, 1.0
+LAMP_LIGHT = [(4.05, 0.98, 0.95), (4.35, 0.98, 0.95), (4.35, 0.98, 1.25), (4.05, 0.98, 1.25)]
+LAMP_RADIANCE = (60.0, 60.0, 60.0)
 
 
 def sub(a, b):
@@ -93,6 +105,11 @@ def block(footprint, height):
     """The top and four sides of a block standing on the floor (its bottom is never seen)."""
     base = [(x * S, 0.0, z * S) for x, z in footprint]
     top = [(x * S, height * S, z * S) for x, z in footprint]
+    return prism(base, top)
+
+
+def prism(base, top):
+    """The top and four sides between the quads `base` and `top` (no bottom), fronts outwards."""
     middle = centroid(base + top)
 
     def outward(q):
@@ -157,6 +174,13 @@ class Builder:
         return len(self.accessors) - 1
 
 
+def lamp_shade():
+    """The shade's top and four sides (both faces of each reflect; fronts face outwards)."""
+    (x0, x1), (z0, z1) = LAMP_X, LAMP_Z
+    base = [(x0, LAMP_GAP, z0), (x1, LAMP_GAP, z0), (x1, LAMP_GAP, z1), (x0, LAMP_GAP, z1)]
+    return prism(base, [(x, LAMP_TOP, z) for x, _, z in base])
+
+
 def material(name, rgb, emission=None, metallic=0.0, roughness=1.0):
     m = {"name": name,
          "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1.0],
@@ -189,9 +213,10 @@ def checker_png(size=64, cells=8):
 def main():
     write(materials=False)
     write(materials=True)
+    write(materials=False, lamp=True)
 
 
-def write(materials):
+def write(materials, lamp=False):
     white, red, green = box_walls()
     light = orient(LIGHT, (0.0, -1.0, 0.0))
     short_block = block(*SHORT_BLOCK)
@@ -223,6 +248,10 @@ def write(materials):
                  ("green wall", green, 2), ("light", [light], 3),
                  ("short block", short_block, 5), ("tall block", tall_block, 4)]
         uv = {"floor": 4.0}
+    if lamp:
+        mats.append(material("lamp", (0.78, 0.78, 0.78), emission=LAMP_RADIANCE))
+        parts += [("lamp shade", lamp_shade(), 0),
+                  ("lamp light", [orient(LAMP_LIGHT, (0.0, -1.0, 0.0))], 4)]
     b = Builder()
     meshes = [{"name": name, "primitives": [b.primitive(quads, m, uv.get(name))]}
               for name, quads, m in parts]
@@ -259,7 +288,8 @@ def write(materials):
         doc["images"] = [{"name": "checker", "uri": "data:image/png;base64,"
                           + base64.b64encode(checker_png()).decode("ascii")}]
         doc["textures"] = [{"sampler": 0, "source": 0}]
-    name = "cornell-box-materials.gltf" if materials else "cornell-box.gltf"
+    name = ("cornell-box-materials.gltf" if materials
+            else "cornell-box-lamp.gltf" if lamp else "cornell-box.gltf")
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
     with open(out, "w") as f:
         json.dump(doc, f, indent=1)

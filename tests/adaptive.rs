@@ -300,3 +300,58 @@ fn the_command_line_writes_per_pixel_counts_and_refuses_what_it_cannot_do() {
         assert!(!bad.exists(), "{args:?}: no output file");
     }
 }
+
+/// `scenes/cornell-box-lamp.gltf`, the concentrated-noise scene of README "Adaptive sampling",
+/// is what it says: the ceiling light (radiance 17, 12, 4) and a second light of radiance 60
+/// whose shade hides it from the camera, so emitters seen directly (depth 1) never exceed the
+/// ceiling light's 17, while with bounces the lamp lights the floor around the shade: the
+/// bottom-left quarter of the image (where the shade stands) is brighter than in the same box
+/// without the lamp (the scene's own ceiling light only), by far more than 6 standard errors.
+#[test]
+fn the_lamp_scene_hides_a_bright_light_behind_its_shade() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box-lamp.gltf");
+    let lamp = pathlab::scene::gltf::load(&path).unwrap();
+    assert_eq!(lamp.triangle_count(), 44);
+    let emitters = lamp.area_lights.len();
+    let lamp = prepare(lamp);
+    let plain = prepare(
+        pathlab::scene::gltf::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf"),
+        )
+        .unwrap(),
+    );
+    assert_eq!(emitters, plain.scene.area_lights.len() + 2);
+    let e = pathlab::integrator::Estimator::default();
+    let direct = common::render(lamp, &common::settings(32, 1, 5), e, 8);
+    let brightest = direct.mean.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+    assert!(
+        (16.0..=17.0 + 1e-3).contains(&brightest),
+        "brightest pixel seen directly {brightest}: the ceiling light (17) and not the lamp (60)"
+    );
+    // The quarter of the image with the shade (x < w/2, y > h/2 in image rows): the lamp's
+    // light leaves through the gaps onto the floor around it.
+    let quarter = |s: &PixelStats| {
+        let (w, h) = (s.width as usize, s.height as usize);
+        let (mut sum, mut var) = (0.0f64, 0.0f64);
+        for y in h / 2..h {
+            for x in 0..w / 2 {
+                let i = y * w + x;
+                sum += s.luminance_mean[i] as f64;
+                var += s.luminance_variance[i] as f64 / s.n as f64;
+            }
+        }
+        (sum, var.sqrt())
+    };
+    let (with, se_with) = quarter(&common::render(lamp, &common::settings(32, 4, 5), e, 256));
+    let (without, se_without) =
+        quarter(&common::render(plain, &common::settings(32, 4, 5), e, 256));
+    let z = (with - without) / (se_with.hypot(se_without));
+    eprintln!(
+        "brightest seen directly {brightest}; lamp quarter {with:.2} vs {without:.2}, z = {z:.1}"
+    );
+    assert!(
+        z > 6.0,
+        "the lamp's quarter {with} vs {without} without it: z = {z}"
+    );
+}

@@ -576,3 +576,47 @@ fn stress_quick_passes_and_a_bad_case_fails() {
     );
     assert!(stderr.contains("1 stress checks failed"), "{stderr}");
 }
+
+/// Kernels are built without wgpu's shader runtime checks (src/gpu/util.rs), and
+/// `PATHLAB_SHADER_CHECKS=1` puts them back: a kernel that never indexes out of bounds gives the
+/// same image either way, bit for bit. Three kernel variants: the brute-force Lambertian box, the
+/// textured glTF-BSDF box, and a normal-mapped sample model, which takes the BVH kernel.
+#[test]
+fn shader_runtime_checks_do_not_change_the_image() {
+    let scenes = [
+        None,
+        Some(data("../../scenes/cornell-box-materials.gltf")),
+        Some(data(
+            "NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
+        )),
+    ];
+    for (i, scene) in scenes.iter().enumerate() {
+        let render = |checks: bool| {
+            let exr = tmp(&format!("checks-{i}-{checks}.exr"));
+            let mut cmd = pathlab();
+            cmd.arg("render");
+            if let Some(s) = scene {
+                cmd.arg(s);
+            }
+            if checks {
+                cmd.env("PATHLAB_SHADER_CHECKS", "1");
+            } else {
+                cmd.env_remove("PATHLAB_SHADER_CHECKS");
+            }
+            ok(cmd
+                .args(["--width", "24", "--height", "24", "--spp", "8", "-o"])
+                .arg(&exr));
+            read_exr(&exr).unwrap()
+        };
+        let (unchecked, checked) = (render(false), render(true));
+        assert!(
+            unchecked.mean.iter().any(|m| lum(*m) > 0.0),
+            "scene {scene:?} rendered black"
+        );
+        assert_eq!(
+            unchecked.mean, checked.mean,
+            "scene {scene:?}: the image differs with shader runtime checks on"
+        );
+        assert_eq!(unchecked.std_error, checked.std_error, "scene {scene:?}");
+    }
+}

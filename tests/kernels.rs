@@ -63,8 +63,14 @@ fn every_path_kernel_variant_validates() {
                             pixel_major,
                             // The per-pixel plan of adaptive sampling (not with pixel-major).
                             adaptive: !pixel_major && area_lights,
+                            refill: false,
                         };
                         compose(&f, &Estimator::default(), &o);
+                        // The refill layout (whole dispatches only), with and without the plan.
+                        if !pixel_major {
+                            let refill = KernelOptions { refill: true, ..o };
+                            compose(&f, &Estimator::default(), &refill);
+                        }
                     }
                 }
             }
@@ -156,4 +162,53 @@ fn options_are_compiled_in_only_when_asked_for() {
     );
     assert!(brute.has_global("brute_tris") && !brute.has_global("bvh_nodes"));
     assert!(!brute.has_function("bvh_traverse"));
+}
+
+/// The refill layout (8 paths per invocation) is chosen only where 8 paths' loop iterations stay
+/// within half of llvmpipe's bound, and is refused for integrators without path segments.
+#[test]
+fn refill_is_kept_within_the_loop_bound() {
+    use pathlab::render::kernel::refill_fits;
+    let with = |brute_force, alpha| KernelFeatures {
+        brute_force,
+        alpha,
+        ..KernelFeatures::ALL
+    };
+    // Straight-line brute force: the path loop alone (the stress suite's depth-256 furnace
+    // fits one path per invocation, not eight).
+    assert!(refill_fits(&with(Some(36), false), 8));
+    // The largest depths README "Conventions and limits" states: 62 here, 10 with the BVH.
+    assert!(refill_fits(&with(Some(36), false), 62));
+    assert!(!refill_fits(&with(Some(36), false), 63));
+    assert!(!refill_fits(&with(Some(36), false), 256));
+    // The brute-force loop tests every triangle per ray: 512 triangles at depth 8 would take
+    // 8 × 8 × (64 + 2 × 512) = 69 632 iterations, past the bound itself.
+    assert!(refill_fits(&with(Some(100), false), 8));
+    assert!(!refill_fits(&with(Some(512), false), 8));
+    // The BVH at the default depth, not at a deep one; never with cut-out layers.
+    assert!(refill_fits(&with(None, false), 8));
+    assert!(refill_fits(&with(None, false), 10));
+    assert!(!refill_fits(&with(None, false), 11));
+    assert!(!refill_fits(&with(Some(36), true), 8));
+    let without: Vec<Estimator> = Estimator::all()
+        .into_iter()
+        .filter(|e| !e.integrator.info().segments)
+        .collect();
+    assert!(!without.is_empty());
+    for e in without {
+        let o = KernelOptions {
+            refill: true,
+            ..Default::default()
+        };
+        let Err(err) = kernel(&with(Some(36), false), &e, &o) else {
+            panic!("{}: the refill layout was accepted", e.name());
+        };
+        assert!(format!("{err:#}").contains("refill"), "{err:#}");
+    }
+    let pixel_major = KernelOptions {
+        refill: true,
+        pixel_major: true,
+        ..Default::default()
+    };
+    assert!(kernel(&with(Some(36), false), &Estimator::default(), &pixel_major).is_err());
 }

@@ -1,11 +1,21 @@
 // ---------------------------------------------------------------------------------------------
 // The render kernel's entry point (the root of every render kernel's composition). A workgroup
-// is 8 pixels of one row × 8 samples each: the eight SIMD lanes llvmpipe runs together are eight
-// samples of one pixel (coherent camera rays), and each invocation traces exactly one path. That
-// bound matters: llvmpipe ends a shader loop after 65 535 iterations counted over the whole
-// invocation, so an invocation that looped over many samples would silently lose paths. The
-// eight samples are summed in workgroup memory, in a fixed order (deterministic), and one
-// invocation per pixel adds them to the accumulator.
+// covers 8 pixels of one row and 8 samples of each (wg.z picks which 8: samples 8 wg.z ..
+// 8 wg.z + 7 of the dispatch, into the slice's own copy of the image), in one of two layouts:
+// - One path per invocation (the default): the workgroup is 8 samples × 8 pixels, so the eight
+//   SIMD lanes llvmpipe runs together are eight samples of one pixel (coherent camera rays); the
+//   samples are summed in workgroup memory in a fixed order and one invocation per pixel adds
+//   them to the accumulator.
+// - REFILL (the path tracer, when its paths fit the loop bound below; KernelOptions::refill):
+//   the workgroup is the 8 pixels, one invocation each, and each invocation takes its pixel's 8
+//   samples segment by segment through the integrator's PathState, path_begin and path_step: a
+//   lane whose path has ended starts its next sample in the same loop iteration, so no lane
+//   idles until the longest path of the vector has ended (one path per invocation keeps lanes
+//   40–50% busy in deep bounces; README "Where the time goes"). It adds its samples in sample
+//   order and writes the sum once.
+// llvmpipe ends a shader's loops after 65 535 iterations, counted over the whole invocation and
+// silently: that is why the default layout traces exactly one path per invocation, and why the
+// host picks REFILL only when 8 paths' worst-case loop iterations stay well below the bound.
 //
 // The integrator (`estimate`) and the sampler are interfaces: the kernel binds one file to each
 // (render::kernel). Shader defs: COUNT_RAYS counts rays (for `pathlab bench`); NAN_EVERY = k > 0
@@ -18,8 +28,13 @@
 
 #import pathlab::render::common::{params, luminance, all_finite}
 #import pathlab::render::accumulate::{accumulate, counters}
+#ifdef REFILL
+#import pathlab::sampler::{Sampler, sampler_start}
+#import pathlab::integrator::{PathState, path_begin, path_step}
+#else
 #import pathlab::sampler::sampler_start
 #import pathlab::integrator::estimate
+#endif
 
 const LANES: u32 = #{LANES}u;
 
@@ -33,6 +48,102 @@ const LANES: u32 = #{LANES}u;
 @group(1) @binding(5) var<storage, read> groups: array<u32>;
 #endif
 
+// A sample's value as the accumulator takes it (RGB and luminance). NaN and Inf never reach
+// the image: such a sample is dropped (0) and counted.
+fn sample_value(l: vec3<f32>, index: u32, pixel: u32) -> vec4<f32> {
+    var v = vec4<f32>(l, luminance(l));
+#ifdef NAN_EVERY
+    if index % #{NAN_EVERY}u == 0u {
+        v.x = bitcast<f32>(0x7fc00000u | (pixel & 1u));
+    }
+#endif
+    if !all_finite(v) {
+        v = vec4<f32>(0.0);
+        atomicAdd(&counters[1], 1u);
+    }
+    return v;
+}
+
+// Pixel `lane` of the run of eight that workgroup `wg` covers (not in the pixel-major layout):
+// with ADAPTIVE the run the workgroup list names, else run wg.x of row wg.y (rows start at
+// `row_offset`: the preview runs a pass as tiles of rows; 0 otherwise).
+fn run_pixel(wg: vec3<u32>, lane: u32) -> vec2<u32> {
+#ifdef ADAPTIVE
+    let g = groups[wg.x + 65535u * wg.y];
+    return vec2<u32>((g & 0xffffu) * LANES + lane, g >> 16u);
+#else
+    return vec2<u32>(wg.x * LANES + lane, wg.y + params.row_offset);
+#endif
+}
+
+// The pixel's samples in this dispatch: (index of the first, how many of the dispatch's offsets
+// it takes): the whole dispatch, or with ADAPTIVE the pixel's plan.
+fn sample_range(pixel: u32, in_image: bool) -> vec2<u32> {
+#ifdef ADAPTIVE
+    if in_image {
+        let p = plan[pixel];
+        let left = p.y - min(p.y, params.sample_base);
+        return vec2<u32>(p.x + params.sample_base, min(params.spp, left));
+    }
+#endif
+    return vec2<u32>(params.sample_base, params.spp);
+}
+
+#ifdef REFILL
+@compute @workgroup_size(8, 1, 1)
+fn render(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+) {
+    // lid.x: the pixel within the run of eight; wg.z: the slice, which takes samples
+    // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
+    // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
+    let px = run_pixel(wg, lid.x);
+    let pixel = px.y * params.width + px.x;
+    let in_image = px.x < params.width;
+    let range = sample_range(pixel, in_image);
+    let first = range.x;
+    let count = range.y;
+    // This invocation's samples: first + k0 + j for j < n.
+    let k0 = wg.z * LANES;
+    var n = 0u;
+    if in_image {
+        n = min(LANES, count - min(count, k0));
+    }
+    var sum = vec4<f32>(0.0);
+    var sq = vec4<f32>(0.0);
+    var rays = 0u;
+    var j = 0u;
+    var live = false;
+    var s: Sampler;
+    var p: PathState;
+    loop {
+        if !live {
+            if j >= n {
+                break;
+            }
+            s = sampler_start(pixel, first + k0 + j, params.seed, params.total_spp);
+            p = path_begin(px, &s);
+        }
+        live = path_step(&p, &s, &rays);
+        if !live {
+            let v = sample_value(p.radiance, first + k0 + j, pixel);
+            sum += v;
+            sq += v * v;
+            j++;
+        }
+    }
+#ifdef COUNT_RAYS
+    atomicAdd(&counters[0], rays);
+#endif
+    // The slice by absolute sample index (see `slices` in common.wgsl); a whole pass starts at
+    // a multiple of 8 × slices, so there it is wg.z.
+    if in_image {
+        let slice = (params.sample_base / LANES + wg.z) % max(params.slices, 1u);
+        accumulate(pixel + slice * params.width * params.height, sum, sq);
+    }
+}
+#else
 var<workgroup> wg_sum: array<vec4<f32>, 64>;
 var<workgroup> wg_sq: array<vec4<f32>, 64>;
 
@@ -49,41 +160,19 @@ fn render(
     let px = vec2<u32>(wg.x * LANES * LANES + li, wg.y + params.row_offset);
     let k = wg.z;
 #else
-#ifdef ADAPTIVE
-    let g = groups[wg.x + 65535u * wg.y];
-    let px = vec2<u32>((g & 0xffffu) * LANES + lid.y, g >> 16u);
-#else
-    let px = vec2<u32>(wg.x * LANES + lid.y, wg.y + params.row_offset);
-#endif
+    let px = run_pixel(wg, lid.y);
     let k = wg.z * LANES + lid.x;
 #endif
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
     var v = vec4<f32>(0.0);
-    var first = params.sample_base;
-    var count = params.spp;
-#ifdef ADAPTIVE
-    if in_image {
-        let p = plan[pixel];
-        first = p.x + params.sample_base;
-        count = min(params.spp, p.y - min(p.y, params.sample_base));
-    }
-#endif
+    let range = sample_range(pixel, in_image);
+    let first = range.x;
+    let count = range.y;
     if in_image && k < count {
         var rays = 0u;
         var s = sampler_start(pixel, first + k, params.seed, params.total_spp);
-        let l = estimate(px, &s, &rays);
-        v = vec4<f32>(l, luminance(l));
-#ifdef NAN_EVERY
-        if (first + k) % #{NAN_EVERY}u == 0u {
-            v.x = bitcast<f32>(0x7fc00000u | (pixel & 1u));
-        }
-#endif
-        // NaN and Inf never reach the image: such a sample is dropped and counted.
-        if !all_finite(v) {
-            v = vec4<f32>(0.0);
-            atomicAdd(&counters[1], 1u);
-        }
+        v = sample_value(estimate(px, &s, &rays), first + k, pixel);
 #ifdef COUNT_RAYS
         atomicAdd(&counters[0], rays);
 #endif
@@ -113,3 +202,4 @@ fn render(
     }
 #endif
 }
+#endif

@@ -106,6 +106,12 @@ pub fn read_pod<T: bytemuck::Pod>(
     Ok(bytemuck::pod_collect_to_vec(&bytes))
 }
 
+/// Whether kernels keep wgpu's shader runtime checks (buffer bounds checks and loop bounding):
+/// only when `PATHLAB_SHADER_CHECKS` is set to a value other than `0` (see `compute_pipeline`).
+pub fn shader_checks() -> bool {
+    std::env::var_os("PATHLAB_SHADER_CHECKS").is_some_and(|v| v != "0" && !v.is_empty())
+}
+
 /// Builds a compute pipeline from a composed kernel (with the layout deduced from the shader),
 /// and returns validation errors as an `Err` naming `label`.
 pub fn compute_pipeline(
@@ -119,7 +125,25 @@ pub fn compute_pipeline(
         label: Some(label),
         source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(kernel.module.clone())),
     };
-    let module = ctx.device.create_shader_module(desc);
+    let module = if shader_checks() {
+        ctx.device.create_shader_module(desc)
+    } else {
+        // SAFETY: pathlab's kernels are its own code, not user input. What the trusted module
+        // drops is naga's own index clamping and loop bounding. Buffer accesses stay guarded by
+        // the driver: wgpu enables Vulkan's robustBufferAccess wherever the device has it (every
+        // conformant Vulkan device does, lavapipe included). The indices the kernels form come
+        // from data the loader and the BVH builder validated (triangle, material, light, texture
+        // and node indices are checked against their tables before upload), the one private
+        // array indexed at run time (the traversal stack) is sized to the builder's depth bound
+        // bvh::MAX_DEPTH, and every loop is bounded (by the max depth, that stack, or a table's
+        // length). Measured on lavapipe in README "Where the time goes" (1.04× the samples
+        // per second of the BVH kernel); `PATHLAB_SHADER_CHECKS=1` turns the checks back on,
+        // and tests/commands.rs renders both ways and requires the same image.
+        unsafe {
+            ctx.device
+                .create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked())
+        }
+    };
     let pipeline = ctx
         .device
         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

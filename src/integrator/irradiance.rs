@@ -11,5 +11,6 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     fixed_strategy: None,
     needs_area_lights: true,
     all_lights: false,
+    segments: false,
     any_bsdf: false,
 };

@@ -35,6 +35,10 @@ pub struct IntegratorInfo {
     /// Whether it shades with the BSDF the kernel binds (`pathlab::bsdf`), so any BSDF; the
     /// others assume Lambertian surfaces.
     pub any_bsdf: bool,
+    /// Whether its module also offers a path one segment at a time (`PathState`, `path_begin`,
+    /// `path_step`), through which the entry point's REFILL layout starts a lane's next
+    /// sample as soon as its path ends (render/entry.wgsl, render::kernel::refill_fits).
+    pub segments: bool,
 }
 
 crate::registry! {

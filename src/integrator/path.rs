@@ -12,5 +12,6 @@ pub const INTEGRATOR: IntegratorInfo = IntegratorInfo {
     fixed_strategy: Some("always combines light and BSDF sampling with the power heuristic"),
     needs_area_lights: false,
     all_lights: true,
+    segments: true,
     any_bsdf: true,
 };

@@ -198,6 +198,44 @@ pub struct KernelOptions {
     /// Each pixel takes its own samples of a pass from a plan (adaptive sampling, binding 4
     /// of group 1; src/render/adaptive.rs).
     pub adaptive: bool,
+    /// Each invocation takes its pixel's 8 samples of a slice segment by segment, starting the
+    /// next path as soon as one ends (shader def REFILL; the integrator must offer `segments`,
+    /// and the paths must fit llvmpipe's loop bound: [`refill_fits`]).
+    pub refill: bool,
+}
+
+/// llvmpipe ends a shader invocation's loops after this many iterations, counted over all its
+/// loops together, and silently (README, "Conventions and limits").
+pub const LOOP_ITERATION_BOUND: u64 = 65_535;
+
+/// Loop iterations one ray cast through the BVH is allowed in [`refill_fits`]: node steps plus
+/// leaf-triangle tests, as an 8-lane vector runs them. Measured with a temporary counter in
+/// the traversal and path loops (128², 32 spp, depth 8, no Russian roulette; README "Where the
+/// time goes"), per invocation of 8 paths: the dense benchmark scene (327,680 triangles) at
+/// most 3,461 iterations on one lane and 19,040 summed over a vector's 8 lanes (a bound on the
+/// vector's count); MetalRoughSpheresNoTextures (1,040,409) 1,779 and 7,839. At depth 8 this
+/// constant allows 24,576.
+pub const BVH_RAY_ITERATIONS: u64 = 160;
+
+/// Loop iterations of one path segment besides its two ray casts (sampler and light-choice
+/// loops), a generous allowance.
+const SEGMENT_ITERATIONS: u64 = 64;
+
+/// Whether 8 paths of at most `max_depth` segments in one invocation (the REFILL layout) stay
+/// within half of [`LOOP_ITERATION_BOUND`], counting each segment's extension and shadow rays
+/// at their worst: none for straight-line brute force (≤ 64 triangles), every triangle for the
+/// brute-force loop, [`BVH_RAY_ITERATIONS`] for the BVH. Scenes with cut-out (MASK/BLEND)
+/// materials, whose ray casts may pass over up to 64 layers of hits each, never refill.
+/// Otherwise the kernel traces one path per invocation, whose iterations are an eighth of these.
+pub fn refill_fits(features: &KernelFeatures, max_depth: u32) -> bool {
+    let per_ray = match features.brute_force {
+        Some(n) if n <= 64 => 1,
+        Some(n) => n as u64,
+        None => BVH_RAY_ITERATIONS,
+    };
+    let per_segment = SEGMENT_ITERATIONS + 2 * per_ray;
+    !features.alpha
+        && crate::shader::LANES as u64 * max_depth as u64 * per_segment <= LOOP_ITERATION_BOUND / 2
 }
 
 /// The root of every render kernel.
@@ -251,6 +289,13 @@ pub fn composition(
             features.bsdf.name()
         ));
     }
+    if options.refill && (!integrator.segments || options.pixel_major) {
+        return Err(format!(
+            "internal: the refill layout needs an integrator that offers its path's segments \
+             (integrator '{}') and whole dispatches of 8 samples",
+            estimator.integrator
+        ));
+    }
     let mut c = Composition::new(ENTRY)
         .bind("pathlab::integrator", integrator.wgsl)
         .bind("pathlab::bsdf", features.bsdf.wgsl())
@@ -258,6 +303,7 @@ pub fn composition(
         .flag("AREA_LIGHTS", features.area_lights)
         .flag("COUNT_RAYS", options.count_rays)
         .flag("PIXEL_MAJOR", options.pixel_major)
+        .flag("REFILL", options.refill)
         .flag("ADAPTIVE", options.adaptive)
         .flag("ENV", features.env != EnvFeature::None)
         .flag("ENV_MAP", features.env == EnvFeature::Map)

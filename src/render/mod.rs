@@ -66,7 +66,8 @@ pub const MAX_PASS_SPP: u32 = 256;
 /// Most samples per pixel of one render: the kernels index a pixel's samples with a u32.
 pub const MAX_SPP: u64 = 1 << 32;
 
-/// Samples per pixel of one dispatch: a workgroup is 8 pixels × 8 samples, one path each.
+/// Samples per pixel of one dispatch: a workgroup covers 8 pixels × 8 samples (one path per
+/// invocation, or in the refill layout one invocation per pixel; shaders/render/entry.wgsl).
 pub const DISPATCH_SPP: u32 = crate::shader::LANES;
 
 /// Largest image: a dispatch has at most 65 535 workgroups per dimension, a workgroup covers 8
@@ -451,6 +452,9 @@ impl<'a> Renderer<'a> {
         }
         let options = KernelOptions {
             count_rays: settings.count_rays,
+            refill: estimator.integrator.info().segments
+                && !options.pixel_major
+                && kernel::refill_fits(&features, settings.max_depth),
             ..options
         };
         let kernel = kernel::kernel(&features, &estimator, &options).map_err(|e| {
