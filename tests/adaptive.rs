@@ -309,18 +309,16 @@ fn the_command_line_writes_per_pixel_counts_and_refuses_what_it_cannot_do() {
 /// without the lamp (the scene's own ceiling light only), by far more than 6 standard errors.
 #[test]
 fn the_lamp_scene_hides_a_bright_light_behind_its_shade() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box-lamp.gltf");
-    let lamp = pathlab::scene::gltf::load(&path).unwrap();
-    assert_eq!(lamp.triangle_count(), 44);
-    let emitters = lamp.area_lights.len();
-    let lamp = prepare(lamp);
-    let plain = prepare(
-        pathlab::scene::gltf::load(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf"),
-        )
-        .unwrap(),
-    );
+    let load = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(name);
+        pathlab::scene::gltf::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let lamp = prepare(load("cornell-box-lamp.gltf"));
+    let plain = prepare(load("cornell-box.gltf"));
+    assert_eq!(lamp.scene.triangle_count(), 44);
+    let emitters = lamp.scene.area_lights.len();
     assert_eq!(emitters, plain.scene.area_lights.len() + 2);
     let e = pathlab::integrator::Estimator::default();
     let direct = common::render(lamp, &common::settings(32, 1, 5), e, 8);

@@ -49,12 +49,10 @@ fn path_begin(px: vec2<u32>, s: ptr<function, Sampler>) -> PathState {
 }
 
 // Traces one segment of the path, adds what it finds to its radiance and prepares the next
-// segment; returns whether the path goes on.
+// segment; returns whether the path goes on. It never runs past max_depth: a path starts at
+// depth 1 (the host refuses max_depth 0) and the step at max_depth returns false.
 fn path_step(p: ptr<function, PathState>, s: ptr<function, Sampler>, rays: ptr<function, u32>) -> bool {
     let depth = (*p).depth;
-    if depth > params.max_depth {
-        return false;
-    }
     let origin = (*p).origin;
     let dir = (*p).dir;
     let throughput = (*p).throughput;
