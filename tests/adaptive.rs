@@ -14,7 +14,7 @@ mod common;
 
 use common::{ctx, prepare};
 use pathlab::render::adaptive::{
-    self, allocation, pilot_weights, AdaptiveGoal, AdaptiveMode, MIN_COUNT,
+    self, allocation, colours, pilot_weights, scale_for_mean, AdaptiveGoal, AdaptiveMode, MIN_COUNT,
 };
 use pathlab::render::target::{parse_target, StoppedBy};
 use pathlab::render::{PreparedScene, Renderer};
@@ -113,10 +113,52 @@ fn weights_are_normalised_floored_and_follow_the_noise() {
     let ratio = w[9] / w[0];
     let want = (4.0f64 + 0.25).sqrt() / 0.5;
     assert!((ratio - want).abs() < 1e-9, "{ratio} vs {want}");
-    let counts = allocation(&w, 0.01);
+    let colours = colours(10, 10);
+    let counts = allocation(&w, &colours, [0.01; 2], 0);
     assert!(counts.iter().all(|&c| c == MIN_COUNT as u64));
-    let counts = allocation(&w, 100.0);
+    let counts = allocation(&w, &colours, [100.0; 2], 0);
     assert_eq!(counts[0], (100.0 * w[0]).round() as u64);
+    // The pilot's samples are kept, so no pixel gets fewer than the pilot's.
+    let counts = allocation(&w, &colours, [0.01; 2], 16);
+    assert!(counts.iter().all(|&c| c == 16));
+    // Each colour spends the mean it is given.
+    for c in &colours {
+        let scale = scale_for_mean(&w, c, 16, 64.0);
+        let counts = allocation(&w, &colours, [scale; 2], 16);
+        let mean = c.iter().map(|&i| counts[i] as f64).sum::<f64>() / c.len() as f64;
+        assert!((mean - 64.0).abs() < 0.5, "{mean}");
+    }
+}
+
+#[test]
+fn a_pixels_weight_leaves_out_its_own_pilot_samples_and_its_colours() {
+    // What keeps the pilot mode unbiased while it keeps the pilot's samples: a pixel's weight
+    // depends on none of its own pilot samples nor on any pixel of its colour of the
+    // checkerboard, only on its neighbours of the other colour. A 30 × 30 image of mean 1 and
+    // variance 1; pixel (10, 10) is colour 0, (10, 11) and (13, 10) colour 1.
+    let mut s = PixelStats::zeros(30, 30, 16);
+    s.luminance_mean.fill(1.0);
+    s.luminance_variance.fill(1.0);
+    let at = |x: usize, y: usize| y * 30 + x;
+    let w = pilot_weights(&s);
+    let mut own = s.clone();
+    own.luminance_variance[at(10, 10)] = 100.0;
+    own.luminance_mean[at(10, 10)] = 7.0;
+    own.luminance_variance[at(12, 10)] = 100.0;
+    own.luminance_mean[at(8, 8)] = 0.1;
+    own.luminance_mean[at(29, 29)] = 3.0;
+    assert_eq!(pilot_weights(&own)[at(10, 10)], w[at(10, 10)]);
+    // A neighbour of the other colour with much more variance raises it.
+    for (x, y) in [(10, 11), (13, 10)] {
+        let mut other = s.clone();
+        other.luminance_variance[at(x, y)] = 100.0;
+        let v = pilot_weights(&other)[at(10, 10)];
+        assert!(
+            v > 1.2 * w[at(10, 10)],
+            "({x}, {y}): {v} vs {}",
+            w[at(10, 10)]
+        );
+    }
 }
 
 #[test]
@@ -131,6 +173,34 @@ fn the_threshold_modes_pilot_is_the_uniform_render_bit_for_bit() {
     assert_eq!(a.n, 8);
     assert_eq!(a.mean, u.mean);
     assert_eq!(a.variance, u.variance);
+}
+
+#[test]
+fn ragged_plans_take_each_pixels_samples_exactly_once() {
+    // The refill layout's lanes share a run's samples in chunks of eight (lane_chunk in
+    // shaders/render/entry.wgsl). With every sample whose index is a multiple of 5 made NaN
+    // (dropped and counted), a pixel whose samples 0 .. n were each taken once drops
+    // ceil(n / 5): a chunk taken twice, skipped, or given another pixel's indices changes
+    // the count. The threshold mode's counts differ within runs of eight pixels.
+    let p = cornell();
+    let camera = p.scene.camera(None).unwrap();
+    let settings = common::settings(SIZE, 4, 3);
+    let mut r = Renderer::adaptive_with_injected_nans(p, &camera, &settings, 5).unwrap();
+    let outcome =
+        adaptive::render_adaptive(&mut r, AdaptiveMode::Threshold, spp_goal(96), |_| {}).unwrap();
+    let sums = r.sums().unwrap();
+    let counts: Vec<u64> = (0..(SIZE * SIZE) as usize).map(|i| sums.count(i)).collect();
+    let ragged = counts
+        .chunks(8)
+        .filter(|run| run.iter().min() != run.iter().max())
+        .count();
+    assert!(
+        ragged >= 10,
+        "only {ragged} runs of eight pixels have unequal counts"
+    );
+    assert!(outcome.max_count >= 3 * outcome.min_count, "{outcome:?}");
+    let want: u64 = counts.iter().map(|n| n.div_ceil(5)).sum();
+    assert_eq!(outcome.report.dropped_samples, want);
 }
 
 /// The mean luminance of `a` minus `b` over the pixels with `inside`, over its standard

@@ -3,7 +3,7 @@
 
 mod common;
 
-use pathlab::converge::{fit_slope, COLUMNS};
+use pathlab::converge::{allocation_bound, fit_slope, COLUMNS};
 use pathlab::render::target::parse_target_error;
 use std::path::PathBuf;
 use std::process::Command;
@@ -106,6 +106,11 @@ fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
     }
     assert_eq!(json["fits"].as_array().unwrap().len(), 3);
     assert_eq!(json["columns"].as_array().unwrap().len(), COLUMNS.len());
+    // The allocation bound of the rendered reference: the box's relative variance differs
+    // between pixels, so the bound is above 1 (and far below the 10× no path-traced box has).
+    let bound = json["allocation_bound"]["path"].as_f64().unwrap();
+    assert!(bound > 1.01 && bound < 10.0, "{bound}");
+    assert!(stdout.contains("allocation bound (path)"), "{stdout}");
 
     // Plots: SVG with curves, PNG that decodes and is not blank.
     for stem in ["error_vs_seconds", "error_vs_spp"] {
@@ -401,6 +406,18 @@ fn target_error_parses_percentages_and_fractions() {
     for bad in ["", "abc", "0", "-1%", "100%", "1.5"] {
         assert!(parse_target_error(bad).is_err(), "`{bad}` must be refused");
     }
+}
+
+#[test]
+fn the_allocation_bound_is_the_gain_of_samples_in_proportion_to_the_noise() {
+    // Equal relative variances: nothing to gain.
+    assert!((allocation_bound(&[2.0; 8]).unwrap() - 1.0).abs() < 1e-12);
+    // One pixel of four with all the variance: mean(a) = 1, mean(√a) = 1/2, gain 4 (uniform:
+    // Σ a / n = 4 / n with n = N/4 each; all N samples on that pixel: 4 / N, 4 times less).
+    assert!((allocation_bound(&[0.0, 0.0, 0.0, 4.0]).unwrap() - 4.0).abs() < 1e-12);
+    // Variances 1 and 9 on half the pixels each: mean 5, mean root 2, gain 1.25.
+    assert!((allocation_bound(&[1.0, 9.0]).unwrap() - 1.25).abs() < 1e-12);
+    assert!(allocation_bound(&[0.0; 3]).is_none());
 }
 
 #[test]

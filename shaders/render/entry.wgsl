@@ -23,7 +23,9 @@
 // be tested; PIXEL_MAJOR is the layout for passes of fewer samples per pixel than a workgroup
 // has lanes (huge images at 1 spp): the 64 invocations are 64 pixels of a row, wg.z is the
 // sample (and the slice), and each invocation adds its own sample, so no SIMD lane idles.
-// ADAPTIVE (src/render/adaptive.rs) gives each pixel its own samples in a pass from `plan`.
+// ADAPTIVE (src/render/adaptive.rs) gives each pixel its own samples in a pass from `plan`; in
+// the refill layout a workgroup's lanes then share the run's samples in chunks of eight
+// (`lane_chunk`), so a lane whose pixel needs few samples takes a neighbour's instead of idling.
 // ---------------------------------------------------------------------------------------------
 
 #import pathlab::render::common::{params, luminance, all_finite}
@@ -90,6 +92,79 @@ fn sample_range(pixel: u32, in_image: bool) -> vec2<u32> {
 }
 
 #ifdef REFILL
+#ifdef ADAPTIVE
+// The chunk of a planned pass that `lane` of workgroup `wg` takes. A run's samples of the pass
+// are listed in chunks of eight, round by round: chunk 0 of every pixel of the run that has
+// samples, in pixel order, then chunk 1 of every pixel with more than eight, and so on (the
+// last chunk of a pixel may be short). Lane `lane` of slice wg.z takes chunk sample_base +
+// 8 wg.z + lane of that list, so a dispatch covers `spp` chunks of each run, and when every
+// pixel takes the same count lane q takes pixel q's samples 8 wg.z .. 8 wg.z + 7 of the
+// dispatch, as without a plan. Returns (pixel of the run, 8 when none; first sample; count).
+fn lane_chunk(wg: vec3<u32>, lane: u32) -> vec3<u32> {
+    var m: array<u32, 8>;
+    var most = 0u;
+    for (var q = 0u; q < LANES; q++) {
+        let px = run_pixel(wg, q);
+        m[q] = 0u;
+        if px.x < params.width {
+            m[q] = (plan[px.y * params.width + px.x].y + LANES - 1u) / LANES;
+        }
+        most = max(most, m[q]);
+    }
+    let k = params.sample_base + LANES * wg.z + lane;
+    // F(c) = Σ_q min(m_q, c) chunks come before round c; the lane's round is the largest c
+    // with F(c) <= k (F(most) is the run's chunk count).
+    var lo = 0u;
+    var hi = most;
+    var before = 0u;
+    var total = 0u;
+    for (var q = 0u; q < LANES; q++) {
+        total += m[q];
+    }
+    if k >= total {
+        return vec3<u32>(LANES, 0u, 0u);
+    }
+    loop {
+        if hi - lo <= 1u {
+            break;
+        }
+        let mid = (lo + hi) / 2u;
+        var f = 0u;
+        for (var q = 0u; q < LANES; q++) {
+            f += min(m[q], mid);
+        }
+        if f <= k {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    for (var q = 0u; q < LANES; q++) {
+        before += min(m[q], lo);
+    }
+    // The (k - F(lo))-th pixel of the run with more than `lo` chunks.
+    var r = k - before;
+    var pick = LANES;
+    for (var q = 0u; q < LANES; q++) {
+        if m[q] > lo && pick == LANES {
+            if r == 0u {
+                pick = q;
+            } else {
+                r--;
+            }
+        }
+    }
+    let px = run_pixel(wg, pick);
+    let p = plan[px.y * params.width + px.x];
+    let skip = LANES * lo;
+    return vec3<u32>(pick, p.x + skip, min(LANES, p.y - skip));
+}
+
+var<workgroup> lane_sum: array<vec4<f32>, 8>;
+var<workgroup> lane_sq: array<vec4<f32>, 8>;
+var<workgroup> lane_of: array<u32, 8>;
+#endif
+
 @compute @workgroup_size(8, 1, 1)
 fn render(
     @builtin(workgroup_id) wg: vec3<u32>,
@@ -98,6 +173,15 @@ fn render(
     // lid.x: the pixel within the run of eight; wg.z: the slice, which takes samples
     // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
     // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
+#ifdef ADAPTIVE
+    // This invocation's samples: the chunk `lane_chunk` gives it, first + j for j < n.
+    let chunk = lane_chunk(wg, lid.x);
+    let px = run_pixel(wg, min(chunk.x, LANES - 1u));
+    let pixel = px.y * params.width + px.x;
+    let first = chunk.y;
+    let k0 = 0u;
+    let n = chunk.z;
+#else
     let px = run_pixel(wg, lid.x);
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
@@ -110,6 +194,7 @@ fn render(
     if in_image {
         n = min(LANES, count - min(count, k0));
     }
+#endif
     var sum = vec4<f32>(0.0);
     var sq = vec4<f32>(0.0);
     var rays = 0u;
@@ -138,10 +223,33 @@ fn render(
 #endif
     // The slice by absolute sample index (see `slices` in common.wgsl); a whole pass starts at
     // a multiple of 8 × slices, so there it is wg.z.
+    let slice = (params.sample_base / LANES + wg.z) % max(params.slices, 1u);
+#ifdef ADAPTIVE
+    // Lanes that took chunks of one pixel add up in lane order (the chunks' order); lane q
+    // writes pixel q's sum.
+    lane_sum[lid.x] = sum;
+    lane_sq[lid.x] = sq;
+    lane_of[lid.x] = chunk.x;
+    workgroupBarrier();
+    let own = run_pixel(wg, lid.x);
+    var mine = false;
+    var own_sum = vec4<f32>(0.0);
+    var own_sq = vec4<f32>(0.0);
+    for (var j = 0u; j < LANES; j++) {
+        if lane_of[j] == lid.x {
+            own_sum += lane_sum[j];
+            own_sq += lane_sq[j];
+            mine = true;
+        }
+    }
+    if mine && own.x < params.width {
+        accumulate(own.y * params.width + own.x + slice * params.width * params.height, own_sum, own_sq);
+    }
+#else
     if in_image {
-        let slice = (params.sample_base / LANES + wg.z) % max(params.slices, 1u);
         accumulate(pixel + slice * params.width * params.height, sum, sq);
     }
+#endif
 }
 #else
 var<workgroup> wg_sum: array<vec4<f32>, 64>;

@@ -52,7 +52,10 @@
 //! modes) also as an adaptive render ([`crate::render::adaptive`]); its rows name the sampler
 //! `independent+adaptive-pilot` and so on. An adaptive wave is a fresh render at a mean budget
 //! of `spp` samples per pixel (pilot included), waves from 16 spp, so its seconds are those of
-//! the whole budget; `bias2` then shows the threshold mode's bias.
+//! the whole budget; `bias2` then shows the threshold mode's bias. The study also prints (and
+//! `converge.json` keeps as `allocation_bound`) the most any allocation could gain at equal spp,
+//! [`allocation_bound`] of the reference's per-sample variances: a gain the adaptive rows cannot
+//! be expected to reach, since they must estimate the variances first.
 //!
 //! ## Slopes
 //! [`fit_slope`] is the least-squares slope of ln `rmse` on ln `spp` (and on ln `wall_seconds`)
@@ -215,6 +218,8 @@ pub struct ConvergeResult {
     pub waves: Vec<Wave>,
     pub fits: Vec<Fit>,
     pub reference_description: String,
+    /// Per integrator, the reference's [`allocation_bound`].
+    pub allocation_bounds: std::collections::BTreeMap<String, Option<f64>>,
 }
 
 /// Least-squares slope of ln y on ln x over the points with both positive and finite; `None`
@@ -283,6 +288,31 @@ pub fn seconds_to_reach(
 pub(crate) struct Reference {
     pub(crate) luminance: Vec<f64>,
     pub(crate) var_of_mean: f64,
+    /// [`allocation_bound`] of the reference's per-sample luminance variances (`None` for a
+    /// file without a `variance.Y` layer).
+    pub(crate) allocation_bound: Option<f64>,
+}
+
+/// The most any per-pixel allocation of a fixed number of samples can lower the relative MSE
+/// (as `rel_mse` weighs pixels) below uniform sampling's: with a_i = σ_i² / (ref_i² + ε), σ_i²
+/// pixel i's variance of one sample, n_i samples give Σ a_i / n_i, which for Σ n_i = N is least
+/// at n_i ∝ √a_i (Lagrange), so the gain is mean(a) / mean(√a)². It bounds adaptive sampling at
+/// equal spp when every pixel's samples cost the same, and it is an estimate: a's own noise
+/// (from the reference's finite samples) raises it a little. `None` when no pixel has variance.
+pub fn allocation_bound(a: &[f64]) -> Option<f64> {
+    let n = a.len() as f64;
+    let mean = a.iter().sum::<f64>() / n;
+    let root = a.iter().map(|v| v.max(0.0).sqrt()).sum::<f64>() / n;
+    (root > 0.0 && mean.is_finite()).then(|| mean / (root * root))
+}
+
+/// [`allocation_bound`] of per-sample luminance variances against the reference `luminance`.
+fn bound_of(variance: impl Iterator<Item = f64>, luminance: &[f64]) -> Option<f64> {
+    let a: Vec<f64> = variance
+        .zip(luminance)
+        .map(|(v, &r)| v / (r * r + REL_MSE_EPSILON))
+        .collect();
+    allocation_bound(&a)
 }
 
 /// One image's luminance error against a reference (the columns of the same names).
@@ -308,8 +338,13 @@ pub(crate) fn image_error(image: &PixelStats, reference: &Reference) -> ImageErr
 
 pub(crate) fn reference_from_stats(stats: &PixelStats) -> Reference {
     let p = stats.luminance_variance.len().max(1) as f64;
+    let luminance: Vec<f64> = stats.luminance_mean.iter().map(|&l| l as f64).collect();
     Reference {
-        luminance: stats.luminance_mean.iter().map(|&l| l as f64).collect(),
+        allocation_bound: bound_of(
+            stats.luminance_variance.iter().map(|&v| v as f64),
+            &luminance,
+        ),
+        luminance,
         var_of_mean: (0..stats.luminance_variance.len())
             .map(|i| stats.luminance_variance_of_mean(i))
             .sum::<f64>()
@@ -356,7 +391,11 @@ fn reference_from_file(
             img.height
         );
     }
-    let luminance = img.mean.iter().map(|&m| luminance(m) as f64).collect();
+    let luminance: Vec<f64> = img.mean.iter().map(|&m| luminance(m) as f64).collect();
+    let allocation_bound = img
+        .luminance_variance
+        .as_ref()
+        .and_then(|v| bound_of(v.iter().map(|&v| v as f64), &luminance));
     let var_of_mean = match &img.std_error {
         Some(se) => {
             se.iter()
@@ -375,6 +414,7 @@ fn reference_from_file(
         Reference {
             luminance,
             var_of_mean,
+            allocation_bound,
         },
         format!("reference: {}", path.display()),
     ))
@@ -528,6 +568,7 @@ pub fn run(
     // The references, one per integrator
     let mut references: Vec<(Integrator, Reference, f64)> = Vec::new();
     let mut descriptions = Vec::new();
+    let mut bounds = std::collections::BTreeMap::new();
     for &integrator in &integrators {
         let (reference, description) =
             make_reference(prepared, camera, opts, integrator, &mut say)?;
@@ -540,6 +581,19 @@ pub fn run(
                 scene.name
             );
         }
+        match reference.allocation_bound {
+            Some(b) => say(&format!(
+                "allocation bound ({}): no per-pixel allocation lowers the relative MSE at equal \
+                 spp more than {b:.2}× below uniform sampling's (mean(a) / mean(√a)² of the \
+                 reference's a = σ² / (ref² + ε))",
+                integrator.name()
+            )),
+            None => say(&format!(
+                "allocation bound ({}): unknown (the reference has no per-sample variance)",
+                integrator.name()
+            )),
+        }
+        bounds.insert(integrator.name().to_string(), reference.allocation_bound);
         references.push((integrator, reference, mean));
         descriptions.push(description);
     }
@@ -734,6 +788,7 @@ pub fn run(
         waves,
         fits,
         reference_description: descriptions.join("; "),
+        allocation_bounds: bounds,
     };
     write_results(&result, opts, scene)?;
     Ok(result)
@@ -845,6 +900,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         "estimators": opts.estimators.iter().map(|e| e.label()).collect::<Vec<_>>(),
         "budget_seconds": opts.budget,
         "reference": result.reference_description,
+        "allocation_bound": result.allocation_bounds,
         "rel_mse_epsilon": REL_MSE_EPSILON,
         "columns": COLUMNS,
         "waves": result.waves,

@@ -7,22 +7,27 @@
 //! allocation aims at what `--target-error p95:` and the relative MSE measure.
 //!
 //! # `pilot` (the default): unbiased
-//! A pilot stage of [`pilot_spp`] uniform samples per pixel estimates each pixel's relative
-//! standard deviation per sample, r_i = σ_i / L̄_i ([`pilot_weights`] says how dark pixels and
-//! calm-looking ones are treated), from its 5 × 5 neighbourhood (pooled
-//! sums: 25 times the samples, so a pixel whose few pilot samples missed a rare bright path
-//! is not starved). The pilot's samples are then **dropped**, and a fresh stage (another seed)
-//! gives pixel i n_i ∝ r_i samples, the allocation that minimises the mean squared relative
-//! error for a given total (Lagrange: minimise Σ r_i²/n_i subject to Σ n_i = N). Every n_i is at least
-//! [`MIN_COUNT`] and every weight at least [`WEIGHT_FLOOR`] of the mean weight. Because the
-//! counts are fixed before any of the samples they average is drawn, each pixel's mean is an
-//! ordinary N-sample mean of independent samples: unbiased, with its own sample variance as the
-//! error estimate (Kirk & Arvo's bias comes from stopping on the samples being averaged, which
-//! this mode never does). The counts grow in passes toward the goal: `--spp N` is the mean
-//! budget per pixel, pilot included (so it costs what a uniform N-spp render costs);
-//! `--time` stops after the pass in flight; `--target-error` is turned into a budget before
-//! the final stage, from the pilot's prediction of each pixel's error at its allocation, so
-//! that it too depends on the pilot only.
+//! A pilot stage of [`pilot_spp`] uniform samples per pixel estimates the relative standard
+//! deviation per sample, r_i = σ_i / L̄_i ([`pilot_weights`] says how dark pixels and
+//! calm-looking ones are treated), and pixel i then takes n_i ∝ r_i samples in all, the
+//! allocation that minimises the mean squared relative error for a given total (Lagrange:
+//! minimise Σ r_i²/n_i subject to Σ n_i = N), at least the pilot's and [`MIN_COUNT`], with no
+//! weight below [`WEIGHT_FLOOR`] of the mean. The pilot's samples are **kept**, and the mode
+//! stays unbiased by never letting a pixel's count depend on its own samples: the image is a
+//! checkerboard of two colours ([`colour`]), and a pixel's weight, its colour's normalisation
+//! and its colour's budget are computed from the pilot samples of the *other* colour only
+//! ([`CrossEstimates`]: the pooled sums of the other colour's pixels in its 3 × 3 and 9 × 9
+//! neighbourhoods, so a pixel whose own few pilot samples missed a rare bright path is not
+//! starved either). Pixels' samples are independent of one another's, so given the other
+//! colour's pilot, pixel i's count is fixed and its mean is an ordinary mean of n_i independent
+//! samples: unbiased, with its own sample variance as the error estimate (Kirk & Arvo's bias
+//! comes from stopping on the samples being averaged, which this mode never does). (Until
+//! 2026-12-24 the mode dropped the pilot instead and drew a fresh stage: an eighth of the
+//! budget lost; measured in the README.) The counts grow in passes toward the goal: `--spp N`
+//! is the mean per pixel, pilot included, for each colour (so it costs what a uniform N-spp
+//! render costs); `--time` stops after the pass in flight; `--target-error` is turned into a
+//! budget per colour before the final stage, from the other colour's pilot
+//! ([`scale_for_target`]).
 //!
 //! # `threshold`: Cycles' noise threshold, biased
 //! The pilot's samples are kept. After each pass a pixel stays active while the largest e_j in
@@ -47,7 +52,8 @@ use std::time::{Duration, Instant};
 /// How an adaptive render distributes its samples (see the module documentation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum AdaptiveMode {
-    /// Unbiased: a pilot stage decides each pixel's count and is left out of the image.
+    /// Unbiased: a pilot stage decides each pixel's count from the other checkerboard
+    /// colour's samples.
     #[default]
     Pilot,
     /// Biased (Cycles' noise threshold): pixels stop when their filtered error is below a
@@ -104,7 +110,7 @@ pub struct AdaptiveOutcome {
     pub mode: AdaptiveMode,
     /// `spp` is the image's mean count per pixel; `seconds` include the pilot.
     pub report: RenderReport,
-    /// Pilot samples per pixel (dropped from the image in the pilot mode, kept in threshold).
+    /// Pilot samples per pixel (kept in the image by both modes).
     pub pilot_spp: u32,
     /// Every sample drawn, all stages, over the pixel count: the cost in uniform spp.
     pub cost_spp: f64,
@@ -166,38 +172,44 @@ pub fn render_adaptive(
     let mut reached = None;
     let stopped_by = match mode {
         AdaptiveMode::Pilot => {
-            let weights = pilot_weights(&pilot_stats);
-            // The final stage: another stream, the pilot left out.
-            let seed = renderer.base_params.seed ^ 0x9E37_79B9;
-            renderer.restart_with_seed(seed)?;
-            counts.fill(0);
-            // The final stage's mean count: what the budget leaves, or what the pilot predicts
-            // the target needs, whichever is less.
-            let left = budget.map(|b| ((b - drawn) / pixels as f64).max(0.0));
-            let need = goal
-                .target
-                .map(|t| budget_for_target(&weights, &pilot_stats, t));
-            log::debug!("adaptive pilot: the target needs a mean of {need:?} spp, the budget leaves {left:?}");
-            let (goal_mean, by_target) = match (left, need) {
-                (Some(l), Some(n)) if n <= l => (Some(n), true),
-                (None, Some(n)) => (Some(n), true),
-                (l, _) => (l, false),
+            // Each colour of the checkerboard is allocated from the other colour's pilot
+            // samples only, and keeps its own.
+            let cross = cross_estimates(&pilot_stats);
+            let weights = pilot_weights_from(&cross, &pilot_stats);
+            let colours = colours(w as usize, h as usize);
+            let floor = pilot as u64;
+            // Per colour, the scale of the counts that spends the budget, or that the
+            // prediction says the target needs, whichever is less.
+            let scale_for = |c: usize| -> (Option<f64>, bool) {
+                let spend = goal
+                    .spp
+                    .map(|n| scale_for_mean(&weights, &colours[c], floor, n as f64));
+                let need = goal.target.map(|t| {
+                    scale_for_target(&weights, &cross, &pilot_stats, &colours[c], floor, t)
+                });
+                match (spend, need) {
+                    (Some(s), Some(n)) if n <= s => (Some(n), true),
+                    (None, Some(n)) => (Some(n), true),
+                    (s, _) => (s, false),
+                }
             };
-            // Without a time limit the goal is known: one allocation (in passes of the room
-            // a pass has); with one, counts grow by half per pass until the time is up.
-            let mut mean = match goal.time {
-                None => goal_mean.unwrap_or(8.0),
-                Some(_) => 8f64.min(goal_mean.unwrap_or(f64::MAX)),
+            let goals = [scale_for(0), scale_for(1)];
+            log::debug!("adaptive pilot: count scales per colour {goals:?}");
+            let by_target = goals.iter().all(|g| g.1);
+            // Without a time limit the goal is known: one allocation (in passes of the room a
+            // pass has); with one, the scale grows by half per pass until the time is up.
+            let cap = |c: usize, m: f64| goals[c].0.map_or(m, |g| m.min(g));
+            let mut scale = match goal.time {
+                None => f64::MAX,
+                Some(_) => 1.5 * floor as f64,
             };
             loop {
-                run_to(
-                    renderer,
-                    &mut counts,
-                    &allocation(&weights, mean),
-                    &mut drawn,
-                )?;
+                let scales = [cap(0, scale), cap(1, scale)];
+                let target = allocation(&weights, &colours, scales, floor);
+                run_to(renderer, &mut counts, &target, &mut drawn)?;
                 progress(counts.iter().sum::<u64>() / pixels as u64);
-                if goal_mean.is_some_and(|g| mean >= g) {
+                let done = (0..2).all(|c| goals[c].0.is_some_and(|g| scale >= g));
+                if done {
                     break if by_target {
                         StoppedBy::PredictedTarget
                     } else {
@@ -207,10 +219,7 @@ pub fn render_adaptive(
                 if out_of_time(&start) {
                     break StoppedBy::TimeLimit;
                 }
-                mean = (mean * 1.5).max(mean + 8.0);
-                if let Some(g) = goal_mean {
-                    mean = mean.min(g);
-                }
+                scale = (scale * 1.5).max(scale + 8.0);
             }
         }
         AdaptiveMode::Threshold => {
@@ -346,8 +355,10 @@ fn run_to(
     }
 }
 
-/// Radius of the neighbourhood the pilot mode pools: 5 × 5 pixels.
-pub const POOL_RADIUS: usize = 2;
+/// Radii of the two neighbourhoods the pilot mode pools (the pixels of the other colour in
+/// them): 3 × 3 (the 4 edge neighbours) and 9 × 9 (40 or 41 pixels). Their relative variances
+/// are combined by the geometric mean ([`pilot_weights`]).
+pub const POOL_RADII: [usize; 2] = [1, 4];
 
 /// `fold` of `values` over each pixel's (2 `radius` + 1)² neighbourhood, clipped at the image's
 /// edges, from `init`.
@@ -373,16 +384,103 @@ fn neighbourhood<T: Copy>(
     out
 }
 
-/// The sums of `values` over each pixel's (2 [`POOL_RADIUS`] + 1)² neighbourhood, with the
-/// neighbour count.
-fn pooled(width: usize, height: usize, values: &[f64]) -> Vec<(f64, f64)> {
-    neighbourhood(
-        (width, height),
-        POOL_RADIUS,
-        values,
-        (0.0, 0.0),
-        |(s, k), v| (s + v, k + 1.0),
-    )
+/// The colour of pixel (x, y) on the checkerboard the pilot mode allocates by: (x + y) mod 2.
+pub fn colour(x: usize, y: usize) -> usize {
+    (x + y) % 2
+}
+
+/// The pixel indices of each colour of a `width × height` image ([`colour`]).
+pub fn colours(width: usize, height: usize) -> [Vec<usize>; 2] {
+    let mut c = [Vec::new(), Vec::new()];
+    for y in 0..height {
+        for x in 0..width {
+            c[colour(x, y)].push(y * width + x);
+        }
+    }
+    c
+}
+
+/// What the pilot mode knows of a pixel when it allocates it: the pilot's luminance mean and
+/// per-sample variance pooled over the pixels **of the other colour** in each of its
+/// neighbourhoods ([`POOL_RADII`]; its own samples and its colour's are left out), and per
+/// colour the other colour's mean luminance.
+#[derive(Clone, Debug)]
+pub struct CrossEstimates {
+    /// Per radius of [`POOL_RADII`], per pixel: the pooled (mean, variance).
+    pub pooled: [Vec<(f64, f64)>; 2],
+    /// Index c: the mean luminance of the pixels of colour 1 − c.
+    pub image_mean: [f64; 2],
+    /// A neighbour of the other colour (right, left, below, above; the pixel itself in a 1 × 1
+    /// image), whose own pilot statistics stand for the pixel's in [`scale_for_target`].
+    pub partner: Vec<usize>,
+}
+
+/// The pilot's mean luminance and per-sample variance averaged over the pixels of the other
+/// colour in each pixel's (2 `r` + 1)² neighbourhood (0 where there are none).
+fn pooled_other(stats: &PixelStats, r: usize) -> Vec<(f64, f64)> {
+    let (w, h) = (stats.width as usize, stats.height as usize);
+    let mean: Vec<f64> = stats.luminance_mean.iter().map(|&m| m as f64).collect();
+    let var: Vec<f64> = stats
+        .luminance_variance
+        .iter()
+        .map(|&v| (v as f64).max(0.0))
+        .collect();
+    pooled_other_values(w, h, r, &mean)
+        .into_iter()
+        .zip(pooled_other_values(w, h, r, &var))
+        .collect()
+}
+
+/// `values` averaged over the pixels of the other colour in each pixel's (2 `r` + 1)²
+/// neighbourhood (0 where there are none: a 1-pixel-wide image in some rows).
+fn pooled_other_values(w: usize, h: usize, r: usize, values: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let (mut s, mut k) = (0.0, 0.0);
+            for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+                for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+                    if colour(xx, yy) != colour(x, y) {
+                        s += values[yy * w + xx];
+                        k += 1.0;
+                    }
+                }
+            }
+            out.push(s / f64::max(k, 1.0));
+        }
+    }
+    out
+}
+
+/// [`CrossEstimates`] of a pilot.
+pub fn cross_estimates(stats: &PixelStats) -> CrossEstimates {
+    let (w, h) = (stats.width as usize, stats.height as usize);
+    let mut partner = Vec::with_capacity(w * h);
+    let mut totals = [(0.0, 0.0); 2];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            partner.push(if x + 1 < w {
+                i + 1
+            } else if x > 0 {
+                i - 1
+            } else if y + 1 < h {
+                i + w
+            } else if y > 0 {
+                i - w
+            } else {
+                i
+            });
+            let t = &mut totals[colour(x, y)];
+            *t = (t.0 + stats.luminance_mean[i] as f64, t.1 + 1.0);
+        }
+    }
+    let avg = |(s, k): (f64, f64)| if k > 0.0 { s / k } else { 0.0 };
+    CrossEstimates {
+        pooled: POOL_RADII.map(|r| pooled_other(stats, r)),
+        image_mean: [avg(totals[1]), avg(totals[0])],
+        partner,
+    }
 }
 
 /// Pixels darker than this fraction of the image's mean luminance count as that dark in the
@@ -393,32 +491,44 @@ fn pooled(width: usize, height: usize, values: &[f64]) -> Vec<(f64, f64)> {
 /// with it, 1.16× with this.
 pub const DARK_FRACTION: f64 = 0.1;
 
-/// The pilot mode's weights, normalised to mean 1: r_i = sqrt(σ_i² + (c L̄_i)²) /
-/// sqrt(L̄_i² + (k L̄)²) from pixel i's 5 × 5 neighbourhood (pooled variance and mean), c =
-/// [`PRIOR_RELATIVE_SIGMA`], k = [`DARK_FRACTION`], floored at [`WEIGHT_FLOOR`] of the mean
-/// (all 1 when no pixel has any variance).
+/// The pilot mode's weights, normalised to mean 1 within each colour: r_i = (ρ_i,1 ρ_i,2)^¼,
+/// the geometric mean of the relative standard deviations of pixel i's two neighbourhoods
+/// ([`CrossEstimates`]), each ρ = (σ² + (c L̄_i)²) / (L̄_i² + (k L̄)²) with σ², L̄_i that
+/// neighbourhood's pooled variance and mean and L̄ the other colour's mean luminance, c =
+/// [`PRIOR_RELATIVE_SIGMA`], k = [`DARK_FRACTION`]; floored at [`WEIGHT_FLOOR`] of the colour's
+/// mean (all 1 where a colour's neighbours show no variance). A pixel's weight depends only on
+/// the other colour's pilot samples. The small neighbourhood follows small noisy features (a
+/// glossy highlight), the large one steadies heavy-tailed pixels whose few pilot samples
+/// missed the rare bright path; measured in the README ("Adaptive sampling").
 pub fn pilot_weights(stats: &PixelStats) -> Vec<f64> {
+    pilot_weights_from(&cross_estimates(stats), stats)
+}
+
+fn pilot_weights_from(cross: &CrossEstimates, stats: &PixelStats) -> Vec<f64> {
     let (w, h) = (stats.width as usize, stats.height as usize);
-    let dark = DARK_FRACTION * stats.mean_luminance().max(0.0);
-    let var: Vec<f64> = stats.luminance_variance.iter().map(|&v| v as f64).collect();
-    let mean: Vec<f64> = stats.luminance_mean.iter().map(|&m| m as f64).collect();
-    let var = pooled(w, h, &var);
-    let mean = pooled(w, h, &mean);
-    let r: Vec<f64> = var
-        .iter()
-        .zip(&mean)
-        .map(|(&(v, k), &(m, _))| {
-            let (v, m) = ((v / k).max(0.0), m / k);
-            let prior = PRIOR_RELATIVE_SIGMA * m;
-            let r = (v + prior * prior).sqrt() / (m * m + dark * dark).sqrt();
-            if r.is_finite() {
-                r
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    normalised_with_floor(r)
+    let mut weights = vec![0.0; w * h];
+    for (c, pixels) in colours(w, h).iter().enumerate() {
+        let dark = DARK_FRACTION * cross.image_mean[c].max(0.0);
+        let r: Vec<f64> = pixels
+            .iter()
+            .map(|&i| {
+                let rho = |&(m, v): &(f64, f64)| {
+                    let prior = PRIOR_RELATIVE_SIGMA * m;
+                    (v + prior * prior) / (m * m + dark * dark)
+                };
+                let r = (rho(&cross.pooled[0][i]) * rho(&cross.pooled[1][i])).powf(0.25);
+                if r.is_finite() {
+                    r
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        for (&i, r) in pixels.iter().zip(normalised_with_floor(r)) {
+            weights[i] = r;
+        }
+    }
+    weights
 }
 
 /// `r` scaled to mean 1 after raising every value to at least [`WEIGHT_FLOOR`] of the mean
@@ -436,42 +546,94 @@ fn normalised_with_floor(mut r: Vec<f64>) -> Vec<f64> {
     r.iter().map(|v| v / m).collect()
 }
 
-/// Counts of a mean of about `mean` samples per pixel in proportion to `weights` (mean 1): pixel
-/// i gets max([`MIN_COUNT`], round(mean · w_i)).
-pub fn allocation(weights: &[f64], mean: f64) -> Vec<u64> {
-    weights
-        .iter()
-        .map(|&w| ((mean * w).round() as u64).max(MIN_COUNT as u64))
-        .collect()
+/// Each pixel's total count (pilot included) for count scales `scales` (one per colour):
+/// pixel i of colour c gets max(`floor`, [`MIN_COUNT`], round(scales[c] · w_i)).
+pub fn allocation(
+    weights: &[f64],
+    colours: &[Vec<usize>; 2],
+    scales: [f64; 2],
+    floor: u64,
+) -> Vec<u64> {
+    let mut counts = vec![0; weights.len()];
+    for (c, pixels) in colours.iter().enumerate() {
+        for &i in pixels {
+            counts[i] = count_at(weights[i], scales[c], floor);
+        }
+    }
+    counts
 }
 
-/// The mean final-stage count at which the pilot predicts `target` is met: pixel i with n_i
-/// samples has the predicted variance of its mean σ̂_i² / n_i (σ̂ the pilot's own in that pixel,
-/// as the final figure will use the final stage's own; pooled ones spread a light's edge into
-/// its dark neighbours and asked 100 times the samples), and the figure of `target` is
-/// evaluated on those. Bisection over the mean, up to 2^24.
-pub fn budget_for_target(weights: &[f64], pilot: &PixelStats, target: TargetError) -> f64 {
-    // The pilot's statistics with the allocated counts: the figure is then the one the final
-    // image is judged by (`ErrorMetric::of`), on the pilot's variances.
-    let mut predicted = pilot.clone();
-    let mut figure = |m: f64| -> f64 {
-        predicted.counts = Some(allocation(weights, m));
-        target.metric.of(&predicted)
-    };
-    let (mut lo, mut hi) = (1.0, 2.0);
-    while figure(hi) > target.value && hi < (1u64 << 24) as f64 {
+fn count_at(weight: f64, scale: f64, floor: u64) -> u64 {
+    ((scale * weight).round().min(u32::MAX as f64) as u64).max(floor.max(MIN_COUNT as u64))
+}
+
+/// The least count scale (bisection, up to 2^24) at which `figure` is at most `goal`; `figure`
+/// must fall as the scale grows.
+fn least_scale(mut figure: impl FnMut(f64) -> f64, goal: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while figure(hi) > goal && hi < (1u64 << 24) as f64 {
         lo = hi;
         hi *= 2.0;
     }
-    for _ in 0..40 {
+    for _ in 0..50 {
         let mid = 0.5 * (lo + hi);
-        if figure(mid) > target.value {
+        if figure(mid) > goal {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     hi
+}
+
+/// The count scale at which the pixels `pixels` (one colour) take a mean of `mean` samples,
+/// pilot included.
+pub fn scale_for_mean(weights: &[f64], pixels: &[usize], floor: u64, mean: f64) -> f64 {
+    let k = pixels.len().max(1) as f64;
+    least_scale(
+        |s| {
+            let total: u64 = pixels.iter().map(|&i| count_at(weights[i], s, floor)).sum();
+            -(total as f64 / k)
+        },
+        -mean,
+    )
+}
+
+/// The count scale at which the pilot predicts `target` is met on the pixels `pixels` (one
+/// colour): pixel i with n_i samples is predicted to have the mean and per-sample variance
+/// σ_j² of its partner j in the pilot ([`CrossEstimates::partner`], a neighbour of the other
+/// colour, so that the prediction, like the weights, leaves the colour's own samples out, and
+/// keeps the spread of single pixels that a pooled figure would smooth away and so promise too
+/// small a percentile), hence the variance of its mean σ_j² / n_i, and the figure of `target`
+/// is evaluated on those pixels as an image of their own.
+pub fn scale_for_target(
+    weights: &[f64],
+    cross: &CrossEstimates,
+    pilot: &PixelStats,
+    pixels: &[usize],
+    floor: u64,
+    target: TargetError,
+) -> f64 {
+    let mut predicted = PixelStats::zeros(pixels.len() as u32, 1, 0);
+    for (k, &i) in pixels.iter().enumerate() {
+        let j = cross.partner[i];
+        predicted.luminance_mean[k] = pilot.luminance_mean[j];
+        predicted.luminance_variance[k] = pilot.luminance_variance[j];
+        predicted.mean[k] = pilot.mean[j];
+        predicted.variance[k] = pilot.variance[j];
+    }
+    least_scale(
+        |s| {
+            let counts: Vec<u64> = pixels
+                .iter()
+                .map(|&i| count_at(weights[i], s, floor))
+                .collect();
+            predicted.n = counts.iter().sum::<u64>() / counts.len().max(1) as u64;
+            predicted.counts = Some(counts);
+            target.metric.of(&predicted)
+        },
+        target.value,
+    )
 }
 
 /// Each pixel's filtered relative error: the largest per-pixel relative error in its 3 × 3

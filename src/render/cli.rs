@@ -52,8 +52,8 @@ pub struct RenderArgs {
     /// sampler only.
     #[arg(long)]
     pub target_error: Option<String>,
-    /// Adaptive sampling: `pilot` (the default; unbiased: a pilot stage, left out of the image,
-    /// decides each pixel's count) or `threshold` (biased, Cycles' noise threshold: a pixel
+    /// Adaptive sampling: `pilot` (the default; unbiased: a pilot stage decides each pixel's
+    /// count from its neighbours' samples, never its own) or `threshold` (biased, Cycles' noise threshold: a pixel
     /// stops when its filtered error is below --target-error, or a threshold that halves).
     /// --spp is then the mean budget per pixel. Path integrator, independent sampler.
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "pilot")]

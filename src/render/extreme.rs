@@ -84,8 +84,30 @@ impl<'a> Renderer<'a> {
         settings: &RenderSettings,
         every: u32,
     ) -> Result<Self> {
+        Self::injected(prepared, camera, settings, every, false)
+    }
+
+    /// [`Renderer::adaptive`] with [`Renderer::with_injected_nans`]'s kernel (tests only): the
+    /// dropped samples then count which sample indices each pixel's planned passes took.
+    pub fn adaptive_with_injected_nans(
+        prepared: &'a PreparedScene<'a>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        every: u32,
+    ) -> Result<Self> {
+        Self::injected(prepared, camera, settings, every, true)
+    }
+
+    fn injected(
+        prepared: &'a PreparedScene<'a>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        every: u32,
+        adaptive: bool,
+    ) -> Result<Self> {
         let options = KernelOptions {
             nan_every: every,
+            adaptive,
             ..Default::default()
         };
         Self::build(prepared, camera, settings, Estimator::default(), options)

@@ -200,6 +200,10 @@ struct Plan {
     active: Vec<u32>,
     /// Each pixel's samples in the GPU's sums not yet folded.
     pending: Vec<u64>,
+    /// The refill layout's lanes share a run's samples in chunks of eight (`lane_chunk` in
+    /// shaders/render/entry.wgsl): a run then takes as many dispatch samples as it has chunks,
+    /// not as many as its busiest pixel has samples.
+    chunked: bool,
 }
 
 /// Most workgroups in a dispatch's x dimension; a planned pass with more runs rows of this many.
@@ -547,6 +551,7 @@ impl<'a> Renderer<'a> {
                 )?,
                 active: Vec::new(),
                 pending: vec![0u64; pixels as usize],
+                chunked: options.refill,
             })
         } else {
             None
@@ -820,7 +825,10 @@ impl<'a> Renderer<'a> {
     /// one pass's dispatches hold, and what keeps the pass within one fold.
     pub(crate) fn planned_room(&self) -> u32 {
         let max_pass = MAX_PASS_SPP / DISPATCH_SPP * self.per_dispatch();
-        (self.fold_spp() - self.unfolded).min(max_pass as u64) as u32
+        // Whole chunks of eight, so that a run's chunks fit too (a planned pass folds when
+        // fewer than eight are left).
+        let room = (self.fold_spp() - self.unfolded).min(max_pass as u64) as u32;
+        room / DISPATCH_SPP * DISPATCH_SPP
     }
 
     /// One adaptive pass: pixel i takes samples `plan[i][0] .. plan[i][0] + plan[i][1]` of its
@@ -850,20 +858,28 @@ impl<'a> Renderer<'a> {
         if spp > room {
             bail!("internal: a planned pass of {spp} samples in a pixel, at most {room} fit");
         }
-        // The workgroups with samples to take, most first, so that dispatch i runs a prefix.
+        // The workgroups with samples to take, most first, so that dispatch i runs a prefix. A
+        // run takes the dispatch samples of its busiest pixel, or with chunks its chunk count
+        // (at most `room` either way, as `room` is whole chunks).
         let columns = width.div_ceil(DISPATCH_SPP);
         let mut groups: Vec<(u32, u32)> = Vec::new();
         for row in 0..height {
             for gx in 0..columns {
                 let first = (row * width + gx * DISPATCH_SPP) as usize;
                 let last = (first + DISPATCH_SPP as usize).min(((row + 1) * width) as usize);
-                let most = plan[first..last].iter().map(|p| p[1]).max().unwrap_or(0);
+                let run = plan[first..last].iter().map(|p| p[1]);
+                let most = if state.chunked {
+                    run.map(|n| n.div_ceil(DISPATCH_SPP)).sum()
+                } else {
+                    run.max().unwrap_or(0)
+                };
                 if most > 0 {
                     groups.push((most, gx | row << 16));
                 }
             }
         }
         groups.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let spp = groups.first().map_or(0, |g| g.0);
         state.active = (0..spp.div_ceil(per))
             .map(|i| groups.partition_point(|g| g.0 > i * per) as u32)
             .collect();
@@ -881,24 +897,12 @@ impl<'a> Renderer<'a> {
         }
         self.submit(spp, 0, height, true)?;
         self.unfolded += spp as u64;
-        if self.fold_due() {
+        if self.fold_due() || self.fold_spp() - self.unfolded < DISPATCH_SPP as u64 {
             self.fold()?;
         }
         self.ctx.wait()?;
         if let Some(t) = self.timer.as_mut() {
             t.collect(self.ctx)?;
-        }
-        Ok(())
-    }
-
-    /// Drops every sample so far and samples with `seed` from now on (adaptive sampling's pilot
-    /// stage is left out of the image this way).
-    pub(crate) fn restart_with_seed(&mut self, seed: u32) -> Result<()> {
-        self.fold()?;
-        self.restart()?;
-        self.base_params.seed = seed;
-        if let Some(plan) = self.plan.as_mut() {
-            plan.pending.fill(0);
         }
         Ok(())
     }
