@@ -174,22 +174,21 @@ fn render(
     // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
     // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
 #ifdef ADAPTIVE
-    // This invocation's samples: the chunk `lane_chunk` gives it, first + j for j < n.
+    // This invocation's samples, first + j for j < n: the chunk `lane_chunk` gives it.
     let chunk = lane_chunk(wg, lid.x);
     let px = run_pixel(wg, min(chunk.x, LANES - 1u));
     let pixel = px.y * params.width + px.x;
     let first = chunk.y;
-    let k0 = 0u;
     let n = chunk.z;
 #else
     let px = run_pixel(wg, lid.x);
     let pixel = px.y * params.width + px.x;
     let in_image = px.x < params.width;
     let range = sample_range(pixel, in_image);
-    let first = range.x;
     let count = range.y;
-    // This invocation's samples: first + k0 + j for j < n.
+    // This invocation's samples, first + j for j < n: samples 8 wg.z .. 8 wg.z + 7 of the range.
     let k0 = wg.z * LANES;
+    let first = range.x + k0;
     var n = 0u;
     if in_image {
         n = min(LANES, count - min(count, k0));
@@ -207,12 +206,12 @@ fn render(
             if j >= n {
                 break;
             }
-            s = sampler_start(pixel, first + k0 + j, params.seed, params.total_spp);
+            s = sampler_start(pixel, first + j, params.seed, params.total_spp);
             p = path_begin(px, &s);
         }
         live = path_step(&p, &s, &rays);
         if !live {
-            let v = sample_value(p.radiance, first + k0 + j, pixel);
+            let v = sample_value(p.radiance, first + j, pixel);
             sum += v;
             sq += v * v;
             j++;

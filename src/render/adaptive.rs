@@ -360,22 +360,21 @@ fn run_to(
 /// are combined by the geometric mean ([`pilot_weights`]).
 pub const POOL_RADII: [usize; 2] = [1, 4];
 
-/// `fold` of `values` over each pixel's (2 `radius` + 1)² neighbourhood, clipped at the image's
-/// edges, from `init`.
+/// Per pixel (x, y), `fold(acc, (x, y), (xx, yy))` over the pixels (xx, yy) of its
+/// (2 `radius` + 1)² neighbourhood, clipped at the image's edges, from `init`.
 fn neighbourhood<T: Copy>(
     (width, height): (usize, usize),
     radius: usize,
-    values: &[f64],
     init: T,
-    fold: impl Fn(T, f64) -> T,
+    fold: impl Fn(T, (usize, usize), (usize, usize)) -> T,
 ) -> Vec<T> {
-    let mut out = Vec::with_capacity(values.len());
+    let mut out = Vec::with_capacity(width * height);
     for y in 0..height {
         for x in 0..width {
             let mut acc = init;
             for yy in y.saturating_sub(radius)..(y + radius + 1).min(height) {
                 for xx in x.saturating_sub(radius)..(x + radius + 1).min(width) {
-                    acc = fold(acc, values[yy * width + xx]);
+                    acc = fold(acc, (x, y), (xx, yy));
                 }
             }
             out.push(acc);
@@ -434,22 +433,16 @@ fn pooled_other(stats: &PixelStats, r: usize) -> Vec<(f64, f64)> {
 /// `values` averaged over the pixels of the other colour in each pixel's (2 `r` + 1)²
 /// neighbourhood (0 where there are none: a 1-pixel-wide image in some rows).
 fn pooled_other_values(w: usize, h: usize, r: usize, values: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(w * h);
-    for y in 0..h {
-        for x in 0..w {
-            let (mut s, mut k) = (0.0, 0.0);
-            for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
-                for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
-                    if colour(xx, yy) != colour(x, y) {
-                        s += values[yy * w + xx];
-                        k += 1.0;
-                    }
-                }
-            }
-            out.push(s / f64::max(k, 1.0));
+    neighbourhood((w, h), r, (0.0, 0.0), |(s, k), (x, y), (xx, yy)| {
+        if colour(xx, yy) != colour(x, y) {
+            (s + values[yy * w + xx], k + 1.0)
+        } else {
+            (s, k)
         }
-    }
-    out
+    })
+    .into_iter()
+    .map(|(s, k)| s / f64::max(k, 1.0))
+    .collect()
 }
 
 /// [`CrossEstimates`] of a pilot.
@@ -567,20 +560,20 @@ fn count_at(weight: f64, scale: f64, floor: u64) -> u64 {
     ((scale * weight).round().min(u32::MAX as f64) as u64).max(floor.max(MIN_COUNT as u64))
 }
 
-/// The least count scale (bisection, up to 2^24) at which `figure` is at most `goal`; `figure`
-/// must fall as the scale grows.
-fn least_scale(mut figure: impl FnMut(f64) -> f64, goal: f64) -> f64 {
+/// The least count scale (bisection, up to 2^24) at which `reached` holds; `reached` must stay
+/// true as the scale grows.
+fn least_scale(mut reached: impl FnMut(f64) -> bool) -> f64 {
     let (mut lo, mut hi) = (0.0, 1.0);
-    while figure(hi) > goal && hi < (1u64 << 24) as f64 {
+    while !reached(hi) && hi < (1u64 << 24) as f64 {
         lo = hi;
         hi *= 2.0;
     }
     for _ in 0..50 {
         let mid = 0.5 * (lo + hi);
-        if figure(mid) > goal {
-            lo = mid;
-        } else {
+        if reached(mid) {
             hi = mid;
+        } else {
+            lo = mid;
         }
     }
     hi
@@ -590,13 +583,10 @@ fn least_scale(mut figure: impl FnMut(f64) -> f64, goal: f64) -> f64 {
 /// pilot included.
 pub fn scale_for_mean(weights: &[f64], pixels: &[usize], floor: u64, mean: f64) -> f64 {
     let k = pixels.len().max(1) as f64;
-    least_scale(
-        |s| {
-            let total: u64 = pixels.iter().map(|&i| count_at(weights[i], s, floor)).sum();
-            -(total as f64 / k)
-        },
-        -mean,
-    )
+    least_scale(|s| {
+        let total: u64 = pixels.iter().map(|&i| count_at(weights[i], s, floor)).sum();
+        total as f64 / k >= mean
+    })
 }
 
 /// The count scale at which the pilot predicts `target` is met on the pixels `pixels` (one
@@ -622,23 +612,21 @@ pub fn scale_for_target(
         predicted.mean[k] = pilot.mean[j];
         predicted.variance[k] = pilot.variance[j];
     }
-    least_scale(
-        |s| {
-            let counts: Vec<u64> = pixels
-                .iter()
-                .map(|&i| count_at(weights[i], s, floor))
-                .collect();
-            predicted.n = counts.iter().sum::<u64>() / counts.len().max(1) as u64;
-            predicted.counts = Some(counts);
-            target.metric.of(&predicted)
-        },
-        target.value,
-    )
+    least_scale(|s| {
+        let counts: Vec<u64> = pixels
+            .iter()
+            .map(|&i| count_at(weights[i], s, floor))
+            .collect();
+        predicted.n = counts.iter().sum::<u64>() / counts.len().max(1) as u64;
+        predicted.counts = Some(counts);
+        target.metric.of(&predicted) <= target.value
+    })
 }
 
 /// Each pixel's filtered relative error: the largest per-pixel relative error in its 3 × 3
 /// neighbourhood (what the threshold mode compares with its threshold).
 pub fn filtered_errors(stats: &PixelStats) -> Vec<f64> {
     let size = (stats.width as usize, stats.height as usize);
-    neighbourhood(size, 1, &stats.pixel_relative_errors(), 0f64, f64::max)
+    let e = stats.pixel_relative_errors();
+    neighbourhood(size, 1, 0f64, |m, _, (xx, yy)| m.max(e[yy * size.0 + xx]))
 }

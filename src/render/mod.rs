@@ -879,6 +879,7 @@ impl<'a> Renderer<'a> {
             }
         }
         groups.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        // The pass's dispatch samples: its first (busiest) run's.
         let spp = groups.first().map_or(0, |g| g.0);
         state.active = (0..spp.div_ceil(per))
             .map(|i| groups.partition_point(|g| g.0 > i * per) as u32)
