@@ -101,6 +101,7 @@ fn flatten_obvhs(b: &obvhs::bvh2::Bvh2, positions: &[[Vec3; 3]]) -> Option<Bvh> 
                 right_max: rmax,
                 left: 0,
                 right: 0,
+                pad: [0; 2],
             });
             todo.push((n.first_index as usize + 1, k, 1));
             todo.push((n.first_index as usize, k, 0));
@@ -116,6 +117,7 @@ fn flatten_obvhs(b: &obvhs::bvh2::Bvh2, positions: &[[Vec3; 3]]) -> Option<Bvh> 
                     right_max: hi,
                     left: r,
                     right: 1 << 31,
+                    pad: [0; 2],
                 });
             }
         } else if side == 0 {
@@ -178,7 +180,8 @@ fn row_for(
         nodes: bvh.nodes.len(),
         leaves,
         avg_leaf: positions.len() as f64 / leaves as f64,
-        bytes_per_tri: (bvh.node_bytes().len() + bvh.triangle_bytes().len()) as f64
+        bytes_per_tri: (bvh.node_bytes().len() + std::mem::size_of_val(bvh.triangles.as_slice()))
+            as f64
             / positions.len() as f64,
         mrays,
     }

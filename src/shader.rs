@@ -259,7 +259,10 @@ impl Composition {
         };
         let (_, root_imports, _) = naga_oil::compose::get_preprocessor_data(&root_source);
         let root_imports: Vec<String> = root_imports.into_iter().map(|i| i.import).collect();
-        let mut composer = Composer::default();
+        // 64-bit integers parse and validate; a kernel uses them only where the device has them
+        // (shader def BVH_INT64, set from GpuContext::int64).
+        let mut composer =
+            Composer::default().with_capabilities(naga::valid::Capabilities::SHADER_INT64);
         let defs: HashMap<String, Def> = self.defs.clone().into_iter().collect();
         for (name, file) in self.modules(&root_imports, &root_label)? {
             let src = source(file)?;
@@ -377,7 +380,7 @@ impl Kernel {
 fn analyse(label: &str, module: &naga::Module) -> Result<naga::valid::ModuleInfo> {
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
+        naga::valid::Capabilities::SHADER_INT64,
     )
     .validate(module)
     .map_err(|e| anyhow!("{label}: {}", e.emit_to_string("")))

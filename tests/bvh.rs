@@ -10,8 +10,8 @@
 use glam::{Mat3, Vec3};
 use pathlab::bvh::synth::{self, Rng};
 use pathlab::bvh::{
-    brute_force_any, brute_force_closest, decode_leaf, Bvh, GpuNode, GpuTriangle, Hit, MAX_DEPTH,
-    MAX_LEAF_SIZE,
+    brute_force_any, brute_force_closest, decode_leaf, Bvh, GpuNode, GpuTriangle, GpuTriangleTail,
+    GpuTriangleVerts, Hit, MAX_DEPTH, MAX_LEAF_SIZE,
 };
 use pathlab::geometry::Ray;
 use std::path::Path;
@@ -348,18 +348,24 @@ fn closed_meshes_are_watertight() {
 
 #[test]
 fn layout_sizes_match_the_shader() {
-    assert_eq!(std::mem::size_of::<GpuNode>(), 56);
+    assert_eq!(std::mem::size_of::<GpuNode>(), 64);
     assert_eq!(std::mem::size_of::<GpuTriangle>(), 40);
     assert_eq!(std::mem::offset_of!(GpuNode, left), 48);
     assert_eq!(std::mem::offset_of!(GpuNode, right), 52);
     assert_eq!(std::mem::offset_of!(GpuTriangle, index), 36);
+    assert_eq!(std::mem::size_of::<GpuTriangleVerts>(), 32);
+    assert_eq!(std::mem::size_of::<GpuTriangleTail>(), 8);
+    assert_eq!(std::mem::offset_of!(GpuTriangleTail, index), 4);
     // The stack size is the shared def BVH_MAX_DEPTH (from MAX_DEPTH), never a literal.
     let wgsl = pathlab::shader::source("bvh/traverse.wgsl").unwrap();
     assert!(
         wgsl.contains("const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;"),
         "traverse.wgsl's stack size must be the shared def"
     );
-    let composed = pathlab::bvh::gpu::raycast_kernel().unwrap().wgsl().unwrap();
+    let composed = pathlab::bvh::gpu::raycast_kernel(false)
+        .unwrap()
+        .wgsl()
+        .unwrap();
     assert!(
         composed.contains(&format!("array<u32, {MAX_DEPTH}>"))
             || composed.contains(&format!("array<u32, {MAX_DEPTH}u>")),
@@ -401,8 +407,14 @@ fn stats_are_sane_on_a_100k_soup() {
         "SAH cost {}",
         s.sah_cost
     );
-    assert_eq!(s.bytes, bvh.node_bytes().len() + bvh.triangle_bytes().len());
-    assert_eq!(s.bytes, 56 * s.nodes + 40 * s.triangles);
+    let (verts, tails) = bvh.gpu_triangles();
+    assert_eq!(
+        s.bytes,
+        bvh.node_bytes().len()
+            + std::mem::size_of_val(&verts[..])
+            + std::mem::size_of_val(&tails[..])
+    );
+    assert_eq!(s.bytes, 64 * s.nodes + 40 * s.triangles);
     assert!(
         s.bytes_per_triangle <= 64.0,
         "{} bytes per triangle",
@@ -580,11 +592,11 @@ fn stress_adversarial_soups_match_brute_force() {
     assert_eq!(total, 300_000);
 }
 
-/// The README's "52 bytes per triangle for nodes and triangles together" for the million-triangle
+/// The README's "53 bytes per triangle for nodes and triangles together" for the million-triangle
 /// Khronos sample (tests/data, CC0): the build is deterministic, so the figure is asserted to
 /// the README's rounding (±0.5 byte).
 #[test]
-fn the_million_triangle_sample_takes_52_bytes_per_triangle() {
+fn the_million_triangle_sample_takes_53_bytes_per_triangle() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb"
@@ -598,7 +610,7 @@ fn the_million_triangle_sample_takes_52_bytes_per_triangle() {
     );
     assert_eq!(s.triangles, 1_040_409);
     assert!(
-        (s.bytes_per_triangle - 52.0).abs() <= 0.5,
+        (s.bytes_per_triangle - 53.0).abs() <= 0.5,
         "{} bytes per triangle",
         s.bytes_per_triangle
     );

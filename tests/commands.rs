@@ -620,3 +620,43 @@ fn shader_runtime_checks_do_not_change_the_image() {
         assert_eq!(unchecked.std_error, checked.std_error, "scene {scene:?}");
     }
 }
+
+/// The BVH traversal reads its records in 64-bit loads where the device has `SHADER_INT64`
+/// (lavapipe has) and in 32-bit ones where it does not, or with `PATHLAB_NO_INT64=1`: the same
+/// bytes and the same arithmetic, so the same image bit for bit. Two BVH-kernel scenes: a
+/// normal-mapped sample model and the million-triangle MetalRoughSpheresNoTextures.
+#[test]
+fn bvh_record_loads_do_not_change_the_image() {
+    for (i, scene) in [
+        "NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
+        "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let render = |narrow: bool| {
+            let exr = tmp(&format!("int64-{i}-{narrow}.exr"));
+            let mut cmd = pathlab();
+            cmd.arg("render").arg(data(scene));
+            if narrow {
+                cmd.env("PATHLAB_NO_INT64", "1");
+            } else {
+                cmd.env_remove("PATHLAB_NO_INT64");
+            }
+            ok(cmd
+                .args(["--width", "24", "--height", "24", "--spp", "8", "-o"])
+                .arg(&exr));
+            read_exr(&exr).unwrap()
+        };
+        let (wide, narrow) = (render(false), render(true));
+        assert!(
+            wide.mean.iter().any(|m| lum(*m) > 0.0),
+            "scene {scene} rendered black"
+        );
+        assert_eq!(
+            wide.mean, narrow.mean,
+            "scene {scene}: the image differs between the 64-bit and 32-bit record loads"
+        );
+        assert_eq!(wide.std_error, narrow.std_error, "scene {scene}");
+    }
+}

@@ -123,6 +123,57 @@ fn gpu_matches_cpu_on_a_random_soup() {
     assert!(a.hits >= 8_000, "only {} hits", a.hits);
 }
 
+/// The two ways the traversal reads its records (64-bit vectors with shader def BVH_INT64, or
+/// 32-bit vec4/vec2 loads) are the same computation on the same bytes: every ray's closest hit
+/// (t, triangle, barycentrics) and any-hit answer must be bit-identical between them, and agree
+/// with the CPU. A third of the rays have a zero direction component, which reads the root
+/// node's boxes for the scene's scale.
+#[test]
+fn both_record_loads_give_bit_identical_hits() {
+    let ctx = context();
+    assert!(
+        ctx.int64,
+        "{} has no SHADER_INT64 (lavapipe has): this test needs both layouts",
+        ctx.info
+    );
+    let mut rng = Rng::new(21);
+    let soup = synth::random_soup(20_000, 0.01, &mut rng);
+    let bounds = synth::bounds(&soup);
+    let mut rays = synth::random_rays(&bounds, 8_000, &mut rng);
+    rays.extend(synth::aimed_rays(&soup, &bounds, 8_000, &mut rng));
+    for (k, r) in rays.iter_mut().enumerate() {
+        if k % 3 == 0 {
+            let mut d = r.dir.to_array();
+            d[k % 9 / 3] = 0.0;
+            if Vec3::from_array(d).length() > 0.0 {
+                r.dir = Vec3::from_array(d);
+            }
+        }
+    }
+    let bvh = Bvh::build(&soup);
+    let wide = RayCaster::with_loads(ctx, &bvh, CastEntry::Range, true)
+        .unwrap()
+        .cast(&rays)
+        .unwrap();
+    let narrow = RayCaster::with_loads(ctx, &bvh, CastEntry::Range, false)
+        .unwrap()
+        .cast(&rays)
+        .unwrap();
+    let bits = |r: &CastResult| {
+        (
+            r.0.map(|h| (h.t.to_bits(), h.triangle, h.u.to_bits(), h.v.to_bits())),
+            r.1,
+        )
+    };
+    let mut hits = 0;
+    for (k, (w, n)) in wide.iter().zip(&narrow).enumerate() {
+        assert_eq!(bits(w), bits(n), "ray {k} {:?}", rays[k]);
+        hits += w.0.is_some() as usize;
+    }
+    assert!(hits >= 6_000, "only {hits} hits");
+    compare("64-bit loads", &bvh, &rays, &wide, true);
+}
+
 #[test]
 fn gpu_matches_cpu_on_adversarial_soups() {
     let ctx = context();

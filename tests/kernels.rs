@@ -64,6 +64,8 @@ fn every_path_kernel_variant_validates() {
                             // The per-pixel plan of adaptive sampling (not with pixel-major).
                             adaptive: !pixel_major && area_lights,
                             refill: false,
+                            // Both ways of reading the BVH's records.
+                            int64: sampler == SamplerKind::Sobol,
                         };
                         compose(&f, &Estimator::default(), &o);
                         // The refill layout (whole dispatches only), with and without the plan.

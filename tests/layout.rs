@@ -90,13 +90,44 @@ fn render_structs_match_their_wgsl_twins() {
 }
 
 /// The BVH's WGSL structs pack fields into vectors (their names differ from the Rust fields), so
-/// their sizes are compared here and the field offsets against the layout constants in
+/// their sizes are compared here, in both of the traversal's layouts (32-bit loads, and 64-bit
+/// ones with shader def BVH_INT64), and the field offsets against the layout constants in
 /// tests/bvh.rs.
 #[test]
 fn bvh_structs_match_their_wgsl_twins_in_size() {
-    let module = pathlab::bvh::gpu::raycast_kernel().expect("the ray-cast kernel composes");
-    let (_, node) = wgsl_layout(&module, "bvh_Node");
-    let (_, tri) = wgsl_layout(&module, "bvh_Tri");
-    assert_eq!(node as usize, size_of::<pathlab::bvh::GpuNode>());
-    assert_eq!(tri as usize, size_of::<pathlab::bvh::GpuTriangle>());
+    for int64 in [false, true] {
+        let module =
+            pathlab::bvh::gpu::raycast_kernel(int64).expect("the ray-cast kernel composes");
+        let (_, node) = wgsl_layout(&module, "bvh_Node");
+        let (_, tri) = wgsl_layout(&module, "bvh_Tri");
+        assert_eq!(
+            node as usize,
+            size_of::<pathlab::bvh::GpuNode>(),
+            "int64 {int64}"
+        );
+        assert_eq!(
+            tri as usize,
+            size_of::<pathlab::bvh::GpuTriangleVerts>(),
+            "int64 {int64}"
+        );
+        let tails = module
+            .module
+            .global_variables
+            .iter()
+            .find(|(_, g)| g.name.as_deref() == Some("bvh_tri_tails"))
+            .map(|(_, g)| g)
+            .expect("bvh_tri_tails");
+        assert_eq!(
+            tails.binding.as_ref().map(|b| (b.group, b.binding)),
+            Some((0, pathlab::bvh::BINDING_TRI_TAILS))
+        );
+        let naga::TypeInner::Array { stride, .. } = module.module.types[tails.ty].inner else {
+            panic!("bvh_tri_tails is not an array");
+        };
+        assert_eq!(
+            stride as usize,
+            size_of::<pathlab::bvh::GpuTriangleTail>(),
+            "int64 {int64}"
+        );
+    }
 }

@@ -16,30 +16,103 @@ var<private> bvh_skip_t: f32 = -1.0;
 var<private> bvh_skip_tri: u32 = 0u;
 #endif
 
-// GpuNode (56 bytes): left box min, max, right box min, max, then the two child references.
-// Declared as vec2 pairs (alignment 8, no padding) because lavapipe fetches a struct member per
-// load: 7 loads instead of 14 scalar ones made traversal 1.4-2x faster there.
+// The records (src/bvh/mod.rs): a node is 64 bytes, the left box's min and max, the right's,
+// the two child references and 8 bytes of padding; a triangle is 32 bytes in bvh_tris (p0, p1,
+// p2.xy) and 8 in bvh_tri_tails (p2.z, then its index in the scene's arrays as bits). On
+// llvmpipe every storage-buffer load is an emulated per-lane gather whose cost goes with the
+// number of loads more than their width, so the records are fetched in as few loads as the
+// device allows: with 64-bit integers (shader def BVH_INT64, where the device has
+// SHADER_INT64) a node is two vec4<u64> loads and a triangle two loads, otherwise four and
+// three vec4/vec2 loads (README "Where the time goes": on the dense benchmark scene the earlier
+// layout of seven and five vec2 loads ran at 0.73x the samples per second of the 64-bit loads,
+// the 32-bit ones at 0.89x). The bytes are the same either way.
+#ifdef BVH_INT64
 struct bvh_Node {
-    lmin_xy: vec2<f32>,
-    lmin_z_lmax_x: vec2<f32>,
-    lmax_yz: vec2<f32>,
-    rmin_xy: vec2<f32>,
-    rmin_z_rmax_x: vec2<f32>,
-    rmax_yz: vec2<f32>,
-    refs: vec2<u32>,
+    a: vec4<u64>,
+    b: vec4<u64>,
 }
-
-// GpuTriangle (40 bytes): p0, p1, p2, then the triangle's index in the scene's arrays as bits.
 struct bvh_Tri {
-    p0_xy: vec2<f32>,
-    p0_z_p1_x: vec2<f32>,
-    p1_yz: vec2<f32>,
-    p2_xy: vec2<f32>,
-    p2_z_index: vec2<f32>,
+    a: vec4<u64>,
 }
-
 @group(0) @binding(0) var<storage, read> bvh_nodes: array<bvh_Node>;
 @group(0) @binding(1) var<storage, read> bvh_tris: array<bvh_Tri>;
+@group(0) @binding(10) var<storage, read> bvh_tri_tails: array<u64>;
+
+// The f32 in the low and the high half of a 64-bit word (little-endian records).
+fn bvh_lo(x: u64) -> f32 {
+    return bitcast<f32>(u32(x & 0xfffffffflu));
+}
+fn bvh_hi(x: u64) -> f32 {
+    return bitcast<f32>(u32(x >> 32u));
+}
+
+fn bvh_node(i: u32) -> bvh_Unpacked {
+    let a = bvh_nodes[i].a;
+    let b = bvh_nodes[i].b;
+    return bvh_Unpacked(
+        vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)),
+        vec3<f32>(bvh_hi(a.y), bvh_lo(a.z), bvh_hi(a.z)),
+        vec3<f32>(bvh_lo(a.w), bvh_hi(a.w), bvh_lo(b.x)),
+        vec3<f32>(bvh_hi(b.x), bvh_lo(b.y), bvh_hi(b.y)),
+        u32(b.z & 0xfffffffflu),
+        u32(b.z >> 32u));
+}
+
+fn bvh_triangle_at(i: u32) -> bvh_Triangle {
+    let a = bvh_tris[i].a;
+    let t = bvh_tri_tails[i];
+    return bvh_Triangle(
+        vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)),
+        vec3<f32>(bvh_hi(a.y), bvh_lo(a.z), bvh_hi(a.z)),
+        vec3<f32>(bvh_lo(a.w), bvh_hi(a.w), bvh_lo(t)),
+        u32(t >> 32u));
+}
+#else
+struct bvh_Node {
+    a: vec4<f32>,
+    b: vec4<f32>,
+    c: vec4<f32>,
+    refs: vec2<u32>,
+}
+struct bvh_Tri {
+    a: vec4<f32>,
+    b: vec4<f32>,
+}
+@group(0) @binding(0) var<storage, read> bvh_nodes: array<bvh_Node>;
+@group(0) @binding(1) var<storage, read> bvh_tris: array<bvh_Tri>;
+@group(0) @binding(10) var<storage, read> bvh_tri_tails: array<vec2<u32>>;
+
+fn bvh_node(i: u32) -> bvh_Unpacked {
+    let nd = bvh_nodes[i];
+    return bvh_Unpacked(nd.a.xyz, vec3<f32>(nd.a.w, nd.b.xy), vec3<f32>(nd.b.zw, nd.c.x),
+                        nd.c.yzw, nd.refs.x, nd.refs.y);
+}
+
+fn bvh_triangle_at(i: u32) -> bvh_Triangle {
+    let tri = bvh_tris[i];
+    let t = bvh_tri_tails[i];
+    return bvh_Triangle(tri.a.xyz, vec3<f32>(tri.a.w, tri.b.xy),
+                        vec3<f32>(tri.b.zw, bitcast<f32>(t.x)), t.y);
+}
+#endif
+
+// A node as traversal reads it: the children's boxes and references.
+struct bvh_Unpacked {
+    lmin: vec3<f32>,
+    lmax: vec3<f32>,
+    rmin: vec3<f32>,
+    rmax: vec3<f32>,
+    left: u32,
+    right: u32,
+}
+
+// A triangle's vertices p0, p1, p2 and its index in the scene's arrays.
+struct bvh_Triangle {
+    pa: vec3<f32>,
+    pb: vec3<f32>,
+    pc: vec3<f32>,
+    index: u32,
+}
 
 // tri = 0xffffffffu on a miss; tri is the triangle's index in the scene's arrays.
 // u, v: barycentric weights of p1 and p2.
@@ -85,10 +158,10 @@ fn bvh_slab(r: bvh_Ray, lo: vec3<f32>, hi: vec3<f32>, t_far: f32) -> vec2<f32> {
 // Woop, Benthin, Wald 2013 watertight test, both faces, with a conditioning guard instead of
 // their double-precision fallback. Returns (t, u, v, 1) on a hit with t in
 // [t_min, t_max] and t > 0, else w = 0.
-fn bvh_triangle(r: bvh_Ray, tri: bvh_Tri, t_max: f32) -> vec4<f32> {
-    let a = vec3<f32>(tri.p0_xy, tri.p0_z_p1_x.x) - r.org;
-    let b = vec3<f32>(tri.p0_z_p1_x.y, tri.p1_yz) - r.org;
-    let c = vec3<f32>(tri.p2_xy, tri.p2_z_index.x) - r.org;
+fn bvh_triangle(r: bvh_Ray, tri: bvh_Triangle, t_max: f32) -> vec4<f32> {
+    let a = tri.pa - r.org;
+    let b = tri.pb - r.org;
+    let c = tri.pc - r.org;
     let akz = bvh_pick(a, r.kz);
     let bkz = bvh_pick(b, r.kz);
     let ckz = bvh_pick(c, r.kz);
@@ -153,12 +226,9 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     if (any(zero)) {
         // The zero-axis margin needs the scene's scale: the largest coordinate in the root's
         // child boxes. Rays without a zero component skip this load.
-        let root = bvh_nodes[0];
-        let m0 = max(max(abs(root.lmin_xy), abs(root.lmin_z_lmax_x)),
-                     max(abs(root.lmax_yz), abs(root.rmin_xy)));
-        let m1 = max(abs(root.rmin_z_rmax_x), abs(root.rmax_yz));
-        let m = max(m0, m1);
-        delta = (abs(org) + max(m.x, m.y)) * bvh_ZERO_AXIS_MARGIN;
+        let root = bvh_node(0u);
+        let m = max(max(abs(root.lmin), abs(root.lmax)), max(abs(root.rmin), abs(root.rmax)));
+        delta = (abs(org) + max(max(m.x, m.y), m.z)) * bvh_ZERO_AXIS_MARGIN;
     }
     var r: bvh_Ray;
     r.org = org;
@@ -175,13 +245,11 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     var sp = 0u;
     var node = 0u;
     loop {
-        let nd = bvh_nodes[node];
-        let sl = bvh_slab(r, vec3<f32>(nd.lmin_xy, nd.lmin_z_lmax_x.x),
-                          vec3<f32>(nd.lmin_z_lmax_x.y, nd.lmax_yz), best.t);
-        let sr = bvh_slab(r, vec3<f32>(nd.rmin_xy, nd.rmin_z_rmax_x.x),
-                          vec3<f32>(nd.rmin_z_rmax_x.y, nd.rmax_yz), best.t);
-        let n_left = nd.refs.x;
-        let n_right = nd.refs.y;
+        let nd = bvh_node(node);
+        let sl = bvh_slab(r, nd.lmin, nd.lmax, best.t);
+        let sr = bvh_slab(r, nd.rmin, nd.rmax, best.t);
+        let n_left = nd.left;
+        let n_right = nd.right;
         let hit_l = sl.x <= sl.y;
         let hit_r = sr.x <= sr.y;
         let leaf_l = (n_left & bvh_LEAF_BIT) != 0u;
@@ -194,14 +262,14 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         let first_r = n_right & 0x07ffffffu;
         for (var k = 0u; k < count_l + count_r; k++) {
             let i = select(first_l + k, first_r + k - count_l, k >= count_l);
-            let tri = bvh_tris[i];
+            let tri = bvh_triangle_at(i);
             let h = bvh_triangle(r, tri, best.t);
-            if (h.w != 0.0 && (h.x < best.t || bitcast<u32>(tri.p2_z_index.y) < best.tri)
+            if (h.w != 0.0 && (h.x < best.t || tri.index < best.tri)
 #ifdef ALPHA
-                && (h.x > bvh_skip_t || (h.x == bvh_skip_t && bitcast<u32>(tri.p2_z_index.y) > bvh_skip_tri))
+                && (h.x > bvh_skip_t || (h.x == bvh_skip_t && tri.index > bvh_skip_tri))
 #endif
                 ) {
-                best = Hit(h.x, bitcast<u32>(tri.p2_z_index.y), h.y, h.z);
+                best = Hit(h.x, tri.index, h.y, h.z);
                 if (any_hit) {
                     return best;
                 }

@@ -428,6 +428,7 @@ impl Builder<'_> {
                         right_max: Vec3::from(right.bounds.hi).to_array(),
                         left: 0,
                         right: 0,
+                        pad: [0; 2],
                     });
                     if t.parent != NO_PARENT {
                         self.set_child(t.parent, t.side, child_ref(k));
@@ -479,6 +480,7 @@ impl Builder<'_> {
                 right_max: hi,
                 left: r,
                 right: leaf_ref(0, 0),
+                pad: [0; 2],
             });
             self.inner_area += t.bounds.half_area() as f64;
             self.stats.depth = 1;

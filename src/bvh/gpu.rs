@@ -10,14 +10,15 @@ use bytemuck::{Pod, Zeroable};
 use std::time::Instant;
 
 /// The ray-cast kernel: `shaders/bvh/raycast.wgsl` with the interface `pathlab::trace` bound to
-/// the BVH traversal (`shaders/bvh/traverse.wgsl`: bindings 0 and 1 of group 0, `Hit`,
-/// `trace_closest`, `trace_any`).
-pub fn raycast_kernel() -> Result<Kernel> {
-    raycast_composition(CastEntry::Range).compose()
+/// the BVH traversal (`shaders/bvh/traverse.wgsl`: bindings 0, 1 and 10 of group 0, `Hit`,
+/// `trace_closest`, `trace_any`), reading the records as 64-bit vectors when `int64`.
+pub fn raycast_kernel(int64: bool) -> Result<Kernel> {
+    raycast_composition(CastEntry::Range, int64).compose()
 }
 
-/// The ray-cast kernel's composition for `entry` (its shader defs; entry point `cast_main`).
-pub fn raycast_composition(entry: CastEntry) -> Composition {
+/// The ray-cast kernel's composition for `entry` (its shader defs; entry point `cast_main`),
+/// with the 64-bit record loads when `int64` (the device must have `SHADER_INT64`).
+pub fn raycast_composition(entry: CastEntry, int64: bool) -> Composition {
     let (closest, any, public) = match entry {
         CastEntry::Range => (true, true, false),
         CastEntry::Public => (true, true, true),
@@ -29,6 +30,7 @@ pub fn raycast_composition(entry: CastEntry) -> Composition {
         .flag("CAST_CLOSEST", closest)
         .flag("CAST_ANY", any)
         .flag("CAST_PUBLIC", public)
+        .flag("BVH_INT64", int64)
 }
 
 /// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.
@@ -76,11 +78,24 @@ pub struct RayCaster<'a> {
     pipeline: wgpu::ComputePipeline,
     nodes: wgpu::Buffer,
     triangles: wgpu::Buffer,
+    tails: wgpu::Buffer,
 }
 
 impl<'a> RayCaster<'a> {
+    /// A caster with the record loads the device allows ([`GpuContext::int64`]).
     pub fn new(ctx: &'a GpuContext, bvh: &Bvh, entry: CastEntry) -> Result<Self> {
-        let kernel = raycast_composition(entry).compose()?;
+        Self::with_loads(ctx, bvh, entry, ctx.int64)
+    }
+
+    /// A caster with the 64-bit record loads when `int64` (which the device must have), else
+    /// the 32-bit ones: both read the same buffers.
+    pub fn with_loads(
+        ctx: &'a GpuContext,
+        bvh: &Bvh,
+        entry: CastEntry,
+        int64: bool,
+    ) -> Result<Self> {
+        let kernel = raycast_composition(entry, int64).compose()?;
         Self::from_kernel(ctx, bvh, &kernel, "cast_main")
     }
 
@@ -95,12 +110,21 @@ impl<'a> RayCaster<'a> {
         let pipeline = util::compute_pipeline(ctx, "bvh raycast", kernel, entry)?;
         let none = wgpu::BufferUsages::empty();
         let nodes = util::storage_buffer(ctx, "bvh nodes", bvh.node_bytes(), none)?;
-        let triangles = util::storage_buffer(ctx, "bvh triangles", bvh.triangle_bytes(), none)?;
+        let (verts, tails) = bvh.gpu_triangles();
+        let triangles =
+            util::storage_buffer(ctx, "bvh triangles", bytemuck::cast_slice(&verts), none)?;
+        let tails = util::storage_buffer(
+            ctx,
+            "bvh triangle tails",
+            bytemuck::cast_slice(&tails),
+            none,
+        )?;
         Ok(RayCaster {
             ctx,
             pipeline,
             nodes,
             triangles,
+            tails,
         })
     }
 
@@ -166,6 +190,10 @@ impl<'a> RayCaster<'a> {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: out_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: super::BINDING_TRI_TAILS,
+                    resource: self.tails.as_entire_binding(),
                 },
             ],
         });

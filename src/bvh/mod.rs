@@ -2,12 +2,14 @@
 //! GPU, with the CPU reference traversal and a brute-force reference beside it.
 //!
 //! ## Layout
-//! The tree is binary and stores only inner nodes. Each [`GpuNode`] (56 bytes) holds the boxes
+//! The tree is binary and stores only inner nodes. Each [`GpuNode`] (64 bytes) holds the boxes
 //! of its two children and a reference to each; a reference is either the index of another
 //! inner node or a leaf — a run of consecutive entries of the reordered triangle array. A ray
 //! therefore fetches one node per step and tests both children together, and leaves cost no
 //! node of their own. Triangles ([`GpuTriangle`], 40 bytes) carry their three vertices and
-//! their index in the scene's arrays. Node 0 is the root; nodes are in depth-first order.
+//! their index in the scene's arrays; the GPU gets each as 32 bytes ([`GpuTriangleVerts`]) and 8
+//! ([`GpuTriangleTail`]) in two buffers, so that both parts load in few, wide loads
+//! (`shaders/bvh/traverse.wgsl`). Node 0 is the root; nodes are in depth-first order.
 //!
 //! ## Guarantees
 //! - No root-to-leaf path has more than [`MAX_DEPTH`] inner nodes, so a traversal stack of
@@ -41,6 +43,10 @@ pub const MAX_DEPTH: u32 = 32;
 
 /// Most triangles in one leaf.
 pub const MAX_LEAF_SIZE: usize = 8;
+
+/// `@group(0) @binding(10)`: the triangles' tails ([`GpuTriangleTail`]); the nodes are binding 0
+/// and the triangles' vertices ([`GpuTriangleVerts`]) binding 1.
+pub const BINDING_TRI_TAILS: u32 = 10;
 
 /// A child reference with this bit set is a leaf.
 pub const LEAF_BIT: u32 = 1 << 31;
@@ -77,7 +83,8 @@ pub fn decode_leaf(r: u32) -> Option<(u32, u32)> {
 // ---------------------------------------------------------------------------------------------
 
 /// An inner node: the boxes of both children and a reference to each (see [`decode_leaf`]).
-/// Matches `bvh_Node` in `shaders/bvh/traverse.wgsl`.
+/// Matches `bvh_Node` in `shaders/bvh/traverse.wgsl` (either of its layouts: 64 bytes, so that it
+/// loads as two 32-byte or four 16-byte vectors).
 #[repr(C)]
 #[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
 pub struct GpuNode {
@@ -87,9 +94,12 @@ pub struct GpuNode {
     pub right_max: [f32; 3],
     pub left: u32,
     pub right: u32,
+    /// Zero: pads the node to 64 bytes.
+    pub pad: [u32; 2],
 }
 
-/// A triangle in BVH order. Matches `bvh_Tri` in `shaders/bvh/traverse.wgsl`.
+/// A triangle in BVH order, as the CPU traversal reads it; the GPU gets it split
+/// ([`Bvh::gpu_triangles`]).
 #[repr(C)]
 #[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
 pub struct GpuTriangle {
@@ -100,8 +110,28 @@ pub struct GpuTriangle {
     pub index: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<GpuNode>() == 56);
+/// A triangle's first 32 bytes on the GPU. Matches `bvh_Tri` in `shaders/bvh/traverse.wgsl`.
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
+pub struct GpuTriangleVerts {
+    pub p0: [f32; 3],
+    pub p1: [f32; 3],
+    pub p2_xy: [f32; 2],
+}
+
+/// A triangle's last 8 bytes on the GPU (`bvh_tri_tails` in `shaders/bvh/traverse.wgsl`).
+#[repr(C)]
+#[derive(Pod, Zeroable, Clone, Copy, Debug, PartialEq)]
+pub struct GpuTriangleTail {
+    pub p2_z: f32,
+    /// Index of the triangle in the scene's arrays.
+    pub index: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<GpuNode>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 40);
+const _: () = assert!(std::mem::size_of::<GpuTriangleVerts>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuTriangleTail>() == 8);
 
 // ---------------------------------------------------------------------------------------------
 // Public types
@@ -193,9 +223,25 @@ impl Bvh {
         bytemuck::cast_slice(&self.nodes)
     }
 
-    /// The triangle array as bytes, for upload.
-    pub fn triangle_bytes(&self) -> &[u8] {
-        bytemuck::cast_slice(&self.triangles)
+    /// The triangle array as the GPU reads it: each triangle's vertices but p2's z (binding 1 of
+    /// the traversal) and the rest (binding 10), in BVH order.
+    pub fn gpu_triangles(&self) -> (Vec<GpuTriangleVerts>, Vec<GpuTriangleTail>) {
+        self.triangles
+            .iter()
+            .map(|t| {
+                (
+                    GpuTriangleVerts {
+                        p0: t.p0,
+                        p1: t.p1,
+                        p2_xy: [t.p2[0], t.p2[1]],
+                    },
+                    GpuTriangleTail {
+                        p2_z: t.p2[2],
+                        index: t.index,
+                    },
+                )
+            })
+            .unzip()
     }
 
     /// Stack traversal, nearer child first; leaves met as children are tested at once. With

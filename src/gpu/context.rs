@@ -110,6 +110,10 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// Whether timestamp queries are available (GPU timings in `bench`/`converge`).
     pub timestamps: bool,
+    /// Whether kernels may use 64-bit integers (the device has `SHADER_INT64`, and
+    /// `PATHLAB_NO_INT64` is not set): the BVH traversal then fetches its records in fewer,
+    /// wider loads (`shaders/bvh/traverse.wgsl`, shader def BVH_INT64).
+    pub int64: bool,
     /// wgpu's pipeline cache, where the adapter supports one.
     pub pipeline_cache: Option<super::cache::PipelineCacheFile>,
     /// Errors wgpu reported outside an error scope, and device loss; checked by [`GpuContext::check`].
@@ -132,7 +136,12 @@ impl GpuContext {
     pub(crate) fn on_adapter(adapter: wgpu::Adapter) -> Result<Self> {
         let info = summarize(&adapter.get_info());
         let supported = adapter.features();
-        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_CACHE;
+        let mut wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_CACHE;
+        let no_int64 =
+            std::env::var_os("PATHLAB_NO_INT64").is_some_and(|v| v != "0" && !v.is_empty());
+        if !no_int64 {
+            wanted |= wgpu::Features::SHADER_INT64;
+        }
         let features = supported & wanted;
         let alimits = adapter.limits();
         let limits = wgpu::Limits {
@@ -181,6 +190,7 @@ impl GpuContext {
             info,
             limits,
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+            int64: features.contains(wgpu::Features::SHADER_INT64),
             errors,
         })
     }

@@ -202,6 +202,9 @@ pub struct KernelOptions {
     /// next path as soon as one ends (shader def REFILL; the integrator must offer `segments`,
     /// and the paths must fit llvmpipe's loop bound: [`refill_fits`]).
     pub refill: bool,
+    /// The BVH traversal reads its records as 64-bit vectors (shader def BVH_INT64; the device
+    /// must have `SHADER_INT64`: [`crate::gpu::GpuContext::int64`]). No effect on brute force.
+    pub int64: bool,
 }
 
 /// llvmpipe ends a shader invocation's loops after this many iterations, counted over all its
@@ -314,7 +317,8 @@ pub fn composition(
         )
         .flag("TEXTURES", features.textures)
         .flag("SURFACE_ATTRIBUTES", features.attributes.is_some())
-        .flag("ALPHA", features.alpha);
+        .flag("ALPHA", features.alpha)
+        .flag("BVH_INT64", options.int64 && features.brute_force.is_none());
     if let Some(layout) = features.attributes {
         c = layout.apply(c);
     }

@@ -28,6 +28,7 @@ pub use pacing::{Pacer, Pacing, GPU_TARGET};
 pub use prepared::PreparedScene;
 
 use crate::bsdf::albedo_table::BINDING as ALBEDO_BINDING;
+use crate::bvh::BINDING_TRI_TAILS as BVH_TRI_TAILS;
 use crate::gpu::util::{read_pod, storage_buffer_zeroed};
 use crate::gpu::GpuContext;
 use crate::integrator::Estimator;
@@ -459,6 +460,7 @@ impl<'a> Renderer<'a> {
             refill: estimator.integrator.info().segments
                 && !options.pixel_major
                 && kernel::refill_fits(&features, settings.max_depth),
+            int64: prepared.ctx.int64,
             ..options
         };
         let kernel = kernel::kernel(&features, &estimator, &options).map_err(|e| {
@@ -476,10 +478,11 @@ impl<'a> Renderer<'a> {
         let used = kernel.used_bindings("render")?;
         let b = &prepared.buffers;
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
-        let candidates: [(u32, Option<&wgpu::Buffer>); 11] = match features.brute_force {
+        let candidates: [(u32, Option<&wgpu::Buffer>); 12] = match features.brute_force {
             Some(_) => [
                 (0, b.brute_force.as_ref()),
                 (1, None),
+                (BVH_TRI_TAILS, None),
                 (2, Some(&b.shade)),
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),
@@ -493,6 +496,7 @@ impl<'a> Renderer<'a> {
             None => [
                 (0, Some(&b.bvh_nodes)),
                 (1, Some(&b.bvh_triangles)),
+                (BVH_TRI_TAILS, Some(&b.bvh_triangle_tails)),
                 (2, Some(&b.shade)),
                 (3, Some(&b.materials)),
                 (4, Some(&b.lights)),

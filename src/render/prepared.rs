@@ -22,6 +22,7 @@ pub(crate) struct SceneBuffers {
     pub lights: wgpu::Buffer,
     pub bvh_nodes: wgpu::Buffer,
     pub bvh_triangles: wgpu::Buffer,
+    pub bvh_triangle_tails: wgpu::Buffer,
     /// Every triangle in one uniform buffer, for the brute-force kernel of small scenes.
     pub brute_force: Option<wgpu::Buffer>,
     /// The environment map's texel table (shaders/light/environment.wgsl), when it has one.
@@ -108,6 +109,7 @@ impl<'a> PreparedScene<'a> {
             }
         }
         let usage = wgpu::BufferUsages::empty();
+        let (tri_verts, tri_tails) = bvh.gpu_triangles();
         // The kernel declares at least one triangle's worth (a binding may not be empty).
         let mut brute = scene_data::brute_force_triangles(&local);
         brute.resize(brute.len().max(3), [0.0; 4]);
@@ -215,7 +217,18 @@ impl<'a> PreparedScene<'a> {
                 usage,
             )?,
             bvh_nodes: storage_buffer(ctx, "BVH nodes", bvh.node_bytes(), usage)?,
-            bvh_triangles: storage_buffer(ctx, "BVH triangles", bvh.triangle_bytes(), usage)?,
+            bvh_triangles: storage_buffer(
+                ctx,
+                "BVH triangles",
+                bytemuck::cast_slice(&tri_verts),
+                usage,
+            )?,
+            bvh_triangle_tails: storage_buffer(
+                ctx,
+                "BVH triangle tails",
+                bytemuck::cast_slice(&tri_tails),
+                usage,
+            )?,
             brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES).then(|| {
                 ctx.device
                     .create_buffer_init(&wgpu::util::BufferInitDescriptor {
