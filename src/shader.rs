@@ -116,12 +116,15 @@ pub enum Root {
     Inline { label: String, source: String },
 }
 
-/// What a kernel is made of: its root, the file bound to each interface it uses, and its defs.
+/// What a kernel is made of: its root, the file bound to each interface it uses, its defs, and
+/// the data modules made for it (generated WGSL of constants, without imports).
 #[derive(Clone, Debug)]
 pub struct Composition {
     pub root: Root,
     bindings: BTreeMap<String, &'static str>,
     defs: BTreeMap<String, Def>,
+    /// Import path → (label, WGSL source).
+    sources: BTreeMap<String, (String, String)>,
 }
 
 /// A composed kernel: the naga module wgpu builds its pipeline from.
@@ -138,6 +141,7 @@ impl Composition {
             root: Root::File(root),
             bindings: BTreeMap::new(),
             defs: shared_defs().into_iter().collect(),
+            sources: BTreeMap::new(),
         }
     }
 
@@ -154,6 +158,14 @@ impl Composition {
     /// Implements the interface `import` (e.g. `pathlab::sampler`) by `shaders/<path>`.
     pub fn bind(mut self, import: &str, path: &'static str) -> Self {
         self.bindings.insert(import.into(), path);
+        self
+    }
+
+    /// Provides the module `import` from `source`, generated WGSL that imports nothing (the
+    /// constants of a scene, e.g. the brute-force triangles); `label` names it in messages.
+    /// Replaces an earlier source for the same import.
+    pub fn source(mut self, import: &str, label: &str, source: String) -> Self {
+        self.sources.insert(import.into(), (label.into(), source));
         self
     }
 
@@ -183,6 +195,7 @@ impl Composition {
         };
         let mut parts = vec![root];
         parts.extend(self.bindings.values().map(|p| p.to_string()));
+        parts.extend(self.sources.values().map(|(label, _)| label.clone()));
         parts.extend(
             self.defs
                 .iter()
@@ -226,7 +239,7 @@ impl Composition {
             stack: &mut Vec<String>,
             out: &mut Vec<(String, &'static str)>,
         ) -> Result<()> {
-            if out.iter().any(|(n, _)| n == name) {
+            if out.iter().any(|(n, _)| n == name) || c.sources.contains_key(name) {
                 return Ok(());
             }
             if stack.iter().any(|n| n == name) {
@@ -264,6 +277,19 @@ impl Composition {
         let mut composer =
             Composer::default().with_capabilities(naga::valid::Capabilities::SHADER_INT64);
         let defs: HashMap<String, Def> = self.defs.clone().into_iter().collect();
+        for (name, (label, src)) in &self.sources {
+            let added = composer.add_composable_module(ComposableModuleDescriptor {
+                source: src,
+                file_path: label,
+                language: ShaderLanguage::Wgsl,
+                as_name: Some(name.clone()),
+                additional_imports: &[],
+                shader_defs: HashMap::new(),
+            });
+            if let Err(e) = added {
+                bail!("{}", e.emit_to_string(&composer));
+            }
+        }
         for (name, file) in self.modules(&root_imports, &root_label)? {
             let src = source(file)?;
             let path = format!("shaders/{file}");

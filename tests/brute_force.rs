@@ -1,5 +1,7 @@
 //! The brute-force traversal that small scenes use (`shaders/bvh/brute_force.wgsl`) agrees with
-//! the CPU reference (watertight test, `pathlab::bvh::brute_force_closest`) on the Cornell box.
+//! the CPU reference (watertight test, `pathlab::bvh::brute_force_closest`): on the Cornell box
+//! (32 triangles: straight-line tests of triangles compiled in as constants) and on the same box
+//! with every triangle cut in four (128 triangles: the loop over the uniform buffer).
 
 mod common;
 
@@ -9,7 +11,8 @@ use pathlab::geometry::Ray;
 use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
-use pathlab::render::scene_data::brute_force_triangles;
+use pathlab::render::kernel::brute_force_source;
+use pathlab::render::scene_data::{brute_force_triangles, BRUTE_STRAIGHT_LINE_MAX};
 use pathlab::shader::{Composition, Def};
 use wgpu::util::DeviceExt;
 
@@ -36,18 +39,44 @@ fn uniform(i: u32, k: u32) -> f32 {
 #[test]
 fn brute_force_matches_cpu_reference_on_the_cornell_box() {
     let scene = pathlab::scene::builtin::cornell_box();
+    assert!(scene.positions.len() <= BRUTE_STRAIGHT_LINE_MAX);
+    check(&scene.positions, scene.bounds());
+}
+
+#[test]
+fn the_brute_force_loop_matches_cpu_reference() {
+    let scene = pathlab::scene::builtin::cornell_box();
+    // Each triangle cut into four at its edges' midpoints: the same surfaces, 128 triangles.
+    let positions: Vec<[Vec3; 3]> = scene
+        .positions
+        .iter()
+        .flat_map(|&[a, b, c]| {
+            let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+            [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+        })
+        .collect();
+    assert!(positions.len() > BRUTE_STRAIGHT_LINE_MAX);
+    check(&positions, scene.bounds());
+}
+
+/// Casts 16 384 rays at `positions` through the brute-force kernel and compares every answer
+/// with the CPU reference.
+fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
     let ctx = common::ctx();
-    let n = scene.triangle_count() as u32;
-    let kernel = Composition::inline("brute-force test", DRIVER)
-        .bind("pathlab::trace", "bvh/brute_force.wgsl")
-        .def("BRUTE_TRIS", Def::UInt(n))
-        .compose()
-        .unwrap();
+    let n = positions.len() as u32;
+    let kernel = brute_force_source(
+        Composition::inline("brute-force test", DRIVER)
+            .bind("pathlab::trace", "bvh/brute_force.wgsl")
+            .def("BRUTE_TRIS", Def::UInt(n)),
+        "the test",
+        positions,
+    )
+    .compose()
+    .unwrap();
     let pipeline = compute_pipeline(ctx, "brute-force test", &kernel, "cast_rays").unwrap();
 
     // 16 384 rays: from random points inside the box in uniform directions, half of them with a
     // finite t_max (any-hit queries of shadow-ray length).
-    let b = scene.bounds();
     let count = 16_384u32;
     let rays: Vec<Ray> = (0..count)
         .map(|i| {
@@ -79,11 +108,12 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
             ]
         })
         .collect();
+    // The uniform buffer, which only the loop reads (a straight-line kernel has no binding 0).
     let tris = ctx
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("triangles"),
-            contents: bytemuck::cast_slice(&brute_force_triangles(&scene.positions)),
+            contents: bytemuck::cast_slice(&brute_force_triangles(positions)),
             usage: wgpu::BufferUsages::UNIFORM,
         });
     let ray_buf = storage_buffer(
@@ -96,14 +126,16 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
     let out_buf =
         storage_buffer_zeroed(ctx, "hits", count as u64 * 16, wgpu::BufferUsages::COPY_SRC)
             .unwrap();
-    run_once(
-        ctx,
-        &pipeline,
-        0,
-        &[(0, &tris), (1, &ray_buf), (2, &out_buf)],
-        [count.div_ceil(64), 1, 1],
-    )
-    .unwrap();
+    let used = kernel.used_bindings("cast_rays").unwrap();
+    assert_eq!(
+        used.contains(&(0, 0)),
+        positions.len() > BRUTE_STRAIGHT_LINE_MAX
+    );
+    let mut bindings = vec![(1, &ray_buf), (2, &out_buf)];
+    if used.contains(&(0, 0)) {
+        bindings.push((0, &tris));
+    }
+    run_once(ctx, &pipeline, 0, &bindings, [count.div_ceil(64), 1, 1]).unwrap();
     let out: Vec<[u32; 4]> = read_pod(ctx, &out_buf, count as usize).unwrap();
 
     // Agreement: the same triangle, or (at a shared edge) the same distance; and any-hit agrees
@@ -111,7 +143,7 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
     // few allowed disagreements are counted and bounded.
     let mut edge_ties = 0;
     for (i, (r, o)) in rays.iter().zip(&out).enumerate() {
-        let cpu = brute_force_closest(&scene.positions, r);
+        let cpu = brute_force_closest(positions, r);
         let gpu_t = f32::from_bits(o[0]);
         let gpu_tri = o[1];
         match cpu {
@@ -137,7 +169,7 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
         }
         assert_eq!(
             o[2] == 1,
-            brute_force_any(&scene.positions, r),
+            brute_force_any(positions, r),
             "ray {i}: any-hit differs"
         );
     }

@@ -62,7 +62,11 @@ struct Params {
     punctual_prob: f32,
 }
 
-@group(1) @binding(0) var<uniform> params: Params;
+@group(1) @binding(0) var<uniform> params_buffer: Params;
+// The parameters as the kernel reads them: a private copy that each entry point makes first
+// (`params = params_buffer;`). On llvmpipe a uniform-buffer load inside the kernel's loops is an
+// emulated per-lane gather, where a private copy lives in registers.
+var<private> params: Params;
 
 // One light sample of next-event estimation (shaders/render/lights.wgsl): the unit direction
 // `wi` to the light; `li`, the radiance arriving along it divided by the density of having

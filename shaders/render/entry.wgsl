@@ -28,7 +28,7 @@
 // (`lane_chunk`), so a lane whose pixel needs few samples takes a neighbour's instead of idling.
 // ---------------------------------------------------------------------------------------------
 
-#import pathlab::render::common::{params, luminance, all_finite}
+#import pathlab::render::common::{params, params_buffer, luminance, all_finite}
 #import pathlab::render::accumulate::{accumulate, counters}
 #ifdef REFILL
 #import pathlab::sampler::{Sampler, sampler_start}
@@ -170,6 +170,7 @@ fn render(
     @builtin(workgroup_id) wg: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
 ) {
+    params = params_buffer;
     // lid.x: the pixel within the run of eight; wg.z: the slice, which takes samples
     // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
     // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
@@ -260,6 +261,7 @@ fn render(
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
+    params = params_buffer;
     // lid.x: the sample lane, lid.y: the pixel within the run of eight; wg.z: the slice, which
     // takes samples 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows
     // start at `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).

@@ -329,12 +329,31 @@ pub fn composition(
         c = c.def("NAN_EVERY", Def::UInt(options.nan_every));
     }
     c = match features.brute_force {
-        Some(n) => c
-            .bind("pathlab::trace", "bvh/brute_force.wgsl")
-            .def("BRUTE_TRIS", Def::UInt(n)),
+        // The triangles' constants are zeros here (nothing is hit): a renderer provides its
+        // scene's (`brute_force_source`).
+        Some(n) => brute_force_source(
+            c.bind("pathlab::trace", "bvh/brute_force.wgsl")
+                .def("BRUTE_TRIS", Def::UInt(n)),
+            "no scene",
+            &vec![[glam::Vec3::ZERO; 3]; n as usize],
+        ),
         None => c.bind("pathlab::trace", "bvh/traverse.wgsl"),
     };
     Ok(c)
+}
+
+/// `composition` with the module of the brute-force triangles' constants made from `positions`
+/// (the scene's `label`): see `render::scene_data::brute_force_wgsl`.
+pub fn brute_force_source(
+    composition: Composition,
+    label: &str,
+    positions: &[[glam::Vec3; 3]],
+) -> Composition {
+    composition.source(
+        super::scene_data::BRUTE_DATA,
+        &format!("brute-force triangles of {label}"),
+        super::scene_data::brute_force_wgsl(positions),
+    )
 }
 
 /// The composed render kernel (entry point `render`); see [`composition`].

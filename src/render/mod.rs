@@ -463,7 +463,18 @@ impl<'a> Renderer<'a> {
             int64: prepared.ctx.int64,
             ..options
         };
-        let kernel = kernel::kernel(&features, &estimator, &options).map_err(|e| {
+        let mut composition = kernel::composition(&features, &estimator, &options)
+            .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
+        if features.brute_force.is_some() {
+            // The triangles as the kernel sees them: moved to the render origin, as uploaded.
+            let local: Vec<[glam::Vec3; 3]> = scene
+                .positions
+                .iter()
+                .map(|t| t.map(|p| p - prepared.shift))
+                .collect();
+            composition = kernel::brute_force_source(composition, &scene.name, &local);
+        }
+        let kernel = composition.compose().map_err(|e| {
             anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name())
         })?;
         let kernel_bytes = kernel.wgsl()?.len();

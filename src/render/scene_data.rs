@@ -58,18 +58,63 @@ pub struct GpuLight {
     pub alias_index: u32,
 }
 
-/// Triangles for the brute-force traversal (`shaders/bvh/brute_force.wgsl`): per triangle
-/// (p0, index as bits), (p1 − p0, 0), (p2 − p0, 0).
+/// Triangles for the brute-force traversal (`shaders/bvh/brute_force.wgsl`), in scene order (a
+/// triangle's index is its position): per triangle (p0, 0), (p1 − p0, 0), (p2 − p0, 0).
 pub fn brute_force_triangles(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
     let mut out = Vec::with_capacity(3 * positions.len());
-    for (i, p) in positions.iter().enumerate() {
+    for p in positions {
         let e1 = p[1] - p[0];
         let e2 = p[2] - p[0];
-        out.push([p[0].x, p[0].y, p[0].z, f32::from_bits(i as u32)]);
+        out.push([p[0].x, p[0].y, p[0].z, 0.0]);
         out.push([e1.x, e1.y, e1.z, 0.0]);
         out.push([e2.x, e2.y, e2.z, 0.0]);
     }
     out
+}
+
+/// Import path of the brute-force kernel's triangles as constants ([`brute_force_wgsl`]).
+pub const BRUTE_DATA: &str = "pathlab::trace::brute_data";
+
+/// Scenes of at most this many triangles are tested in straight-line code, reading the
+/// triangles as constants (`brute_const`); larger ones loop over the uniform buffer.
+pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
+
+/// The module [`BRUTE_DATA`]: `brute_const`, the [`brute_force_triangles`] of `positions` as a
+/// WGSL constant array, for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (larger
+/// ones, and empty ones, get a single zero entry). The straight-line tests index it at constant
+/// offsets, so the driver compiles the triangles into the code as immediates instead of loading
+/// them: on llvmpipe a load inside the kernel's loops is an emulated per-lane gather even from
+/// a uniform buffer at a constant offset (README "Where the time goes"). The literals are f32
+/// (suffix `f`, Rust's shortest round-trip form), so they parse to the same bits; a non-finite
+/// value (an edge of a triangle spanning more than f32's range) makes the whole triangle zeros,
+/// which is never hit.
+pub fn brute_force_wgsl(positions: &[[Vec3; 3]]) -> String {
+    use std::fmt::Write as _;
+    let mut rows = if positions.len() <= BRUTE_STRAIGHT_LINE_MAX {
+        brute_force_triangles(positions)
+    } else {
+        Vec::new()
+    };
+    if rows.is_empty() {
+        rows.push([0.0; 4]);
+    }
+    let mut s = format!(
+        "#define_import_path {BRUTE_DATA}\n\nconst brute_const = array<vec4<f32>, {}>(\n",
+        rows.len()
+    );
+    for tri in rows.chunks(3) {
+        let finite = tri.iter().flatten().all(|c| c.is_finite());
+        for r in tri {
+            let r = if finite { *r } else { [0.0; 4] };
+            let _ = writeln!(
+                s,
+                "    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
+                r[0], r[1], r[2], r[3]
+            );
+        }
+    }
+    s.push_str(");\n");
+    s
 }
 
 /// Walker's alias table for `weights` (Vose's construction): entry `i` is kept with probability

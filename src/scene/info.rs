@@ -77,8 +77,14 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     );
     scene.environment = env;
     let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
-    let composed =
-        crate::render::kernel::kernel(&kernel, &Default::default(), &Default::default())?;
+    let mut composition =
+        crate::render::kernel::composition(&kernel, &Default::default(), &Default::default())
+            .map_err(anyhow::Error::msg)?;
+    if kernel.brute_force.is_some() {
+        composition =
+            crate::render::kernel::brute_force_source(composition, &scene.name, &scene.positions);
+    }
+    let composed = composition.compose()?;
     println!(
         "kernel:       {} ({} bytes of WGSL composed from {})",
         kernel.name(),
