@@ -204,12 +204,14 @@ fn area_light_and_environment_map_add_up() {
 
 const SAMPLE_KERNEL: &str = r#"
 #import pathlab::light::environment::{env_sample, env_pdf}
-#import pathlab::render::common::params
+#import pathlab::render::common::{params, params_buffer}
 @group(0) @binding(0) var<storage, read> us: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> out: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn sample_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    // The kernels read the parameters from a private copy each entry point makes.
+    params = params_buffer;
     let i = gid.x;
     if i >= arrayLength(&us) {
         return;

@@ -153,17 +153,22 @@ fn options_are_compiled_in_only_when_asked_for() {
     .unwrap();
     assert!(!plain.contains("atomicAdd(&counters") || plain.matches("atomicAdd").count() == 1);
     assert!(counting.matches("atomicAdd").count() > plain.matches("atomicAdd").count());
-    // The brute-force kernel of a small scene binds no BVH and walks no tree.
-    let brute = compose(
-        &KernelFeatures {
-            brute_force: Some(12),
-            ..f
-        },
-        &e,
-        &KernelOptions::default(),
-    );
-    assert!(brute.has_global("brute_tris") && !brute.has_global("bvh_nodes"));
-    assert!(!brute.has_function("bvh_traverse"));
+    // The brute-force kernel of a small scene binds no BVH and walks no tree; up to 64
+    // triangles it binds no triangles either (they are constants), above it reads them from a
+    // uniform buffer.
+    for (n, buffer) in [(12, false), (64, false), (65, true), (512, true)] {
+        let brute = compose(
+            &KernelFeatures {
+                brute_force: Some(n),
+                ..f
+            },
+            &e,
+            &KernelOptions::default(),
+        );
+        assert_eq!(brute.has_global("brute_tris"), buffer, "{n} triangles");
+        assert!(!brute.has_global("bvh_nodes"));
+        assert!(!brute.has_function("bvh_traverse"));
+    }
 }
 
 /// The refill layout (8 paths per invocation) is chosen only where 8 paths' loop iterations stay
@@ -213,4 +218,29 @@ fn refill_is_kept_within_the_loop_bound() {
         ..Default::default()
     };
     assert!(kernel(&with(Some(36), false), &Estimator::default(), &pixel_major).is_err());
+}
+
+/// The kernels read the parameters from `params`, a private copy that each entry point must make
+/// of the uniform `params_buffer` before anything else (shaders/render/common.wgsl); an entry
+/// point that forgot would read zeros. Every entry point of a shader that imports `params`
+/// starts with the copy.
+#[test]
+fn every_entry_point_that_reads_the_parameters_copies_them_first() {
+    let mut checked = 0;
+    for (path, src) in pathlab::shader::files() {
+        if !src.contains("@compute") || !src.contains("common::{params") {
+            continue;
+        }
+        for entry in src.split("@compute").skip(1) {
+            let body = &entry[entry.find(") {").expect("an entry point's body") + 3..];
+            let first = body.lines().map(str::trim).find(|l| !l.is_empty());
+            assert_eq!(
+                first,
+                Some("params = params_buffer;"),
+                "shaders/{path}: an entry point does not start by copying the parameters"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 2, "only {checked} entry points found");
 }
