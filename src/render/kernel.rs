@@ -58,8 +58,10 @@ pub struct Params {
     pub punctual_prob: f32,
 }
 
-/// Scenes with at most this many triangles are traced by brute force from a uniform buffer
-/// (`shaders/bvh/brute_force.wgsl`; 48 bytes each, within a 64 KiB uniform binding). Measured on
+/// Scenes with at most this many triangles are traced by brute force
+/// (`shaders/bvh/brute_force.wgsl`): those of at most `scene_data::BRUTE_STRAIGHT_LINE_MAX` from
+/// triangles compiled into the kernel as constants, larger ones from a uniform buffer (48 bytes
+/// each, within a 64 KiB uniform binding). Measured on
 /// lavapipe (furnace sphere, 128², depth 4, M samples per CPU-second, brute force vs BVH):
 /// 80 triangles 0.151 vs 0.030, 320: 0.037 vs 0.026, 1280: 0.010 vs 0.023.
 pub const BRUTE_FORCE_MAX_TRIANGLES: usize = 512;
