@@ -66,6 +66,7 @@ fn every_path_kernel_variant_validates() {
                             refill: false,
                             // Both ways of reading the BVH's records.
                             int64: sampler == SamplerKind::Sobol,
+                            private_materials: if area_lights { 3 } else { 0 },
                         };
                         compose(&f, &Estimator::default(), &o);
                         // The refill layout (whole dispatches only), with and without the plan.

@@ -8,7 +8,7 @@
 #define_import_path pathlab::integrator
 
 #import pathlab::render::common::INV_PI
-#import pathlab::render::scene::materials
+#import pathlab::render::scene::material_at
 #import pathlab::integrator::first_hit::first_hit
 #import pathlab::sampler::Sampler
 #import pathlab::strategy::incident
@@ -18,7 +18,7 @@ fn estimate(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>) 
     if !h.found {
         return vec3<f32>(0.0);
     }
-    let mat = materials[h.st.material];
+    let mat = material_at(h.st.material);
     var radiance = vec3<f32>(0.0);
     if h.frame.front || mat.emission.w > 0.0 {
         radiance += mat.emission.xyz;

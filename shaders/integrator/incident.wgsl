@@ -8,7 +8,7 @@
 #define_import_path pathlab::integrator::incident
 
 #import pathlab::render::common::{params, F32_MAX, MISS, INV_PI, offset_ray, onb, power_heuristic}
-#import pathlab::render::scene::{shade_tris, materials}
+#import pathlab::render::scene::{shade_tris, material_at}
 #import pathlab::render::lights::{lights, light_pdf, pick_light}
 #import pathlab::sampler::{Sampler, sampler_next_2d}
 #import pathlab::trace::{trace_closest, trace_any}
@@ -55,7 +55,7 @@ fn arrival(x: vec3<f32>, wi: vec3<f32>, rays: ptr<function, u32>) -> Arrival {
         return Arrival(vec3<f32>(0.0), 0.0);
     }
     let st = shade_tris[hit.tri];
-    let mat = materials[st.material];
+    let mat = material_at(st.material);
     let cos_l = -dot(st.ng, wi);
     if !(cos_l > 0.0 || mat.emission.w > 0.0) {
         return Arrival(vec3<f32>(0.0), 0.0);
@@ -106,7 +106,7 @@ fn light_area_sample(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, r
     let dist = sqrt(dist2);
     let wi = d / dist;
     let cos_x = dot(ns, wi);
-    let mat = materials[st.material];
+    let mat = material_at(st.material);
     var cos_l = -dot(st.ng, wi);
     if mat.emission.w > 0.0 {
         cos_l = abs(cos_l);

@@ -15,7 +15,7 @@
 
 #import pathlab::render::common::{params, F32_MAX, MISS, max3, offset_ray, power_heuristic, onb}
 #import pathlab::render::camera::camera_ray_dir
-#import pathlab::render::scene::{shade_tris, materials}
+#import pathlab::render::scene::{shade_tris, material_at}
 #import pathlab::render::material::surface_at
 #import pathlab::render::lights::{next_event, has_lights, light_pdf}
 #ifdef ENV
@@ -76,7 +76,7 @@ fn path_step(p: ptr<function, PathState>, s: ptr<function, Sampler>, rays: ptr<f
         return false;
     }
     let st = shade_tris[hit.tri];
-    let mat = materials[st.material];
+    let mat = material_at(st.material);
     let wo = -dir;
     let surf = surface_at(st, mat, hit, wo);
     let front = surf.frame.front;

@@ -30,6 +30,7 @@
 
 #import pathlab::render::common::{params, params_buffer, luminance, all_finite}
 #import pathlab::render::accumulate::{accumulate, counters}
+#import pathlab::render::scene::load_materials
 #ifdef REFILL
 #import pathlab::sampler::{Sampler, sampler_start}
 #import pathlab::integrator::{PathState, path_begin, path_step}
@@ -171,6 +172,7 @@ fn render(
     @builtin(local_invocation_id) lid: vec3<u32>,
 ) {
     params = params_buffer;
+    load_materials();
     // lid.x: the pixel within the run of eight; wg.z: the slice, which takes samples
     // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
     // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
@@ -262,6 +264,7 @@ fn render(
     @builtin(local_invocation_index) li: u32,
 ) {
     params = params_buffer;
+    load_materials();
     // lid.x: the sample lane, lid.y: the pixel within the run of eight; wg.z: the slice, which
     // takes samples 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows
     // start at `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).

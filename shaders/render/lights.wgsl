@@ -14,7 +14,7 @@
 #define_import_path pathlab::render::lights
 
 #import pathlab::render::common::{params, offset_ray, max3, F32_MAX, LightSample}
-#import pathlab::render::scene::{ShadeTri, shade_tris, materials}
+#import pathlab::render::scene::{ShadeTri, shade_tris, material_at}
 #import pathlab::render::material::surface_emission
 #import pathlab::trace::trace_any
 #ifdef ENV_MAP
@@ -76,7 +76,7 @@ fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> Lig
     if cos_x <= 0.0 || dot(ng, wi) <= 0.0 || !(dist2 > 0.0) {
         return none;
     }
-    let mat = materials[st.material];
+    let mat = material_at(st.material);
     var cos_l = -dot(st.ng, wi);
     if mat.emission.w > 0.0 {
         cos_l = abs(cos_l);

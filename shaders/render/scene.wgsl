@@ -38,6 +38,34 @@ struct Material {
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTri>;
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
 
+#ifdef PRIVATE_MATERIALS
+// The scene's materials, copied once per invocation (load_materials): on llvmpipe a storage load
+// is an emulated per-lane gather at every hit, where a small private array indexed per lane is
+// cheaper. Only kernels that take several samples per invocation (the refill layout) of scenes
+// with few materials have it (KernelOptions::private_materials).
+const MATERIAL_COUNT: u32 = #{PRIVATE_MATERIALS}u;
+var<private> materials_copy: array<Material, MATERIAL_COUNT>;
+#endif
+
+// Makes the private copy of the materials where the kernel has one (each entry point calls it
+// after copying the parameters); nothing otherwise.
+fn load_materials() {
+#ifdef PRIVATE_MATERIALS
+    for (var i = 0u; i < MATERIAL_COUNT; i++) {
+        materials_copy[i] = materials[i];
+    }
+#endif
+}
+
+// Material `i`.
+fn material_at(i: u32) -> Material {
+#ifdef PRIVATE_MATERIALS
+    return materials_copy[i];
+#else
+    return materials[i];
+#endif
+}
+
 // The frame at a hit seen from direction `wo` (toward the viewer): both normals turned to the
 // viewer's side, and whether that side is the front face (the one that emits). Where the
 // interpolated shading normal faces away from the viewer (a silhouette of a smooth mesh) the

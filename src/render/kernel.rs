@@ -207,7 +207,16 @@ pub struct KernelOptions {
     /// The BVH traversal reads its records as 64-bit vectors (shader def BVH_INT64; the device
     /// must have `SHADER_INT64`: [`crate::gpu::GpuContext::int64`]). No effect on brute force.
     pub int64: bool,
+    /// `n > 0`: the refill layout copies the scene's `n` materials into private memory once per
+    /// invocation and reads them there (shader def PRIVATE_MATERIALS; `n` must be the material
+    /// buffer's length). 0, and outside the refill layout: every hit reads the storage buffer.
+    pub private_materials: u32,
 }
+
+/// Scenes with at most this many materials get them in private memory in the refill layout
+/// ([`KernelOptions::private_materials`]): the Cornell box (4 materials) 1.15× the samples per
+/// second (README "Where the time goes").
+pub const MAX_PRIVATE_MATERIALS: u32 = 8;
 
 /// llvmpipe ends a shader invocation's loops after this many iterations, counted over all its
 /// loops together, and silently (README, "Conventions and limits").
@@ -326,6 +335,9 @@ pub fn composition(
     }
     if integrator.fixed_strategy.is_none() {
         c = c.bind("pathlab::strategy", estimator.strategy.info().wgsl);
+    }
+    if options.refill && options.private_materials > 0 {
+        c = c.def("PRIVATE_MATERIALS", Def::UInt(options.private_materials));
     }
     if options.nan_every > 0 {
         c = c.def("NAN_EVERY", Def::UInt(options.nan_every));

@@ -54,6 +54,8 @@ pub struct PreparedScene<'a> {
     pub radiance_scale: f64,
     /// Emissive triangles in the light table.
     pub light_count: u32,
+    /// Entries of the material buffer.
+    pub material_count: u32,
     /// How next-event estimation shares its samples among the environment map, the punctual
     /// lights and the area lights (by power, `light::light_choice`).
     pub light_choice: crate::light::LightChoice,
@@ -242,6 +244,7 @@ impl<'a> PreparedScene<'a> {
         Ok(PreparedScene {
             ctx,
             light_count: data.lights.len() as u32,
+            material_count: data.materials.len() as u32,
             light_choice,
             punctual_count: punctual.len() as u32,
             env_size,

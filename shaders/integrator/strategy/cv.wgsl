@@ -6,7 +6,7 @@
 #define_import_path pathlab::strategy
 
 #import pathlab::render::common::params
-#import pathlab::render::scene::{shade_tris, materials}
+#import pathlab::render::scene::{shade_tris, material_at}
 #import pathlab::render::lights::lights
 #import pathlab::integrator::incident::light_area_sample
 #import pathlab::sampler::{Sampler, sampler_next_2d}
@@ -52,7 +52,7 @@ fn unoccluded_irradiance(x: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
     for (var i = 0u; i < params.light_count; i++) {
         let light = lights[i];
         let st = shade_tris[light.tri];
-        let mat = materials[st.material];
+        let mat = material_at(st.material);
         if dot(x - light.corner, st.ng) > 0.0 || mat.emission.w > 0.0 {
             let p1 = light.corner + light.edge_a;
             let p2 = light.corner + light.edge_b;

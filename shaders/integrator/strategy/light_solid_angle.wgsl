@@ -5,7 +5,7 @@
 #define_import_path pathlab::strategy
 
 #import pathlab::render::common::offset_ray
-#import pathlab::render::scene::{shade_tris, materials}
+#import pathlab::render::scene::{shade_tris, material_at}
 #import pathlab::render::lights::{lights, pick_light}
 #import pathlab::sampler::{Sampler, sampler_next_2d}
 #import pathlab::trace::trace_any
@@ -16,7 +16,7 @@
 fn light_solid_angle(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
     let light = lights[pick_light(u.xy)];
     let st = shade_tris[light.tri];
-    let mat = materials[st.material];
+    let mat = material_at(st.material);
     let a = normalize(light.corner - x);
     let b = normalize(light.corner + light.edge_a - x);
     let c = normalize(light.corner + light.edge_b - x);
