@@ -245,3 +245,31 @@ fn every_entry_point_that_reads_the_parameters_copies_them_first() {
     }
     assert!(checked >= 2, "only {checked} entry points found");
 }
+
+/// The private copy of the materials is compiled only into refill kernels that ask for it
+/// (KernelOptions::private_materials), and then every material read goes through it: the
+/// storage buffer is read only by the copy loop.
+#[test]
+fn private_materials_only_where_asked_for() {
+    let f = KernelFeatures::ALL;
+    let e = Estimator::default();
+    let with = |refill: bool, n: u32| {
+        compose(
+            &f,
+            &e,
+            &KernelOptions {
+                refill,
+                private_materials: n,
+                ..KernelOptions::default()
+            },
+        )
+    };
+    assert!(with(true, 4).has_global("materials_copy"));
+    assert!(!with(true, 0).has_global("materials_copy"));
+    assert!(!with(false, 4).has_global("materials_copy"));
+    let src = pathlab::shader::files()
+        .filter(|(p, _)| *p != "render/scene.wgsl")
+        .map(|(p, s)| (p, s.contains("materials[")))
+        .find(|(_, direct)| *direct);
+    assert_eq!(src, None, "a shader reads the material buffer directly");
+}
