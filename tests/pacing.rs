@@ -1,21 +1,22 @@
 //! Submissions sized from their measured time (src/render/pacing.rs), on lavapipe with a pass
-//! made slow on purpose: one pass of the Cornell box at 128² × 32 spp with 8 bounces is one
-//! submission of about 2 s unpaced; paced at 40 ms it must split into submissions near that
-//! target (on lavapipe: one row of 4096 samples each, about 20 ms), and the image must stay bit
-//! for bit the unpaced one.
+//! made slow on purpose: one pass of the glTF-materials Cornell box at 128² × 32 spp with 8
+//! bounces is one submission of about 1 s unpaced (the Lambertian box, which this test used
+//! before its kernel got 2.5× faster, now takes 0.15 s: too few submissions to test); paced at
+//! 40 ms it must split into submissions near that target (on lavapipe: a few rows of 4096
+//! samples each), and the image must stay bit for bit the unpaced one.
 
 mod common;
 
 use pathlab::integrator::Estimator;
 use pathlab::render::{Pacing, RenderSettings, Renderer};
-use pathlab::scene::builtin::cornell_box;
+use pathlab::scene::builtin::{cornell_box, cornell_box_materials};
 use std::time::Duration;
 
 const TARGET: Duration = Duration::from_millis(40);
 
 #[test]
 fn paced_submissions_follow_the_target_and_keep_the_image() {
-    let p = common::prepare(cornell_box());
+    let p = common::prepare(cornell_box_materials());
     let camera = p.scene.camera(None).unwrap();
     let base = RenderSettings {
         pass_spp: Some(32),
@@ -76,7 +77,7 @@ fn paced_submissions_follow_the_target_and_keep_the_image() {
     }
     assert!(
         h.len() >= 8,
-        "a ~2 s pass at 40 ms must take many submissions: {h:?}"
+        "a ~1 s pass at 40 ms must take many submissions: {h:?}"
     );
     let mut settled: Vec<f64> = h[3..].to_vec();
     settled.sort_by(f64::total_cmp);
