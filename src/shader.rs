@@ -277,33 +277,26 @@ impl Composition {
         let mut composer =
             Composer::default().with_capabilities(naga::valid::Capabilities::SHADER_INT64);
         let defs: HashMap<String, Def> = self.defs.clone().into_iter().collect();
-        for (name, (label, src)) in &self.sources {
+        let mut add = |name: &str, path: &str, src: &str| -> Result<()> {
             let added = composer.add_composable_module(ComposableModuleDescriptor {
                 source: src,
-                file_path: label,
+                file_path: path,
                 language: ShaderLanguage::Wgsl,
-                as_name: Some(name.clone()),
+                as_name: Some(name.to_string()),
                 additional_imports: &[],
                 shader_defs: HashMap::new(),
             });
-            if let Err(e) = added {
-                bail!("{}", e.emit_to_string(&composer));
+            match added {
+                Ok(_) => Ok(()),
+                Err(e) => bail!("{}", e.emit_to_string(&composer)),
             }
+        };
+        // Generated modules import nothing, so they go first.
+        for (name, (label, src)) in &self.sources {
+            add(name, label, src)?;
         }
         for (name, file) in self.modules(&root_imports, &root_label)? {
-            let src = source(file)?;
-            let path = format!("shaders/{file}");
-            let added = composer.add_composable_module(ComposableModuleDescriptor {
-                source: src,
-                file_path: &path,
-                language: ShaderLanguage::Wgsl,
-                as_name: Some(name.clone()),
-                additional_imports: &[],
-                shader_defs: HashMap::new(),
-            });
-            if let Err(e) = added {
-                bail!("{}", e.emit_to_string(&composer));
-            }
+            add(&name, &format!("shaders/{file}"), source(file)?)?;
         }
         let made = composer.make_naga_module(NagaModuleDescriptor {
             source: &root_source,

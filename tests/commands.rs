@@ -590,34 +590,41 @@ fn shader_runtime_checks_do_not_change_the_image() {
             "NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
         )),
     ];
+    same_image_with_env_flag(&scenes, "PATHLAB_SHADER_CHECKS", "shader runtime checks on");
+}
+
+/// Renders each scene (`None`: the built-in box) at 24², 8 spp with the environment variable
+/// `flag` unset and set to 1, and requires the same image bit for bit (mean and standard error),
+/// not black; `what` names the difference in the message.
+fn same_image_with_env_flag(scenes: &[Option<String>], flag: &str, what: &str) {
     for (i, scene) in scenes.iter().enumerate() {
-        let render = |checks: bool| {
-            let exr = tmp(&format!("checks-{i}-{checks}.exr"));
+        let render = |on: bool| {
+            let exr = tmp(&format!("{flag}-{i}-{on}.exr"));
             let mut cmd = pathlab();
             cmd.arg("render");
             if let Some(s) = scene {
                 cmd.arg(s);
             }
-            if checks {
-                cmd.env("PATHLAB_SHADER_CHECKS", "1");
+            if on {
+                cmd.env(flag, "1");
             } else {
-                cmd.env_remove("PATHLAB_SHADER_CHECKS");
+                cmd.env_remove(flag);
             }
             ok(cmd
                 .args(["--width", "24", "--height", "24", "--spp", "8", "-o"])
                 .arg(&exr));
             read_exr(&exr).unwrap()
         };
-        let (unchecked, checked) = (render(false), render(true));
+        let (off, on) = (render(false), render(true));
         assert!(
-            unchecked.mean.iter().any(|m| lum(*m) > 0.0),
+            off.mean.iter().any(|m| lum(*m) > 0.0),
             "scene {scene:?} rendered black"
         );
         assert_eq!(
-            unchecked.mean, checked.mean,
-            "scene {scene:?}: the image differs with shader runtime checks on"
+            off.mean, on.mean,
+            "scene {scene:?}: the image differs with {what}"
         );
-        assert_eq!(unchecked.std_error, checked.std_error, "scene {scene:?}");
+        assert_eq!(off.std_error, on.std_error, "scene {scene:?}");
     }
 }
 
@@ -627,36 +634,13 @@ fn shader_runtime_checks_do_not_change_the_image() {
 /// normal-mapped sample model and the million-triangle MetalRoughSpheresNoTextures.
 #[test]
 fn bvh_record_loads_do_not_change_the_image() {
-    for (i, scene) in [
-        "NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
-        "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
-    ]
-    .iter()
-    .enumerate()
-    {
-        let render = |narrow: bool| {
-            let exr = tmp(&format!("int64-{i}-{narrow}.exr"));
-            let mut cmd = pathlab();
-            cmd.arg("render").arg(data(scene));
-            if narrow {
-                cmd.env("PATHLAB_NO_INT64", "1");
-            } else {
-                cmd.env_remove("PATHLAB_NO_INT64");
-            }
-            ok(cmd
-                .args(["--width", "24", "--height", "24", "--spp", "8", "-o"])
-                .arg(&exr));
-            read_exr(&exr).unwrap()
-        };
-        let (wide, narrow) = (render(false), render(true));
-        assert!(
-            wide.mean.iter().any(|m| lum(*m) > 0.0),
-            "scene {scene} rendered black"
-        );
-        assert_eq!(
-            wide.mean, narrow.mean,
-            "scene {scene}: the image differs between the 64-bit and 32-bit record loads"
-        );
-        assert_eq!(wide.std_error, narrow.std_error, "scene {scene}");
-    }
+    let scenes = [
+        Some(data(
+            "NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
+        )),
+        Some(data(
+            "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
+        )),
+    ];
+    same_image_with_env_flag(&scenes, "PATHLAB_NO_INT64", "the 32-bit record loads");
 }

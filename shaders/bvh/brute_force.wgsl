@@ -2,11 +2,12 @@
 // Brute-force traversal for small scenes: every triangle is tested.
 //
 // On llvmpipe a storage-buffer load is a per-lane gather, and inside the kernel's loops so is a
-// uniform-buffer load, even at a constant offset (docs/performance/lavapipe-profile.md; the
-// constants below ran 2.3x faster than such loads). So scenes of at most 64 triangles are tested in straight-line code on
-// triangles compiled into the kernel as constants, larger small scenes in a loop over a uniform
-// buffer; either beats walking a BVH whose nodes diverge across lanes. The host picks this
-// implementation of pathlab::trace instead of traverse.wgsl when the scene has at most
+// uniform-buffer load, even at a constant offset (docs/performance/lavapipe-profile.md; with the
+// constants below the Cornell box runs at 3.52-3.58 against 1.55-1.63 M samples/s). So scenes
+// of at most 64 triangles are tested in straight-line code on triangles compiled into the
+// kernel as constants, larger small scenes in a loop over a uniform buffer; either beats
+// walking a BVH whose nodes diverge across lanes. The host picks this implementation of
+// pathlab::trace instead of traverse.wgsl when the scene has at most
 // `BRUTE_FORCE_MAX_TRIANGLES` triangles, sets the shader def BRUTE_TRIS to their number and
 // provides the module pathlab::trace::brute_data.
 //
@@ -30,7 +31,7 @@ var<private> brute_skip_tri: u32 = 0u;
 // them from `brute_const`, constants the host generates for the scene (render::scene_data::
 // brute_force_wgsl): the driver compiles them into the code, where a load in the kernel's loops
 // is an emulated per-lane gather on llvmpipe even from a uniform buffer at a constant offset
-// (2.3x the samples per second on the Cornell box; README "Where the time goes"). Larger scenes
+// (README "Loads, measured again"). Larger scenes
 // loop over the uniform buffer.
 #import pathlab::trace::brute_data::brute_const
 

@@ -137,8 +137,7 @@ impl GpuContext {
         let info = summarize(&adapter.get_info());
         let supported = adapter.features();
         let mut wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_CACHE;
-        let no_int64 =
-            std::env::var_os("PATHLAB_NO_INT64").is_some_and(|v| v != "0" && !v.is_empty());
+        let no_int64 = super::util::env_flag("PATHLAB_NO_INT64");
         if !no_int64 {
             wanted |= wgpu::Features::SHADER_INT64;
         }

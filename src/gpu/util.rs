@@ -109,7 +109,12 @@ pub fn read_pod<T: bytemuck::Pod>(
 /// Whether kernels keep wgpu's shader runtime checks (buffer bounds checks and loop bounding):
 /// only when `PATHLAB_SHADER_CHECKS` is set to a value other than `0` (see `compute_pipeline`).
 pub fn shader_checks() -> bool {
-    std::env::var_os("PATHLAB_SHADER_CHECKS").is_some_and(|v| v != "0" && !v.is_empty())
+    env_flag("PATHLAB_SHADER_CHECKS")
+}
+
+/// Whether the environment variable `name` is set to a value other than empty or `0`.
+pub fn env_flag(name: &str) -> bool {
+    std::env::var_os(name).is_some_and(|v| v != "0" && !v.is_empty())
 }
 
 /// Builds a compute pipeline from a composed kernel (with the layout deduced from the shader),

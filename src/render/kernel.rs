@@ -363,10 +363,20 @@ pub fn brute_force_source(
     label: &str,
     positions: &[[glam::Vec3; 3]],
 ) -> Composition {
+    with_brute_module(
+        composition,
+        label,
+        super::scene_data::brute_force_wgsl(positions),
+    )
+}
+
+/// `composition` with `module`, a module made by `render::scene_data::brute_force_wgsl` for
+/// the scene `label`.
+pub fn with_brute_module(composition: Composition, label: &str, module: String) -> Composition {
     composition.source(
         super::scene_data::BRUTE_DATA,
         &format!("brute-force triangles of {label}"),
-        super::scene_data::brute_force_wgsl(positions),
+        module,
     )
 }
 

@@ -471,13 +471,10 @@ impl<'a> Renderer<'a> {
         let mut composition = kernel::composition(&features, &estimator, &options)
             .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
         if features.brute_force.is_some() {
-            // The triangles as the kernel sees them: moved to the render origin, as uploaded.
-            let local: Vec<[glam::Vec3; 3]> = scene
-                .positions
-                .iter()
-                .map(|t| t.map(|p| p - prepared.shift))
-                .collect();
-            composition = kernel::brute_force_source(composition, &scene.name, &local);
+            let Some(module) = &prepared.brute_source else {
+                bail!("internal: a brute-force kernel for a scene prepared without its triangles");
+            };
+            composition = kernel::with_brute_module(composition, &scene.name, module.clone());
         }
         let kernel = composition.compose().map_err(|e| {
             anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name())

@@ -56,6 +56,10 @@ pub struct PreparedScene<'a> {
     pub light_count: u32,
     /// Entries of the material buffer.
     pub material_count: u32,
+    /// The brute-force kernel's module of the scene's triangles as constants (moved to the
+    /// render origin, as the buffers are), for scenes the brute force traces
+    /// (`scene_data::brute_force_wgsl`); made once, composed into every renderer's kernel.
+    pub brute_source: Option<String>,
     /// How next-event estimation shares its samples among the environment map, the punctual
     /// lights and the area lights (by power, `light::light_choice`).
     pub light_choice: crate::light::LightChoice,
@@ -245,6 +249,8 @@ impl<'a> PreparedScene<'a> {
             ctx,
             light_count: data.lights.len() as u32,
             material_count: data.materials.len() as u32,
+            brute_source: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
+                .then(|| scene_data::brute_force_wgsl(&local)),
             light_choice,
             punctual_count: punctual.len() as u32,
             env_size,
