@@ -1,7 +1,8 @@
 //! The brute-force traversal that small scenes use (`shaders/bvh/brute_force.wgsl`) agrees with
 //! the CPU reference (watertight test, `pathlab::bvh::brute_force_closest`): on the Cornell box
-//! (32 triangles: straight-line tests of triangles compiled in as constants) and on the same box
-//! with every triangle cut in four (128 triangles: the loop over the uniform buffer).
+//! (32 triangles: straight-line tests of the triangles' affine maps compiled in as constants)
+//! and on the same box with every triangle cut in four (128 triangles: Möller–Trumbore in a loop
+//! over the uniform buffer).
 
 mod common;
 
@@ -19,7 +20,7 @@ use wgpu::util::DeviceExt;
 const DRIVER: &str = r#"
 #import pathlab::trace::{trace_closest, trace_any}
 struct CastRay { origin: vec3<f32>, t_max: f32, dir: vec3<f32>, _pad: f32 }
-struct CastOut { t: f32, tri: u32, any_hit: u32, _pad: u32 }
+struct CastOut { t: f32, tri: u32, any_hit: u32, _pad: u32, u: f32, v: f32, _pad2: vec2<u32> }
 @group(0) @binding(1) var<storage, read> rays: array<CastRay>;
 @group(0) @binding(2) var<storage, read_write> outs: array<CastOut>;
 @compute @workgroup_size(64)
@@ -27,7 +28,8 @@ fn cast_rays(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= arrayLength(&outs) { return; }
     let r = rays[gid.x];
     let h = trace_closest(r.origin, r.dir, r.t_max);
-    outs[gid.x] = CastOut(h.t, h.tri, select(0u, 1u, trace_any(r.origin, r.dir, r.t_max)), 0u);
+    outs[gid.x] = CastOut(h.t, h.tri, select(0u, 1u, trace_any(r.origin, r.dir, r.t_max)), 0u,
+                          h.u, h.v, vec2<u32>(0u));
 }
 "#;
 
@@ -124,7 +126,7 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
     )
     .unwrap();
     let out_buf =
-        storage_buffer_zeroed(ctx, "hits", count as u64 * 16, wgpu::BufferUsages::COPY_SRC)
+        storage_buffer_zeroed(ctx, "hits", count as u64 * 32, wgpu::BufferUsages::COPY_SRC)
             .unwrap();
     let used = kernel.used_bindings("cast_rays").unwrap();
     assert_eq!(
@@ -136,11 +138,12 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
         bindings.push((0, &tris));
     }
     run_once(ctx, &pipeline, 0, &bindings, [count.div_ceil(64), 1, 1]).unwrap();
-    let out: Vec<[u32; 4]> = read_pod(ctx, &out_buf, count as usize).unwrap();
+    let out: Vec<[u32; 8]> = read_pod(ctx, &out_buf, count as usize).unwrap();
 
-    // Agreement: the same triangle, or (at a shared edge) the same distance; and any-hit agrees
-    // with the CPU's any-hit. The GPU's widened edge test may only ever add hits at edges, so the
-    // few allowed disagreements are counted and bounded.
+    // Agreement: the same triangle with the same barycentrics, or (at a shared edge) the same
+    // distance; and any-hit agrees with the CPU's any-hit. The GPU's widened edge test may only
+    // ever add hits at edges, so the few allowed disagreements are counted and bounded.
+    let size = (b.max - b.min).max_element();
     let mut edge_ties = 0;
     for (i, (r, o)) in rays.iter().zip(&out).enumerate() {
         let cpu = brute_force_closest(positions, r);
@@ -155,10 +158,26 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
                     h.triangle,
                     h.t
                 );
-                let rel = (gpu_t - h.t).abs() / h.t.max(1e-3);
-                assert!(rel < 1e-4, "ray {i}: t {gpu_t} vs {}", h.t);
+                // Relative 1e-4, or 1e-5 of the scene's size: the straight-line tests compute t
+                // from the ray's absolute coordinates through the triangle's affine map, whose
+                // rounding is absolute (at most 6.5e-7 of the size measured on the box).
+                let tol = 1e-4 * h.t + 1e-5 * size;
+                assert!(
+                    (gpu_t - h.t).abs() <= tol,
+                    "ray {i}: t {gpu_t} vs {} (tolerance {tol:e})",
+                    h.t
+                );
                 if gpu_tri != h.triangle {
                     edge_ties += 1;
+                } else {
+                    // The barycentrics (which shading interpolates) agree too.
+                    let (u, v) = (f32::from_bits(o[4]), f32::from_bits(o[5]));
+                    assert!(
+                        (u - h.u).abs() < 1e-4 && (v - h.v).abs() < 1e-4,
+                        "ray {i}: barycentrics ({u}, {v}) vs ({}, {})",
+                        h.u,
+                        h.v
+                    );
                 }
             }
             None => assert_eq!(
@@ -177,4 +196,155 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
         edge_ties <= count as usize / 1000,
         "{edge_ties} hits on a different triangle at the same t"
     );
+}
+
+const SHADE_DRIVER: &str = r#"
+#import pathlab::trace::{trace_closest, hit_shade, brute_light_record}
+#import pathlab::render::scene::ShadeTri
+struct CastRay { origin: vec3<f32>, t_max: f32, dir: vec3<f32>, _pad: f32 }
+@group(0) @binding(1) var<storage, read> rays: array<CastRay>;
+@group(0) @binding(12) var<storage, read_write> hit_tris: array<u32>;
+@group(0) @binding(13) var<storage, read_write> hit_shades: array<ShadeTri>;
+@group(0) @binding(14) var<storage, read_write> light_rows: array<vec4<f32>>;
+@compute @workgroup_size(64)
+fn shade_hits(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if gid.x >= arrayLength(&hit_tris) { return; }
+    let r = rays[gid.x];
+    let h = trace_closest(r.origin, r.dir, r.t_max);
+    hit_tris[gid.x] = h.tri;
+    if h.tri != 0xffffffffu {
+        hit_shades[gid.x] = hit_shade(h);
+    }
+    if gid.x < arrayLength(&light_rows) / 7u {
+        let rec = brute_light_record(gid.x);
+        for (var k = 0u; k < 7u; k++) {
+            light_rows[7u * gid.x + k] = rec[k];
+        }
+    }
+}
+"#;
+
+/// The straight-line brute force hands out the scene's shading data from its constants: a hit
+/// carries its triangle's `ShadeTri` (what `hit_shade` returns is what the buffer holds), and `brute_light_record(i)` is light `i`'s table entry followed by its triangle's
+/// `ShadeTri` (render::lights reads them under CONST_LIGHTS).
+#[test]
+fn the_constants_carry_the_shading_and_light_records() {
+    // The box's triangles are flat (their corners' normals equal: only one is carried) ...
+    let flat = pathlab::scene::builtin::cornell_box();
+    check_records(&flat);
+    // ... and the same box with every triangle's second and third corner normals tilted apart.
+    let mut smooth = flat.clone();
+    for n in &mut smooth.normals {
+        n[1] = (n[1] + Vec3::new(0.25, 0.0, 0.0)).normalize();
+        n[2] = (n[2] + Vec3::new(0.0, 0.0, 0.25)).normalize();
+    }
+    check_records(&smooth);
+}
+
+fn check_records(scene: &pathlab::scene::Scene) {
+    use pathlab::render::scene_data::{brute_force_wgsl, SceneData};
+    let ctx = common::ctx();
+    let data = SceneData::new(scene, &scene.positions);
+    assert!(!data.lights.is_empty());
+    let kernel = pathlab::render::kernel::with_brute_module(
+        Composition::inline("shading-constants test", SHADE_DRIVER)
+            .bind("pathlab::trace", "bvh/brute_force.wgsl")
+            .def("BRUTE_TRIS", Def::UInt(scene.positions.len() as u32)),
+        "the test",
+        brute_force_wgsl(&scene.positions, &data.shade_tris, &data.lights),
+    )
+    .compose()
+    .unwrap();
+    let pipeline = compute_pipeline(ctx, "shading-constants test", &kernel, "shade_hits").unwrap();
+
+    // Rays from the box's centre in uniform directions.
+    let b = scene.bounds();
+    let centre = 0.5 * (b.min + b.max);
+    let count = 4096u32;
+    let packed: Vec<[f32; 8]> = (0..count)
+        .map(|i| {
+            let z = 2.0 * uniform(i, 3) - 1.0;
+            let phi = std::f32::consts::TAU * uniform(i, 4);
+            let s = (1.0 - z * z).max(0.0).sqrt();
+            [
+                centre.x,
+                centre.y,
+                centre.z,
+                f32::MAX,
+                s * phi.cos(),
+                s * phi.sin(),
+                z,
+                0.0,
+            ]
+        })
+        .collect();
+    let usage = wgpu::BufferUsages::COPY_SRC;
+    let ray_buf = storage_buffer(ctx, "rays", bytemuck::cast_slice(&packed), usage).unwrap();
+    let tri_buf = storage_buffer_zeroed(ctx, "hit tris", count as u64 * 4, usage).unwrap();
+    let shade_buf = storage_buffer_zeroed(ctx, "hit shades", count as u64 * 64, usage).unwrap();
+    let rows = 7 * data.lights.len();
+    let light_buf = storage_buffer_zeroed(ctx, "light rows", rows as u64 * 16, usage).unwrap();
+    let bindings = [
+        (1, &ray_buf),
+        (12, &tri_buf),
+        (13, &shade_buf),
+        (14, &light_buf),
+    ];
+    run_once(ctx, &pipeline, 0, &bindings, [count.div_ceil(64), 1, 1]).unwrap();
+    let tris: Vec<u32> = read_pod(ctx, &tri_buf, count as usize).unwrap();
+    let shades: Vec<pathlab::render::scene_data::ShadeTri> =
+        read_pod(ctx, &shade_buf, count as usize).unwrap();
+    let light_rows: Vec<[f32; 4]> = read_pod(ctx, &light_buf, rows).unwrap();
+
+    let mut hits = 0;
+    for (i, (&tri, st)) in tris.iter().zip(&shades).enumerate() {
+        if tri == u32::MAX {
+            continue;
+        }
+        hits += 1;
+        // Equal as numbers: a zero's sign may not survive the compiler (fast math), and no
+        // result depends on it.
+        let want = &data.shade_tris[tri as usize];
+        let fields = |s: &pathlab::render::scene_data::ShadeTri| {
+            let f = [s.normal_a, s.normal_b, s.normal_c, s.ng].concat();
+            (f, s.material, s.light_pmf, s.area)
+        };
+        assert_eq!(
+            fields(st),
+            fields(want),
+            "ray {i}: triangle {tri}'s shading record {st:?}, the buffer's {want:?}"
+        );
+    }
+    assert!(hits > count / 2, "only {hits} of {count} rays hit the box");
+    let lit: std::collections::BTreeSet<u32> = tris
+        .iter()
+        .filter(|&&t| t != u32::MAX && data.shade_tris[t as usize].light_pmf > 0.0)
+        .copied()
+        .collect();
+    assert!(!lit.is_empty(), "no ray reached a light");
+
+    for (i, (l, r)) in data.lights.iter().zip(light_rows.chunks(7)).enumerate() {
+        let st = &data.shade_tris[l.tri as usize];
+        let v3 = |r: &[f32; 4]| [r[0], r[1], r[2]];
+        assert_eq!(v3(&r[0]), l.corner, "light {i}");
+        assert_eq!(r[0][3], l.tri as f32, "light {i}");
+        assert_eq!((v3(&r[1]), r[1][3]), (l.edge_a, l.threshold), "light {i}");
+        assert_eq!(
+            (v3(&r[2]), r[2][3]),
+            (l.edge_b, l.alias_index as f32),
+            "light {i}"
+        );
+        assert_eq!(
+            (v3(&r[3]), r[3][3]),
+            (st.normal_a, st.material as f32),
+            "light {i}"
+        );
+        assert_eq!(
+            (v3(&r[4]), r[4][3]),
+            (st.normal_b, st.light_pmf),
+            "light {i}"
+        );
+        assert_eq!((v3(&r[5]), r[5][3]), (st.normal_c, st.area), "light {i}");
+        assert_eq!(v3(&r[6]), st.ng, "light {i}");
+    }
 }

@@ -67,6 +67,8 @@ fn every_path_kernel_variant_validates() {
                             // Both ways of reading the BVH's records.
                             int64: sampler == SamplerKind::Sobol,
                             private_materials: if area_lights { 3 } else { 0 },
+                            // The lights from constants (used by brute force on constants).
+                            const_lights: if pixel_major { 0 } else { 2 },
                         };
                         compose(&f, &Estimator::default(), &o);
                         // The refill layout (whole dispatches only), with and without the plan.
@@ -169,6 +171,32 @@ fn options_are_compiled_in_only_when_asked_for() {
         assert_eq!(brute.has_global("brute_tris"), buffer, "{n} triangles");
         assert!(!brute.has_global("bvh_nodes"));
         assert!(!brute.has_function("bvh_traverse"));
+    }
+    // The straight-line brute force reads the hit's shading record from its constants, and with
+    // `const_lights` the lights' records too: then the path kernel binds neither the light table
+    // (binding 4) nor the shading records (binding 2). Above 64 triangles, and with the BVH, the
+    // option changes nothing.
+    for (n, const_lights, buffers) in [
+        (Some(32), 0, true),
+        (Some(32), 2, false),
+        (Some(65), 2, true),
+        (None, 2, true),
+    ] {
+        let k = compose(
+            &KernelFeatures {
+                brute_force: n,
+                ..f
+            },
+            &e,
+            &KernelOptions {
+                const_lights,
+                ..Default::default()
+            },
+        );
+        let used = k.used_bindings("render").unwrap();
+        let what = format!("{n:?} triangles, const_lights {const_lights}");
+        assert_eq!(used.contains(&(0, 4)), buffers, "{what}");
+        assert_eq!(used.contains(&(0, 2)), buffers, "{what}");
     }
 }
 

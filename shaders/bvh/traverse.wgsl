@@ -6,6 +6,8 @@
 // and the CPU reference agree (layout: src/bvh/mod.rs).
 #define_import_path pathlab::trace
 
+#import pathlab::render::scene::{ShadeTri, shade_tris}
+
 #ifdef ALPHA
 #import pathlab::render::alpha::{alpha_hit_counts, ALPHA_MAX_LAYERS}
 
@@ -117,6 +119,11 @@ struct bvh_Triangle {
 // tri = 0xffffffffu on a miss; tri is the triangle's index in the scene's arrays.
 // u, v: barycentric weights of p1 and p2.
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
+
+// The shading record of the hit triangle (hit.tri is not MISS).
+fn hit_shade(hit: Hit) -> ShadeTri {
+    return shade_tris[hit.tri];
+}
 
 const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;  // bvh::MAX_DEPTH (a shared def)
 const bvh_LEAF_BIT: u32 = 0x80000000u;

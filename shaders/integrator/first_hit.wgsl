@@ -7,9 +7,9 @@
 
 #import pathlab::render::common::{params, F32_MAX, MISS, offset_ray}
 #import pathlab::render::camera::camera_ray_dir
-#import pathlab::render::scene::{ShadeTri, Frame, shade_tris, surface_frame}
+#import pathlab::render::scene::{ShadeTri, Frame, surface_frame}
 #import pathlab::sampler::{Sampler, sampler_next_2d}
-#import pathlab::trace::trace_closest
+#import pathlab::trace::{trace_closest, hit_shade}
 
 struct FirstHit {
     // False when the camera ray leaves the scene (then nothing else is set).
@@ -30,7 +30,7 @@ fn first_hit(px: vec2<u32>, s: ptr<function, Sampler>, rays: ptr<function, u32>)
         return out;
     }
     out.found = true;
-    out.st = shade_tris[hit.tri];
+    out.st = hit_shade(hit);
     out.frame = surface_frame(out.st, vec2<f32>(hit.u, hit.v), -dir);
     out.x = offset_ray(params.cam_pos + hit.t * dir, out.frame.ng);
     return out;

@@ -8,10 +8,10 @@
 #define_import_path pathlab::integrator::incident
 
 #import pathlab::render::common::{params, F32_MAX, MISS, INV_PI, offset_ray, onb, power_heuristic}
-#import pathlab::render::scene::{shade_tris, material_at}
-#import pathlab::render::lights::{lights, light_pdf, pick_light}
+#import pathlab::render::scene::material_at
+#import pathlab::render::lights::{light_at, light_shade, light_pdf, pick_light}
 #import pathlab::sampler::{Sampler, sampler_next_2d}
-#import pathlab::trace::{trace_closest, trace_any}
+#import pathlab::trace::{trace_closest, trace_any, hit_shade}
 #import pathlab::warp::{warp_cosine_hemisphere, warp_uniform_triangle}
 
 // Balance heuristic weight of a strategy with pdf `a` against one with pdf `b`.
@@ -54,7 +54,7 @@ fn arrival(x: vec3<f32>, wi: vec3<f32>, rays: ptr<function, u32>) -> Arrival {
     if hit.tri == MISS {
         return Arrival(vec3<f32>(0.0), 0.0);
     }
-    let st = shade_tris[hit.tri];
+    let st = hit_shade(hit);
     let mat = material_at(st.material);
     let cos_l = -dot(st.ng, wi);
     if !(cos_l > 0.0 || mat.emission.w > 0.0) {
@@ -95,9 +95,10 @@ struct LightSample {
 // shadow ray in `rays`.
 fn light_area_sample(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> LightSample {
     var out = LightSample(vec3<f32>(0.0), 0.0, vec3<f32>(0.0, 0.0, 1.0), false);
-    let light = lights[pick_light(u.xy)];
+    let li = pick_light(u.xy);
+    let light = light_at(li);
     let y = warp_uniform_triangle(u.zw, light.corner, light.edge_a, light.edge_b);
-    let st = shade_tris[light.tri];
+    let st = light_shade(li);
     let d = y - x;
     let dist2 = dot(d, d);
     if !(dist2 > 0.0) {

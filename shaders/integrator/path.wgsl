@@ -15,7 +15,7 @@
 
 #import pathlab::render::common::{params, F32_MAX, MISS, max3, offset_ray, power_heuristic, onb}
 #import pathlab::render::camera::camera_ray_dir
-#import pathlab::render::scene::{shade_tris, material_at}
+#import pathlab::render::scene::material_at
 #import pathlab::render::material::surface_at
 #import pathlab::render::lights::{next_event, has_lights, light_pdf}
 #ifdef ENV
@@ -26,7 +26,7 @@
 #endif
 #import pathlab::sampler::{Sampler, sampler_next_1d, sampler_next_2d}
 #import pathlab::bsdf::{BsdfParams, bsdf_eval, bsdf_pdf, bsdf_sample, BSDF_LOBES}
-#import pathlab::trace::trace_closest
+#import pathlab::trace::{trace_closest, hit_shade}
 
 // The path's state between two segments: the entry point (render/entry.wgsl) runs paths
 // segment by segment, so that a SIMD lane whose path has ended starts its pixel's next sample
@@ -75,7 +75,7 @@ fn path_step(p: ptr<function, PathState>, s: ptr<function, Sampler>, rays: ptr<f
 #endif
         return false;
     }
-    let st = shade_tris[hit.tri];
+    let st = hit_shade(hit);
     let mat = material_at(st.material);
     let wo = -dir;
     let surf = surface_at(st, mat, hit, wo);

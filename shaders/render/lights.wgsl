@@ -38,6 +38,35 @@ struct Light {
 
 @group(0) @binding(4) var<storage, read> lights: array<Light>;
 
+#ifdef CONST_LIGHTS
+// The brute force on constants (scenes of at most 64 triangles) with at most MAX_CONST_LIGHTS
+// area lights (src/render/kernel.rs) reads each light's record and its triangle's shading
+// record from constants the host generates (brute_light in pathlab::trace::brute_data, a chain
+// of selects over the lights) instead of the light and ShadeTri buffers: on llvmpipe those
+// loads are per-lane gathers of 12 and 16 components at every light sample.
+#import pathlab::trace::brute_light_record
+#endif
+
+// Light `i` of the light table.
+fn light_at(i: u32) -> Light {
+#ifdef CONST_LIGHTS
+    let r = brute_light_record(i);
+    return Light(r[0].xyz, u32(r[0].w), r[1].xyz, r[1].w, r[2].xyz, u32(r[2].w));
+#else
+    return lights[i];
+#endif
+}
+
+// The shading record of light `i`'s triangle.
+fn light_shade(i: u32) -> ShadeTri {
+#ifdef CONST_LIGHTS
+    let r = brute_light_record(i);
+    return ShadeTri(r[3].xyz, u32(r[3].w), r[4].xyz, r[4].w, r[5].xyz, r[5].w, r[6].xyz, 0u);
+#else
+    return shade_tris[lights[i].tri];
+#endif
+}
+
 // Solid-angle pdf of light sampling having produced the emitter point hit at distance `dist`
 // along a unit direction, where `cos_l` is the cosine at the emitter.
 fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
@@ -53,9 +82,16 @@ fn light_pdf(st: ShadeTri, dist: f32, cos_l: f32) -> f32 {
 fn pick_light(u: vec2<f32>) -> u32 {
     let n = params.light_count;
     var li = min(u32(u.x * f32(n)), n - 1u);
+#ifdef CONST_LIGHTS
+    let l = light_at(li);
+    if u.y >= l.threshold {
+        li = l.alias_index;
+    }
+#else
     if u.y >= lights[li].threshold {
         li = lights[li].alias_index;
     }
+#endif
     return li;
 }
 
@@ -64,10 +100,11 @@ fn pick_light(u: vec2<f32>) -> u32 {
 // shadow ray (unoccluded: next_event traces it). `u` holds four uniforms.
 fn direct_light(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>) -> LightSample {
     var none: LightSample;
-    let light = lights[pick_light(u.xy)];
+    let li = pick_light(u.xy);
+    let light = light_at(li);
     let su = sqrt(u.z);
     let y = light.corner + light.edge_a * (su * (1.0 - u.w)) + light.edge_b * (su * u.w);
-    let st = shade_tris[light.tri];
+    let st = light_shade(li);
     let d = y - x;
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);

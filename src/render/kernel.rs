@@ -211,7 +211,17 @@ pub struct KernelOptions {
     /// invocation and reads them there (shader def PRIVATE_MATERIALS; `n` must be the material
     /// buffer's length). 0, and outside the refill layout: every hit reads the storage buffer.
     pub private_materials: u32,
+    /// `n > 0`: the brute force on constants (at most `BRUTE_STRAIGHT_LINE_MAX` triangles) reads
+    /// the scene's `n` area lights from its constants module (shader def CONST_LIGHTS; `n` must
+    /// be the light table's length, at most [`MAX_CONST_LIGHTS`], and the module the scene's:
+    /// `PreparedScene::brute_source`). 0, and for other kernels: the light and ShadeTri buffers.
+    pub const_lights: u32,
 }
+
+/// Scenes traced by the brute force on constants with at most this many area lights read them
+/// from constants ([`KernelOptions::const_lights`]): a light sample then selects among the
+/// lights' records instead of loading them, which costs per light (the Cornell box has 2).
+pub const MAX_CONST_LIGHTS: u32 = 8;
 
 /// Scenes with at most this many materials get them in private memory in the refill layout
 /// ([`KernelOptions::private_materials`]): the Cornell box (4 materials) 1.15× the samples per
@@ -339,6 +349,14 @@ pub fn composition(
     if options.refill && options.private_materials > 0 {
         c = c.def("PRIVATE_MATERIALS", Def::UInt(options.private_materials));
     }
+    if options.const_lights > 0
+        && features.area_lights
+        && features
+            .brute_force
+            .is_some_and(|n| n as usize <= super::scene_data::BRUTE_STRAIGHT_LINE_MAX)
+    {
+        c = c.def("CONST_LIGHTS", Def::UInt(options.const_lights));
+    }
     if options.nan_every > 0 {
         c = c.def("NAN_EVERY", Def::UInt(options.nan_every));
     }
@@ -366,7 +384,7 @@ pub fn brute_force_source(
     with_brute_module(
         composition,
         label,
-        super::scene_data::brute_force_wgsl(positions),
+        super::scene_data::brute_force_wgsl(positions, &[], &[]),
     )
 }
 

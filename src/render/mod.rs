@@ -461,6 +461,11 @@ impl<'a> Renderer<'a> {
                 && !options.pixel_major
                 && kernel::refill_fits(&features, settings.max_depth),
             int64: prepared.ctx.int64,
+            const_lights: if prepared.light_count <= kernel::MAX_CONST_LIGHTS {
+                prepared.light_count
+            } else {
+                0
+            },
             private_materials: if prepared.material_count <= kernel::MAX_PRIVATE_MATERIALS {
                 prepared.material_count
             } else {

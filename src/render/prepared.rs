@@ -250,7 +250,7 @@ impl<'a> PreparedScene<'a> {
             light_count: data.lights.len() as u32,
             material_count: data.materials.len() as u32,
             brute_source: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
-                .then(|| scene_data::brute_force_wgsl(&local)),
+                .then(|| scene_data::brute_force_wgsl(&local, &data.shade_tris, &data.lights)),
             light_choice,
             punctual_count: punctual.len() as u32,
             env_size,

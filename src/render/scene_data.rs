@@ -72,6 +72,53 @@ pub fn brute_force_triangles(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
     out
 }
 
+/// Triangles for the straight-line brute force on constants, as the affine map of each
+/// triangle's coordinate system (Baldwin & Weber 2016): rows (b_i, d_i), i = 0, 1, 2, with
+/// (u, v, w) = (b_0·p + d_0, b_1·p + d_1, b_2·p + d_2) for a point p, where u and v are its
+/// barycentric weights of p1 and p2 and w = 0 on the triangle's plane. The map is the inverse of
+/// [p1 − p0, p2 − p0, a] (computed in f64), with a the coordinate axis of the normal's largest
+/// component, so that rows 0 and 1 have a zero and row 2 a one in that axis. A degenerate
+/// triangle (no plane) gets rows that no ray hits: w = 1 everywhere.
+pub fn brute_force_transforms(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
+    let mut out = Vec::with_capacity(3 * positions.len());
+    for p in positions {
+        let [p0, p1, p2] = p.map(|v| v.as_dvec3());
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        let n = e1.cross(e2);
+        let k = if n.x.abs() >= n.y.abs() && n.x.abs() >= n.z.abs() {
+            0
+        } else if n.y.abs() >= n.z.abs() {
+            1
+        } else {
+            2
+        };
+        let mut axis = glam::DVec3::ZERO;
+        axis[k] = 1.0;
+        let m = glam::DMat3::from_cols(e1, e2, axis);
+        let det = m.determinant();
+        let rows = if det.is_finite() && det != 0.0 && n[k] != 0.0 {
+            let inv = m.inverse().transpose(); // columns of this are the rows of the inverse
+            let mut r = [[0.0f32; 4]; 3];
+            for (i, row) in r.iter_mut().enumerate() {
+                let b = inv.col(i);
+                let mut b = b;
+                if i < 2 {
+                    b[k] = 0.0;
+                } else {
+                    b[k] = 1.0;
+                }
+                let d = -b.dot(p0);
+                *row = [b.x as f32, b.y as f32, b.z as f32, d as f32];
+            }
+            r
+        } else {
+            [[0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, 1.0]]
+        };
+        out.extend(rows);
+    }
+    out
+}
+
 /// Import path of the brute-force kernel's triangles as constants ([`brute_force_wgsl`]).
 pub const BRUTE_DATA: &str = "pathlab::trace::brute_data";
 
@@ -79,25 +126,60 @@ pub const BRUTE_DATA: &str = "pathlab::trace::brute_data";
 /// triangles as constants (`brute_const`); larger ones loop over the uniform buffer.
 pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
 
-/// The module [`BRUTE_DATA`]: `brute_const`, the [`brute_force_triangles`] of `positions` as a
-/// WGSL constant array, for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (larger
-/// ones, and empty ones, get a single zero entry). The straight-line tests index it at constant
-/// offsets, so the driver compiles the triangles into the code as immediates instead of loading
-/// them: on llvmpipe a load inside the kernel's loops is an emulated per-lane gather even from
-/// a uniform buffer at a constant offset (README "Where the time goes"). The literals are f32
-/// (suffix `f`, Rust's shortest round-trip form), so they parse to the same bits; a non-finite
-/// value (an edge of a triangle spanning more than f32's range) makes the whole triangle zeros,
-/// which is never hit.
-pub fn brute_force_wgsl(positions: &[[Vec3; 3]]) -> String {
+/// The module [`BRUTE_DATA`] for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (larger
+/// ones, and empty ones, get a single zero entry in each array):
+/// - `brute_const`: the [`brute_force_triangles`] of `positions` as a WGSL constant array;
+/// - `brute_shade`: each triangle's [`ShadeTri`] as four vec4 (the material index as an f32
+///   value, exact below 2^24), which a hit carries out of the test that takes it
+///   (`hit_shade` in shaders/bvh/brute_force.wgsl); zeros where `shade` is empty (a kernel that
+///   only casts rays, or is composed for validation);
+/// - `brute_flat`: whether every triangle's three corner normals are equal, so that the hit
+///   carries one of them.
+///
+/// The straight-line tests index the arrays at constant offsets, so the driver compiles the
+/// scene into the code as immediates instead of loading it: on llvmpipe a load inside the
+/// kernel's loops is an emulated per-lane gather even from a uniform buffer at a constant offset
+/// (README "Where the time goes"). The literals are f32 (suffix `f`, Rust's shortest round-trip
+/// form), so they parse to the same bits; a non-finite value (an edge of a triangle spanning
+/// more than f32's range) makes the whole triangle zeros, which is never hit.
+pub fn brute_force_wgsl(
+    positions: &[[Vec3; 3]],
+    shade: &[ShadeTri],
+    lights: &[GpuLight],
+) -> String {
     use std::fmt::Write as _;
-    let mut rows = if positions.len() <= BRUTE_STRAIGHT_LINE_MAX {
-        brute_force_triangles(positions)
+    let straight = positions.len() <= BRUTE_STRAIGHT_LINE_MAX;
+    let mut rows = if straight {
+        brute_force_transforms(positions)
     } else {
         Vec::new()
     };
+    let mut shade_rows: Vec<[f32; 4]> = Vec::new();
+    let mut flat = true;
+    if straight {
+        for i in 0..positions.len() {
+            let st = shade.get(i).copied().unwrap_or_else(ShadeTri::zeroed);
+            flat &= st.normal_a == st.normal_b && st.normal_a == st.normal_c;
+            let [a, b, c] = [st.normal_a, st.normal_b, st.normal_c];
+            shade_rows.push([a[0], a[1], a[2], st.material as f32]);
+            shade_rows.push([b[0], b[1], b[2], st.light_pmf]);
+            shade_rows.push([c[0], c[1], c[2], st.area]);
+            shade_rows.push([st.ng[0], st.ng[1], st.ng[2], 0.0]);
+        }
+    }
     if rows.is_empty() {
         rows.push([0.0; 4]);
     }
+    if shade_rows.is_empty() {
+        shade_rows.push([0.0; 4]);
+    }
+    let row = |s: &mut String, r: &[f32; 4]| {
+        let _ = writeln!(
+            s,
+            "    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
+            r[0], r[1], r[2], r[3]
+        );
+    };
     let mut s = format!(
         "#define_import_path {BRUTE_DATA}\n\nconst brute_const = array<vec4<f32>, {}>(\n",
         rows.len()
@@ -105,15 +187,62 @@ pub fn brute_force_wgsl(positions: &[[Vec3; 3]]) -> String {
     for tri in rows.chunks(3) {
         let finite = tri.iter().flatten().all(|c| c.is_finite());
         for r in tri {
-            let r = if finite { *r } else { [0.0; 4] };
+            row(&mut s, if finite { r } else { &[0.0; 4] });
+        }
+    }
+    let _ = write!(
+        s,
+        ");\n\nconst brute_shade = array<vec4<f32>, {}>(\n",
+        shade_rows.len()
+    );
+    for r in &shade_rows {
+        row(&mut s, &r.map(|c| if c.is_finite() { c } else { 0.0 }));
+    }
+    let _ = writeln!(s, ");\n\nconst brute_flat = {flat};\n");
+    // Light i's record and its triangle's shading record, seven vec4: a chain of selects over
+    // the lights (no load, no indexed constant array, which naga would copy into a variable).
+    let light_rows = |l: Option<&GpuLight>| -> Vec<[f32; 4]> {
+        let Some(l) = l else {
+            return vec![[0.0; 4]; 7];
+        };
+        let st = shade
+            .get(l.tri as usize)
+            .copied()
+            .unwrap_or_else(ShadeTri::zeroed);
+        let [a, b, c] = [st.normal_a, st.normal_b, st.normal_c];
+        [
+            [l.corner[0], l.corner[1], l.corner[2], l.tri as f32],
+            [l.edge_a[0], l.edge_a[1], l.edge_a[2], l.threshold],
+            [l.edge_b[0], l.edge_b[1], l.edge_b[2], l.alias_index as f32],
+            [a[0], a[1], a[2], st.material as f32],
+            [b[0], b[1], b[2], st.light_pmf],
+            [c[0], c[1], c[2], st.area],
+            [st.ng[0], st.ng[1], st.ng[2], 0.0],
+        ]
+        .into_iter()
+        .map(|r| r.map(|c| if c.is_finite() { c } else { 0.0 }))
+        .collect()
+    };
+    let record = |s: &mut String, indent: &str, l: Option<&GpuLight>| {
+        let _ = writeln!(s, "array<vec4<f32>, 7>(");
+        for r in light_rows(l) {
             let _ = writeln!(
                 s,
-                "    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
+                "{indent}    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
                 r[0], r[1], r[2], r[3]
             );
         }
+        let _ = write!(s, "{indent})");
+    };
+    s.push_str("fn brute_light(i: u32) -> array<vec4<f32>, 7> {\n    var r = ");
+    record(&mut s, "    ", lights.first());
+    s.push_str(";\n");
+    for (i, l) in lights.iter().enumerate().skip(1) {
+        let _ = write!(s, "    if i == {i}u {{\n        r = ");
+        record(&mut s, "        ", Some(l));
+        s.push_str(";\n    }\n");
     }
-    s.push_str(");\n");
+    s.push_str("    return r;\n}\n");
     s
 }
 

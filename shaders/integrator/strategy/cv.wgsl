@@ -6,8 +6,8 @@
 #define_import_path pathlab::strategy
 
 #import pathlab::render::common::params
-#import pathlab::render::scene::{shade_tris, material_at}
-#import pathlab::render::lights::lights
+#import pathlab::render::scene::material_at
+#import pathlab::render::lights::{light_at, light_shade}
 #import pathlab::integrator::incident::light_area_sample
 #import pathlab::sampler::{Sampler, sampler_next_2d}
 
@@ -50,8 +50,8 @@ fn lambert_triangle(x: vec3<f32>, n: vec3<f32>, p0: vec3<f32>, p1: vec3<f32>, p2
 fn unoccluded_irradiance(x: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
     var e = vec3<f32>(0.0);
     for (var i = 0u; i < params.light_count; i++) {
-        let light = lights[i];
-        let st = shade_tris[light.tri];
+        let light = light_at(i);
+        let st = light_shade(i);
         let mat = material_at(st.material);
         if dot(x - light.corner, st.ng) > 0.0 || mat.emission.w > 0.0 {
             let p1 = light.corner + light.edge_a;

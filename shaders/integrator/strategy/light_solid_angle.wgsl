@@ -5,8 +5,8 @@
 #define_import_path pathlab::strategy
 
 #import pathlab::render::common::offset_ray
-#import pathlab::render::scene::{shade_tris, material_at}
-#import pathlab::render::lights::{lights, pick_light}
+#import pathlab::render::scene::material_at
+#import pathlab::render::lights::{light_at, light_shade, pick_light}
 #import pathlab::sampler::{Sampler, sampler_next_2d}
 #import pathlab::trace::trace_any
 #import pathlab::warp::warp_spherical_triangle
@@ -14,8 +14,9 @@
 // A direction uniform by the solid angle of a light triangle chosen by power (Arvo's spherical
 // triangle sampling): estimate L_e V cos θ_x Ω / pmf.
 fn light_solid_angle(x: vec3<f32>, ns: vec3<f32>, ng: vec3<f32>, u: vec4<f32>, rays: ptr<function, u32>) -> vec3<f32> {
-    let light = lights[pick_light(u.xy)];
-    let st = shade_tris[light.tri];
+    let li = pick_light(u.xy);
+    let light = light_at(li);
+    let st = light_shade(li);
     let mat = material_at(st.material);
     let a = normalize(light.corner - x);
     let b = normalize(light.corner + light.edge_a - x);
