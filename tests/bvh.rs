@@ -362,13 +362,16 @@ fn layout_sizes_match_the_shader() {
         wgsl.contains("const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;"),
         "traverse.wgsl's stack size must be the shared def"
     );
+    // The stack is MAX_DEPTH registers (s0 ... s31), which the shader asserts is its depth.
+    assert!(wgsl.contains("const_assert bvh_STACK_SIZE == 32u;"));
     let composed = pathlab::bvh::gpu::raycast_kernel(false)
         .unwrap()
         .wgsl()
         .unwrap();
+    let last = MAX_DEPTH - 1;
     assert!(
-        composed.contains(&format!("array<u32, {MAX_DEPTH}>"))
-            || composed.contains(&format!("array<u32, {MAX_DEPTH}u>")),
+        composed.contains(&format!("var s{last}"))
+            && !composed.contains(&format!("var s{MAX_DEPTH}")),
         "the composed traversal's stack holds MAX_DEPTH entries"
     );
 }

@@ -126,6 +126,8 @@ fn hit_shade(hit: Hit) -> ShadeTri {
 }
 
 const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;  // bvh::MAX_DEPTH (a shared def)
+// The stack's registers in bvh_traverse (s0 ... s31) are written out for this depth.
+const_assert bvh_STACK_SIZE == 32u;
 const bvh_LEAF_BIT: u32 = 0x80000000u;
 const bvh_FAR_SCALE: f32 = 1.0000019073486328;  // 1 + 2^-19: Ize 2013, widened (intersect.rs)
 const bvh_ZERO_AXIS_MARGIN: f32 = 3.814697265625e-6;  // 2^-18
@@ -248,7 +250,15 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     r.kz = kz;
     r.t_min = t_min;
 
-    var stack: array<u32, bvh_STACK_SIZE>;
+    // The traversal stack, in registers: s0 is its top, sp its depth. On llvmpipe an array
+    // indexed by a per-lane depth is an emulated scatter at every push and a gather at every pop
+    // (and both run in every iteration, since a branch that no lane takes is still executed
+    // there), where shifting 32 registers is a select each: 1.13x the samples per second on the
+    // dense benchmark scene (README "Where the time goes"). bvh::MAX_DEPTH bounds the depth.
+    var s0 = 0u; var s1 = 0u; var s2 = 0u; var s3 = 0u; var s4 = 0u; var s5 = 0u; var s6 = 0u; var s7 = 0u;
+    var s8 = 0u; var s9 = 0u; var s10 = 0u; var s11 = 0u; var s12 = 0u; var s13 = 0u; var s14 = 0u; var s15 = 0u;
+    var s16 = 0u; var s17 = 0u; var s18 = 0u; var s19 = 0u; var s20 = 0u; var s21 = 0u; var s22 = 0u; var s23 = 0u;
+    var s24 = 0u; var s25 = 0u; var s26 = 0u; var s27 = 0u; var s28 = 0u; var s29 = 0u; var s30 = 0u; var s31 = 0u;
     var sp = 0u;
     var node = 0u;
     loop {
@@ -288,7 +298,11 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         let go_r = hit_r && !leaf_r && sr.x <= limit;
         if (go_l && go_r) {
             let left_first = sl.x <= sr.x;
-            stack[sp] = select(n_left, n_right, left_first);
+            s31 = s30; s30 = s29; s29 = s28; s28 = s27; s27 = s26; s26 = s25; s25 = s24; s24 = s23;
+            s23 = s22; s22 = s21; s21 = s20; s20 = s19; s19 = s18; s18 = s17; s17 = s16; s16 = s15;
+            s15 = s14; s14 = s13; s13 = s12; s12 = s11; s11 = s10; s10 = s9; s9 = s8; s8 = s7;
+            s7 = s6; s6 = s5; s5 = s4; s4 = s3; s3 = s2; s2 = s1; s1 = s0;
+            s0 = select(n_left, n_right, left_first);
             sp++;
             node = select(n_right, n_left, left_first);
         } else if (go_l) {
@@ -300,7 +314,11 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
                 break;
             }
             sp--;
-            node = stack[sp];
+            node = s0;
+            s0 = s1; s1 = s2; s2 = s3; s3 = s4; s4 = s5; s5 = s6; s6 = s7; s7 = s8;
+            s8 = s9; s9 = s10; s10 = s11; s11 = s12; s12 = s13; s13 = s14; s14 = s15; s15 = s16;
+            s16 = s17; s17 = s18; s18 = s19; s19 = s20; s20 = s21; s21 = s22; s22 = s23; s23 = s24;
+            s24 = s25; s25 = s26; s26 = s27; s27 = s28; s28 = s29; s29 = s30; s30 = s31;
         }
     }
     return best;

@@ -38,7 +38,8 @@ pub use build::{COST_NODE, COST_TRIANGLE};
 // ---------------------------------------------------------------------------------------------
 
 /// Most inner nodes on any root-to-leaf path, and the traversal stack size on CPU and GPU
-/// (`bvh_STACK_SIZE` in `shaders/bvh/traverse.wgsl` must equal it).
+/// (`bvh_STACK_SIZE` in `shaders/bvh/traverse.wgsl`, whose stack registers are written out for
+/// this depth: the shader asserts it).
 pub const MAX_DEPTH: u32 = 32;
 
 /// Most triangles in one leaf.
