@@ -282,7 +282,7 @@ fn map_sampling_draws_from_the_density_it_reports() {
         &wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
+            usage: wgpu::BufferUsages::STORAGE,
         },
     );
     let bind = |group: u32, entries: &[(u32, &wgpu::Buffer)]| {

@@ -172,6 +172,20 @@ fn options_are_compiled_in_only_when_asked_for() {
         assert!(!brute.has_global("bvh_nodes"));
         assert!(!brute.has_function("bvh_traverse"));
     }
+    // No uniform buffer steers a kernel's control flow: lavapipe would inline its values and make
+    // a new shader variant whenever they change (the parameters change at every dispatch; they
+    // are a storage buffer). Only the brute-force loop's triangles (above 64) are uniform.
+    for n in [None, Some(32)] {
+        let k = compose(
+            &KernelFeatures {
+                brute_force: n,
+                ..f
+            },
+            &e,
+            &KernelOptions::default(),
+        );
+        assert!(!k.wgsl().unwrap().contains("var<uniform>"), "{n:?}");
+    }
     // The straight-line brute force reads the hit's shading record from its constants, and with
     // `const_lights` the lights' records too: then the path kernel binds neither the light table
     // (binding 4) nor the shading records (binding 2). Above 64 triangles, and with the BVH, the
@@ -250,7 +264,7 @@ fn refill_is_kept_within_the_loop_bound() {
 }
 
 /// The kernels read the parameters from `params`, a private copy that each entry point must make
-/// of the uniform `params_buffer` before anything else (shaders/render/common.wgsl); an entry
+/// of the storage buffer `params_buffer` before anything else (shaders/render/common.wgsl); an entry
 /// point that forgot would read zeros. Every entry point of a shader that imports `params`
 /// starts with the copy.
 #[test]

@@ -154,7 +154,7 @@ fn composed_kernels_read_like_their_sources() {
         "fn sampler_start(",
         "fn trace_closest(",
         "struct Params",
-        "var<uniform> params",
+        "var<storage> params",
     ] {
         assert!(wgsl.contains(name), "the composed kernel lacks `{name}`");
     }

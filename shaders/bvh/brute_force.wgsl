@@ -2,18 +2,22 @@
 // Brute-force traversal for small scenes: every triangle is tested.
 //
 // On llvmpipe a storage-buffer load is a per-lane gather, and inside the kernel's loops so is a
-// uniform-buffer load, even at a constant offset (docs/performance/lavapipe-profile.md; with the
-// constants below the Cornell box runs at 3.52-3.58 against 1.55-1.63 M samples/s). So scenes
-// of at most 64 triangles are tested in straight-line code on triangles compiled into the
-// kernel as constants, larger small scenes in a loop over a uniform buffer; either beats
-// walking a BVH whose nodes diverge across lanes. The host picks this implementation of
-// pathlab::trace instead of traverse.wgsl when the scene has at most
+// uniform-buffer load, even at a constant offset (docs/performance/lavapipe-profile.md). So
+// scenes of at most 64 triangles are tested in straight-line code on constants the host
+// generates for the scene (the module pathlab::trace::brute_data: each triangle's affine map,
+// its shading record, the lights' records), so that neither the tests nor the shading load
+// anything; larger small scenes loop over a uniform buffer; either beats walking a BVH whose
+// nodes diverge across lanes (README "Where the time goes"). The host picks this implementation
+// of pathlab::trace instead of traverse.wgsl when the scene has at most
 // `BRUTE_FORCE_MAX_TRIANGLES` triangles, sets the shader def BRUTE_TRIS to their number and
 // provides the module pathlab::trace::brute_data.
 //
-// Möller–Trumbore on precomputed edges, with the barycentric bounds widened by 1e-6 so that no
-// ray slips between two triangles that share an edge (a double hit there is harmless: the nearest
-// is kept, ties to the lower index, as in the BVH traversal).
+// The straight-line tests map the ray through each triangle's affine map to its barycentric
+// frame (Baldwin & Weber 2016: brute_tested_map, a third of the arithmetic of Möller–Trumbore
+// when the map is made of constants), the loop uses Möller–Trumbore on precomputed edges
+// (brute_tested); both widen the barycentric bounds by 1e-6 so that no ray slips between two
+// triangles that share an edge (a double hit there is harmless: the nearest is kept, ties to the
+// lower index, as in the BVH traversal).
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::trace
 
@@ -26,13 +30,14 @@ var<private> brute_skip_t: f32 = -1.0;
 var<private> brute_skip_tri: u32 = 0u;
 #endif
 
-// Per triangle, in scene order (its index is its position): (p0, 0), (p1 − p0, 0),
-// (p2 − p0, 0). Scenes of at most 64 triangles get the unrolled tests of brute_trace and read
-// them from `brute_const`, constants the host generates for the scene (render::scene_data::
-// brute_force_wgsl): the driver compiles them into the code, where a load in the kernel's loops
-// is an emulated per-lane gather on llvmpipe even from a uniform buffer at a constant offset
-// (README "Loads, measured again"). Larger scenes
-// loop over the uniform buffer.
+// The generated module (render::scene_data::brute_force_wgsl) holds, in scene order (a
+// triangle's index is its position), `brute_const` (three rows of each triangle's affine map),
+// `brute_shade` (its ShadeTri as four vec4), `brute_flat` and `brute_light` (a light's record
+// and its triangle's ShadeTri, selected by index). The unrolled tests of brute_trace read them
+// at literal indices, so the driver compiles them into the code: a load in the kernel's loops is
+// an emulated per-lane gather on llvmpipe even from a uniform buffer at a constant offset
+// (README "Loads, measured again"). Scenes of more than 64 triangles loop over the uniform
+// buffer brute_tris instead: (p0, 0), (p1 − p0, 0), (p2 − p0, 0) per triangle.
 #import pathlab::trace::brute_data::{brute_const, brute_shade, brute_flat, brute_light}
 #import pathlab::render::scene::{ShadeTri, shade_tris}
 

@@ -1,7 +1,8 @@
 // BVH traversal: closest and any hit against the scene's triangles.
 //
 // One of the two implementations of the ray-casting interface pathlab::trace (the other is
-// brute_force.wgsl): `Hit`, `trace_closest`, `trace_any`. It owns bindings 0 and 1 of group 0.
+// brute_force.wgsl): `Hit`, `trace_closest`, `trace_any`, and `hit_shade` (the hit triangle's
+// shading record). It owns bindings 0, 1 and 10 of group 0.
 // It mirrors src/bvh/intersect.rs and Bvh::traverse operation for operation, so that the GPU
 // and the CPU reference agree (layout: src/bvh/mod.rs).
 #define_import_path pathlab::trace

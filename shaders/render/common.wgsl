@@ -62,10 +62,17 @@ struct Params {
     punctual_prob: f32,
 }
 
-@group(1) @binding(0) var<uniform> params_buffer: Params;
+// The parameters of a dispatch, in a storage buffer rather than a uniform one: lavapipe inlines
+// the values of a uniform buffer that steer the shader's control flow (loop bounds, branches)
+// into the shader and makes a new variant of it whenever they change, which the parameters do
+// at every dispatch (sample_base, spp). Even with Mesa's shader cache that cost 4-10 ms per
+// dispatch (8x8 pixels, 8 spp: 4.8-7.9 ms a pass for the Cornell box's kernel, 0.3-0.4 ms with
+// this binding), which passes of small images and adaptive sampling paid (README "Every branch
+// runs").
+@group(1) @binding(0) var<storage, read> params_buffer: Params;
 // The parameters as the kernel reads them: a private copy that each entry point makes first
-// (`params = params_buffer;`). On llvmpipe a uniform-buffer load inside the kernel's loops is an
-// emulated per-lane gather, where a private copy lives in registers.
+// (`params = params_buffer;`). On llvmpipe a load inside the kernel's loops is an emulated
+// per-lane gather, where a private copy lives in registers.
 var<private> params: Params;
 
 // One light sample of next-event estimation (shaders/render/lights.wgsl): the unit direction

@@ -578,10 +578,13 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
+        // A storage buffer, not a uniform one: lavapipe inlines the values of uniform buffers
+        // that steer control flow into the shader and makes a new variant whenever they change,
+        // as the parameters do at every dispatch (shaders/render/common.wgsl).
         let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("params"),
             size: std::mem::size_of::<Params>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let params_staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
