@@ -159,8 +159,8 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
                     h.t
                 );
                 // Relative 1e-4, or 1e-5 of the scene's size: the straight-line tests compute t
-                // from the ray's absolute coordinates through the triangle's affine map, whose
-                // rounding is absolute (at most 6.5e-7 of the size measured on the box).
+                // through the triangle's linear map rounded to f32, whose error grows with the
+                // ray's distance from the triangle (at most 2.2e-7 of the size on the box).
                 let tol = 1e-4 * h.t + 1e-5 * size;
                 assert!(
                     (gpu_t - h.t).abs() <= tol,

@@ -136,18 +136,18 @@ fn brute_tested(a: vec4<f32>, ea: vec4<f32>, eb: vec4<f32>, k: u32, org: vec3<f3
     return false;
 }
 
-// Triangle k, given as its affine map to (u, v, w) (three rows, render::scene_data::
-// brute_force_transforms; Baldwin & Weber 2016), against the ray: the ray meets the plane w = 0
-// at t, where u and v are the barycentric weights of p1 and p2, with the same widened bounds as
-// brute_tested. With the rows as constants a test is about a third of Möller–Trumbore's work.
+// Triangle k, given as its linear map to (u, v, w) about its first corner (three rows, the
+// corner in their w: render::scene_data::brute_force_transforms; Baldwin & Weber 2016), against
+// the ray: the ray meets the plane w = 0 at t, where u and v are the barycentric weights of p1
+// and p2, with the same widened bounds as brute_tested. With the rows as constants a test is
+// about a third of Möller–Trumbore's work. A degenerate triangle's rows are zero: t is NaN.
 fn brute_tested_map(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, k: u32, org: vec3<f32>,
                     dir: vec3<f32>, best: ptr<function, Hit>) -> bool {
-    let wo = dot(r2.xyz, org) + r2.w;
-    let wd = dot(r2.xyz, dir);
-    let t = -wo / wd;
-    let p = org + t * dir;
-    let u = dot(r0.xyz, p) + r0.w;
-    let v = dot(r1.xyz, p) + r1.w;
+    let o = org - vec3<f32>(r0.w, r1.w, r2.w);
+    let t = -dot(r2.xyz, o) / dot(r2.xyz, dir);
+    let p = o + t * dir;
+    let u = dot(r0.xyz, p);
+    let v = dot(r1.xyz, p);
     let tri = k;
     if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
         && (t < (*best).t || tri < (*best).tri)

@@ -72,13 +72,15 @@ pub fn brute_force_triangles(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
     out
 }
 
-/// Triangles for the straight-line brute force on constants, as the affine map of each
-/// triangle's coordinate system (Baldwin & Weber 2016): rows (b_i, d_i), i = 0, 1, 2, with
-/// (u, v, w) = (b_0·p + d_0, b_1·p + d_1, b_2·p + d_2) for a point p, where u and v are its
-/// barycentric weights of p1 and p2 and w = 0 on the triangle's plane. The map is the inverse of
-/// [p1 − p0, p2 − p0, a] (computed in f64), with a the coordinate axis of the normal's largest
-/// component, so that rows 0 and 1 have a zero and row 2 a one in that axis. A degenerate
-/// triangle (no plane) gets rows that no ray hits: w = 1 everywhere.
+/// Triangles for the straight-line brute force on constants, as the linear map of each
+/// triangle's coordinate system (Baldwin & Weber 2016) about its first corner: rows (b_i, p0_i),
+/// i = 0, 1, 2, with (u, v, w) = (b_0·(p − p0), b_1·(p − p0), b_2·(p − p0)) for a point p, where
+/// u and v are its barycentric weights of p1 and p2 and w = 0 on the triangle's plane. The map is
+/// the inverse of [p1 − p0, p2 − p0, a] (computed in f64), with a the coordinate axis of the
+/// normal's largest component, so that rows 0 and 1 have a zero and row 2 a one in that axis.
+/// Mapping p − p0 rather than p keeps the rounding relative to the ray's distance from the
+/// triangle, as Möller–Trumbore's is, not to its distance from the origin. A degenerate triangle
+/// (no plane) gets rows that no ray hits: b_2 = 0, so w is never 0 at a finite t.
 pub fn brute_force_transforms(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
     let mut out = Vec::with_capacity(3 * positions.len());
     for p in positions {
@@ -96,24 +98,20 @@ pub fn brute_force_transforms(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
         axis[k] = 1.0;
         let m = glam::DMat3::from_cols(e1, e2, axis);
         let det = m.determinant();
-        let rows = if det.is_finite() && det != 0.0 && n[k] != 0.0 {
-            let inv = m.inverse().transpose(); // columns of this are the rows of the inverse
-            let mut r = [[0.0f32; 4]; 3];
-            for (i, row) in r.iter_mut().enumerate() {
-                let b = inv.col(i);
-                let mut b = b;
-                if i < 2 {
-                    b[k] = 0.0;
-                } else {
-                    b[k] = 1.0;
-                }
-                let d = -b.dot(p0);
-                *row = [b.x as f32, b.y as f32, b.z as f32, d as f32];
+        let mut rows = [[0.0f32; 4]; 3];
+        if det.is_finite() && det != 0.0 && n[k] != 0.0 {
+            // The columns of the transpose are the rows of the inverse.
+            let inv = m.inverse().transpose();
+            for (i, row) in rows.iter_mut().enumerate() {
+                // Exactly what the inverse has there, without its rounding.
+                let mut b = inv.col(i);
+                b[k] = if i < 2 { 0.0 } else { 1.0 };
+                *row = [b.x as f32, b.y as f32, b.z as f32, 0.0];
             }
-            r
-        } else {
-            [[0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, 1.0]]
-        };
+        }
+        for (i, row) in rows.iter_mut().enumerate() {
+            row[3] = p[0][i];
+        }
         out.extend(rows);
     }
     out
@@ -128,7 +126,7 @@ pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
 
 /// The module [`BRUTE_DATA`] for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (larger
 /// ones, and empty ones, get a single zero entry in each array):
-/// - `brute_const`: the [`brute_force_triangles`] of `positions` as a WGSL constant array;
+/// - `brute_const`: the [`brute_force_transforms`] of `positions` as a WGSL constant array;
 /// - `brute_shade`: each triangle's [`ShadeTri`] as four vec4 (the material index as an f32
 ///   value, exact below 2^24), which a hit carries out of the test that takes it
 ///   (`hit_shade` in shaders/bvh/brute_force.wgsl); zeros where `shade` is empty (a kernel that
@@ -358,7 +356,62 @@ impl SceneData {
 
 #[cfg(test)]
 mod tests {
-    use super::alias_table;
+    use super::{alias_table, brute_force_transforms};
+    use glam::Vec3;
+
+    /// Each triangle's map sends its corners to (0, 0, 0), (1, 0, 0) and (0, 1, 0), also for a
+    /// small triangle far from the origin, and a point off its plane to w ≠ 0; a degenerate
+    /// triangle's map has no plane (b_2 = 0).
+    #[test]
+    fn triangle_maps_send_the_corners_to_the_barycentric_frame() {
+        let tris = [
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+            [
+                Vec3::new(0.3, -2.0, 5.0),
+                Vec3::new(-1.5, 0.25, 4.0),
+                Vec3::new(2.0, 1.0, -3.0),
+            ],
+            [
+                Vec3::new(1e3, 1e3, 1e3),
+                Vec3::new(1e3 + 1e-2, 1e3, 1e3),
+                Vec3::new(1e3, 1e3, 1e3 + 2e-2),
+            ],
+        ];
+        let rows = brute_force_transforms(&tris);
+        // As the shader computes it: p − p0 in f32, then the rows.
+        let map = |t: usize, p: Vec3| -> [f64; 3] {
+            let r = &rows[3 * t..3 * t + 3];
+            let d = p - Vec3::new(r[0][3], r[1][3], r[2][3]);
+            let f = |i: usize| r[i][0] * d.x + r[i][1] * d.y + r[i][2] * d.z;
+            [f(0) as f64, f(1) as f64, f(2) as f64]
+        };
+        for (t, tri) in tris.iter().enumerate() {
+            for (p, want) in tri
+                .iter()
+                .zip([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+            {
+                let got = map(t, *p);
+                for c in 0..3 {
+                    assert!(
+                        (got[c] - want[c]).abs() < 1e-3,
+                        "triangle {t}, corner {p}: {got:?}"
+                    );
+                }
+            }
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+            let off = map(t, (tri[0] + tri[1] + tri[2]) / 3.0 + n * 0.01);
+            assert!(
+                off[2].abs() > 1e-4,
+                "triangle {t}: a point off the plane maps to {off:?}"
+            );
+        }
+        let flat = brute_force_transforms(&[[Vec3::ONE, Vec3::X, 2.0 * Vec3::X - Vec3::ONE]]);
+        assert_eq!(flat, vec![[0.0, 0.0, 0.0, 1.0]; 3]);
+    }
 
     /// The alias table reproduces its weights exactly: the probability of landing on `i` is
     /// (threshold_i + Σ_{j: alias_j = i} (1 − threshold_j)) / n.
