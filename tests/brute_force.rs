@@ -239,6 +239,18 @@ fn the_constants_carry_the_shading_and_light_records() {
         n[2] = (n[2] + Vec3::new(0.0, 0.0, 0.25)).normalize();
     }
     check_records(&smooth);
+    // ... and the box whose side walls glow too: six lights of unequal power, so that the alias
+    // table sends some to others and the chain of selects has more than two entries.
+    let mut glowing = flat.clone();
+    for m in &mut glowing.materials {
+        let c = m.base_color;
+        if m.emission == Vec3::ZERO && (c.x > 2.0 * c.y || c.y > 2.0 * c.x) {
+            m.emission = m.base_color.truncate() * 0.5;
+        }
+    }
+    glowing.collect_area_lights();
+    assert_eq!(glowing.area_lights.len(), 6);
+    check_records(&glowing);
 }
 
 fn check_records(scene: &pathlab::scene::Scene) {

@@ -220,8 +220,12 @@ pub struct KernelOptions {
 
 /// Scenes traced by the brute force on constants with at most this many area lights read them
 /// from constants ([`KernelOptions::const_lights`]): a light sample then selects among the
-/// lights' records instead of loading them, which costs per light (the Cornell box has 2).
-pub const MAX_CONST_LIGHTS: u32 = 8;
+/// lights' records instead of loading them, which costs per light, but less than the loads even
+/// with many: `pathlab bench --spp 64` on the Cornell box with its light cut into 8 and 32
+/// triangles ran at 1.12× and 1.08× the samples per second of the buffer reads (5.65/5.76 vs
+/// 5.06/5.09 and 3.64/3.66 vs 3.39/3.39 M samples/s), so every scene of the straight-line brute
+/// force (at most 64 triangles, hence lights) has it.
+pub const MAX_CONST_LIGHTS: u32 = super::scene_data::BRUTE_STRAIGHT_LINE_MAX as u32;
 
 /// Scenes with at most this many materials get them in private memory in the refill layout
 /// ([`KernelOptions::private_materials`]): the Cornell box (4 materials) 1.15× the samples per
