@@ -132,7 +132,10 @@ pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
 ///   (`hit_shade` in shaders/bvh/brute_force.wgsl); zeros where `shade` is empty (a kernel that
 ///   only casts rays, or is composed for validation);
 /// - `brute_flat`: whether every triangle's three corner normals are equal, so that the hit
-///   carries one of them.
+///   carries one of them;
+/// - `brute_light(i)`: light i's [`GpuLight`] and its triangle's [`ShadeTri`] as seven vec4
+///   (indices as f32 values), a chain of selects over `lights` (zeros without lights), which
+///   render::lights reads under the shader def CONST_LIGHTS.
 ///
 /// The straight-line tests index the arrays at constant offsets, so the driver compiles the
 /// scene into the code as immediates instead of loading it: on llvmpipe a load inside the
