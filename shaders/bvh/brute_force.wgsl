@@ -104,6 +104,25 @@ fn brute_test(k: u32, org: vec3<f32>, dir: vec3<f32>, best: ptr<function, Hit>) 
 }
 #endif
 
+// Keeps triangle k's hit at t with barycentrics (u, v) in `best` when it is one (`valid`, inside
+// the widened bounds, in front, not beyond t_max) and nearer than the best so far (ties to the
+// lower index); whether it was kept. Both triangle tests end here.
+fn brute_take(t: f32, u: f32, v: f32, k: u32, valid: bool, best: ptr<function, Hit>) -> bool {
+    if valid && u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
+        && (t < (*best).t || k < (*best).tri)
+#ifdef ALPHA
+        && (t > brute_skip_t || (t == brute_skip_t && k > brute_skip_tri))
+#endif
+        {
+        (*best).t = t;
+        (*best).tri = k;
+        (*best).u = clamp(u, 0.0, 1.0);
+        (*best).v = clamp(v, 0.0, 1.0);
+        return true;
+    }
+    return false;
+}
+
 // Triangle k, given as its three vec4s, against the ray, keeping the nearest hit in `best`;
 // whether this triangle's hit was taken. The straight-line tests pass brute_const's entries at
 // literal indices, which the compiler takes as constants (an index it cannot see would copy the
@@ -120,20 +139,7 @@ fn brute_tested(a: vec4<f32>, ea: vec4<f32>, eb: vec4<f32>, k: u32, org: vec3<f3
     let q = cross(tv, e1);
     let v = dot(dir, q) * inv;
     let t = dot(e2, q) * inv;
-    let tri = k;
-    if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
-        && (t < (*best).t || tri < (*best).tri) && det != 0.0
-#ifdef ALPHA
-        && (t > brute_skip_t || (t == brute_skip_t && tri > brute_skip_tri))
-#endif
-        {
-        (*best).t = t;
-        (*best).tri = tri;
-        (*best).u = clamp(u, 0.0, 1.0);
-        (*best).v = clamp(v, 0.0, 1.0);
-        return true;
-    }
-    return false;
+    return brute_take(t, u, v, k, det != 0.0, best);
 }
 
 // Triangle k, given as its linear map to (u, v, w) about its first corner (three rows, the
@@ -148,20 +154,7 @@ fn brute_tested_map(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, k: u32, org: ve
     let p = o + t * dir;
     let u = dot(r0.xyz, p);
     let v = dot(r1.xyz, p);
-    let tri = k;
-    if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
-        && (t < (*best).t || tri < (*best).tri)
-#ifdef ALPHA
-        && (t > brute_skip_t || (t == brute_skip_t && tri > brute_skip_tri))
-#endif
-        {
-        (*best).t = t;
-        (*best).tri = tri;
-        (*best).u = clamp(u, 0.0, 1.0);
-        (*best).v = clamp(v, 0.0, 1.0);
-        return true;
-    }
-    return false;
+    return brute_take(t, u, v, k, true, best);
 }
 
 fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit {

@@ -255,7 +255,7 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     // indexed by a per-lane depth is an emulated scatter at every push and a gather at every pop
     // (and both run in every iteration, since a branch that no lane takes is still executed
     // there), where shifting 32 registers is a select each: 1.13x the samples per second on the
-    // dense benchmark scene (README "Where the time goes"). bvh::MAX_DEPTH bounds the depth.
+    // dense benchmark scene (README "Every branch runs"). bvh::MAX_DEPTH bounds the depth.
     var s0 = 0u; var s1 = 0u; var s2 = 0u; var s3 = 0u; var s4 = 0u; var s5 = 0u; var s6 = 0u; var s7 = 0u;
     var s8 = 0u; var s9 = 0u; var s10 = 0u; var s11 = 0u; var s12 = 0u; var s13 = 0u; var s14 = 0u; var s15 = 0u;
     var s16 = 0u; var s17 = 0u; var s18 = 0u; var s19 = 0u; var s20 = 0u; var s21 = 0u; var s22 = 0u; var s23 = 0u;

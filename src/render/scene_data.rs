@@ -161,11 +161,7 @@ pub fn brute_force_wgsl(
         for i in 0..positions.len() {
             let st = shade.get(i).copied().unwrap_or_else(ShadeTri::zeroed);
             flat &= st.normal_a == st.normal_b && st.normal_a == st.normal_c;
-            let [a, b, c] = [st.normal_a, st.normal_b, st.normal_c];
-            shade_rows.push([a[0], a[1], a[2], st.material as f32]);
-            shade_rows.push([b[0], b[1], b[2], st.light_pmf]);
-            shade_rows.push([c[0], c[1], c[2], st.area]);
-            shade_rows.push([st.ng[0], st.ng[1], st.ng[2], 0.0]);
+            shade_rows.extend(shade_vec4s(&st));
         }
     }
     if rows.is_empty() {
@@ -174,13 +170,7 @@ pub fn brute_force_wgsl(
     if shade_rows.is_empty() {
         shade_rows.push([0.0; 4]);
     }
-    let row = |s: &mut String, r: &[f32; 4]| {
-        let _ = writeln!(
-            s,
-            "    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
-            r[0], r[1], r[2], r[3]
-        );
-    };
+    let row = |s: &mut String, r: &[f32; 4]| vec4_line(s, "", r);
     let mut s = format!(
         "#define_import_path {BRUTE_DATA}\n\nconst brute_const = array<vec4<f32>, {}>(\n",
         rows.len()
@@ -210,28 +200,20 @@ pub fn brute_force_wgsl(
             .get(l.tri as usize)
             .copied()
             .unwrap_or_else(ShadeTri::zeroed);
-        let [a, b, c] = [st.normal_a, st.normal_b, st.normal_c];
         [
             [l.corner[0], l.corner[1], l.corner[2], l.tri as f32],
             [l.edge_a[0], l.edge_a[1], l.edge_a[2], l.threshold],
             [l.edge_b[0], l.edge_b[1], l.edge_b[2], l.alias_index as f32],
-            [a[0], a[1], a[2], st.material as f32],
-            [b[0], b[1], b[2], st.light_pmf],
-            [c[0], c[1], c[2], st.area],
-            [st.ng[0], st.ng[1], st.ng[2], 0.0],
         ]
         .into_iter()
+        .chain(shade_vec4s(&st))
         .map(|r| r.map(|c| if c.is_finite() { c } else { 0.0 }))
         .collect()
     };
     let record = |s: &mut String, indent: &str, l: Option<&GpuLight>| {
         let _ = writeln!(s, "array<vec4<f32>, 7>(");
         for r in light_rows(l) {
-            let _ = writeln!(
-                s,
-                "{indent}    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
-                r[0], r[1], r[2], r[3]
-            );
+            vec4_line(s, indent, &r);
         }
         let _ = write!(s, "{indent})");
     };
@@ -245,6 +227,30 @@ pub fn brute_force_wgsl(
     }
     s.push_str("    return r;\n}\n");
     s
+}
+
+/// A triangle's shading record as the brute-force constants carry it: (normal_a, material as an
+/// f32 value), (normal_b, light_pmf), (normal_c, area), (ng, 0) — ShadeTri's own layout with the
+/// material index converted (exact below 2^24).
+fn shade_vec4s(st: &ShadeTri) -> [[f32; 4]; 4] {
+    let [a, b, c, g] = [st.normal_a, st.normal_b, st.normal_c, st.ng];
+    [
+        [a[0], a[1], a[2], st.material as f32],
+        [b[0], b[1], b[2], st.light_pmf],
+        [c[0], c[1], c[2], st.area],
+        [g[0], g[1], g[2], 0.0],
+    ]
+}
+
+/// One WGSL `vec4<f32>` literal line of a constant array, f32 literals in Rust's shortest
+/// round-trip form (so they parse to the same bits).
+fn vec4_line(s: &mut String, indent: &str, r: &[f32; 4]) {
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        s,
+        "{indent}    vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f),",
+        r[0], r[1], r[2], r[3]
+    );
 }
 
 /// Walker's alias table for `weights` (Vose's construction): entry `i` is kept with probability
