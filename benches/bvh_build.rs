@@ -61,7 +61,8 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
 // obvhs trees in pathlab's layout
 // ---------------------------------------------------------------------------------------------
 
-/// Flattens an obvhs BVH2 into pathlab's child-pair layout (same traversal, same SAH formula).
+/// Flattens an obvhs BVH2 into pathlab's child-pair layout and collapses it into the wide tree
+/// (same traversal, same SAH formula).
 /// `None` when a leaf holds more triangles than a leaf reference can encode.
 fn flatten_obvhs(b: &obvhs::bvh2::Bvh2, positions: &[[Vec3; 3]]) -> Option<Bvh> {
     let mut nodes: Vec<GpuNode> = Vec::new();
@@ -127,6 +128,7 @@ fn flatten_obvhs(b: &obvhs::bvh2::Bvh2, positions: &[[Vec3; 3]]) -> Option<Bvh> 
         }
     }
     Some(Bvh {
+        wide: pathlab::bvh::wide::collapse(&nodes),
         nodes,
         triangles,
         stats: BvhStats::default(),

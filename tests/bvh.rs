@@ -10,8 +10,8 @@
 use glam::{Mat3, Vec3};
 use pathlab::bvh::synth::{self, Rng};
 use pathlab::bvh::{
-    brute_force_any, brute_force_closest, decode_leaf, Bvh, GpuNode, GpuTriangle, GpuTriangleTail,
-    GpuTriangleVerts, Hit, MAX_DEPTH, MAX_LEAF_SIZE,
+    brute_force_any, brute_force_closest, decode_leaf, wide, Bvh, GpuNode, GpuTriangle,
+    GpuTriangleTail, GpuTriangleVerts, Hit, WideNode, MAX_DEPTH, MAX_LEAF_SIZE,
 };
 use pathlab::geometry::Ray;
 use std::path::Path;
@@ -106,6 +106,8 @@ fn built(positions: &[[Vec3; 3]]) -> Bvh {
     );
     assert_eq!(report.depth, bvh.stats.depth);
     assert_eq!(report.leaves, bvh.stats.leaves);
+    assert_eq!(report.wide.nodes, bvh.stats.wide_nodes);
+    assert!(report.wide.stack <= MAX_DEPTH);
     bvh
 }
 
@@ -362,18 +364,25 @@ fn layout_sizes_match_the_shader() {
         wgsl.contains("const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;"),
         "traverse.wgsl's stack size must be the shared def"
     );
-    // The stack is MAX_DEPTH registers (s0 ... s31), which the shader asserts is its depth.
+    // The stack is MAX_DEPTH entries in registers of four (st0 ... st7), which the shader
+    // asserts is its depth.
     assert!(wgsl.contains("const_assert bvh_STACK_SIZE == 32u;"));
     let composed = pathlab::bvh::gpu::raycast_kernel(false)
         .unwrap()
         .wgsl()
         .unwrap();
-    let last = MAX_DEPTH - 1;
+    let last = MAX_DEPTH / 4 - 1;
     assert!(
-        composed.contains(&format!("var s{last}"))
-            && !composed.contains(&format!("var s{MAX_DEPTH}")),
+        composed.contains(&format!("var st{last}"))
+            && !composed.contains(&format!("var st{}", last + 1)),
         "the composed traversal's stack holds MAX_DEPTH entries"
     );
+    // The wide node the GPU reads (src/bvh/wide.rs).
+    assert_eq!(std::mem::size_of::<WideNode>(), 64);
+    assert_eq!(std::mem::offset_of!(WideNode, exponents), 12);
+    assert_eq!(std::mem::offset_of!(WideNode, children), 16);
+    assert_eq!(std::mem::offset_of!(WideNode, qlo), 32);
+    assert_eq!(std::mem::offset_of!(WideNode, qhi), 44);
 }
 
 #[test]
@@ -417,9 +426,24 @@ fn stats_are_sane_on_a_100k_soup() {
             + std::mem::size_of_val(&verts[..])
             + std::mem::size_of_val(&tails[..])
     );
-    assert_eq!(s.bytes, 64 * s.nodes + 40 * s.triangles);
+    assert_eq!(s.bytes, 64 * s.wide_nodes + 40 * s.triangles);
+    assert_eq!(s.wide_nodes, bvh.wide.len());
+    // The collapse fills the wide nodes: on this soup 3.12 children per node of 4 (the binary
+    // tree's leaves hold 1 to 3 triangles), boxes 4.6% larger in surface area than exact ones
+    // (8-bit grids).
+    eprintln!("100k soup, wide tree: {:?}", report.wide);
     assert!(
-        s.bytes_per_triangle <= 64.0,
+        report.wide.mean_children >= 3.0,
+        "{} children per wide node",
+        report.wide.mean_children
+    );
+    assert!(
+        report.wide.mean_area_ratio >= 1.0 && report.wide.mean_area_ratio < 1.1,
+        "quantized boxes {}x the exact area",
+        report.wide.mean_area_ratio
+    );
+    assert!(
+        s.bytes_per_triangle <= 72.0,
         "{} bytes per triangle",
         s.bytes_per_triangle
     );
@@ -548,6 +572,16 @@ fn a_single_triangle_is_one_wrapped_leaf() {
     assert_eq!(bvh.stats.depth, 1);
     assert_eq!(decode_leaf(bvh.nodes[0].left), Some((0, 1)));
     assert_eq!(decode_leaf(bvh.nodes[0].right), Some((0, 0)));
+    assert_eq!(bvh.wide.len(), 1);
+    assert_eq!(
+        bvh.wide[0].children,
+        [
+            bvh.nodes[0].left,
+            wide::EMPTY_REF,
+            wide::EMPTY_REF,
+            wide::EMPTY_REF
+        ]
+    );
     let front = Ray::new(Vec3::ZERO, Vec3::Z);
     let back = Ray::new(Vec3::new(0.0, 0.0, 6.0), -Vec3::Z);
     for ray in [front, back] {
@@ -569,6 +603,90 @@ fn a_single_triangle_is_one_wrapped_leaf() {
         bvh.closest_hit(&Ray::new(Vec3::ZERO, Vec3::ZERO)).is_none(),
         "a zero direction hits nothing"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// The wide tree
+// ---------------------------------------------------------------------------------------------
+
+/// Quantization keeps every decoded box around what it holds, at any scale and offset: 1-cm,
+/// 1e-9 and 1e9 triangles, around the origin and far from it, each grid step a power of two
+/// that f32 adds exactly. (The watertight test's numerator is cubic in the coordinates, so it
+/// underflows below about 1e-12 and overflows above 1e12, with or without a BVH.) `validate` checks the containment per child; the rays check that
+/// no hit is lost to a box that rounded inwards.
+#[test]
+fn quantized_boxes_contain_their_children_at_every_scale() {
+    let mut rng = Rng::new(21);
+    for (scale, offset) in [
+        (0.01f32, Vec3::ZERO),
+        (0.01, Vec3::new(1e6, -5e5, 1e6)),
+        (1e-9, Vec3::ZERO),
+        (1e-9, Vec3::splat(3e-6)),
+        (1e9, Vec3::new(-3e10, 0.0, 1e10)),
+    ] {
+        let soup: Vec<[Vec3; 3]> = synth::random_soup(2000, 0.05, &mut rng)
+            .into_iter()
+            .map(|t| t.map(|p| offset + p * scale * 20.0))
+            .collect();
+        let bvh = built(&soup);
+        let bounds = synth::bounds(&soup);
+        let mut rays = synth::aimed_rays(&soup, &bounds, 3000, &mut rng);
+        rays.extend(synth::random_rays(&bounds, 1000, &mut rng));
+        let hits = check_agreement(&format!("scale {scale} at {offset}"), &soup, &bvh, &rays);
+        assert!(hits >= 2500, "scale {scale} at {offset}: only {hits} hits");
+    }
+}
+
+/// `validate` finds a box that lost the lowest grid step of one child, and a wrong exponent.
+#[test]
+fn the_wide_check_finds_a_box_rounded_inwards() {
+    let mut rng = Rng::new(22);
+    let soup = synth::random_soup(500, 0.05, &mut rng);
+    let bvh = built(&soup);
+    // Some child whose upper x corner is above the bottom of the grid: lower it by one step.
+    let (i, c) = (0..bvh.wide.len())
+        .flat_map(|i| (0..wide::WIDTH).map(move |c| (i, c)))
+        .find(|&(i, c)| {
+            bvh.wide[i].children[c] != wide::EMPTY_REF && (bvh.wide[i].qhi[0] >> (8 * c)) & 0xff > 1
+        })
+        .unwrap();
+    let mut shrunk = bvh.clone();
+    shrunk.wide[i].qhi[0] -= 1 << (8 * c);
+    let err = wide::validate(&shrunk.wide, &shrunk.triangles).unwrap_err();
+    assert!(err.contains("does not contain"), "{err}");
+    let mut coarse = bvh.clone();
+    coarse.wide[i].exponents -= 1; // halves the x step: every box on x shrinks towards the origin
+    assert!(wide::validate(&coarse.wide, &coarse.triangles).is_err());
+    assert!(wide::validate(&bvh.wide, &bvh.triangles).is_ok());
+}
+
+/// The collapse keeps the traversal stack within MAX_DEPTH entries on the deepest trees the
+/// builder makes (the exponential chain reaches the depth cap), where merging nodes freely
+/// would not: a step pushes up to three children.
+#[test]
+fn the_collapse_keeps_the_stack_bound_on_deep_trees() {
+    let mut soup = Vec::new();
+    for i in 0..400 {
+        let x = 1.15f32.powi(i - 200);
+        soup.push([
+            Vec3::new(x, 0.0, 0.0),
+            Vec3::new(1.1 * x, 0.1 * x, 0.0),
+            Vec3::new(x, 0.0, 0.1 * x),
+        ]);
+    }
+    for cap in [MAX_DEPTH, 20] {
+        let bvh = Bvh::build_with_depth_cap(&soup, cap);
+        let report = bvh.validate(&soup).unwrap();
+        eprintln!(
+            "chain, cap {cap}: binary depth {}, {:?}",
+            report.depth, report.wide
+        );
+        assert!(report.wide.stack <= MAX_DEPTH);
+        assert!(
+            report.wide.depth < report.depth,
+            "the wide tree is shallower"
+        );
+    }
 }
 
 /// 300k more rays over 30 adversarial soups: `cargo test --release --test bvh -- --ignored`.

@@ -102,7 +102,7 @@ fn bvh_structs_match_their_wgsl_twins_in_size() {
         let (_, tri) = wgsl_layout(&module, "bvh_Tri");
         assert_eq!(
             node as usize,
-            size_of::<pathlab::bvh::GpuNode>(),
+            size_of::<pathlab::bvh::WideNode>(),
             "int64 {int64}"
         );
         assert_eq!(

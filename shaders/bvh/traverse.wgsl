@@ -4,7 +4,7 @@
 // brute_force.wgsl): `Hit`, `trace_closest`, `trace_any`, and `hit_shade` (the hit triangle's
 // shading record). It owns bindings 0, 1 and 10 of group 0.
 // It mirrors src/bvh/intersect.rs and Bvh::traverse operation for operation, so that the GPU
-// and the CPU reference agree (layout: src/bvh/mod.rs).
+// and the CPU reference agree (layout: src/bvh/mod.rs and src/bvh/wide.rs).
 #define_import_path pathlab::trace
 
 #import pathlab::render::scene::{ShadeTri, shade_tris}
@@ -19,20 +19,22 @@ var<private> bvh_skip_t: f32 = -1.0;
 var<private> bvh_skip_tri: u32 = 0u;
 #endif
 
-// The records (src/bvh/mod.rs): a node is 64 bytes, the left box's min and max, the right's,
-// the two child references and 8 bytes of padding; a triangle is 32 bytes in bvh_tris (p0, p1,
-// p2.xy) and 8 in bvh_tri_tails (p2.z, then its index in the scene's arrays as bits). On
-// llvmpipe every storage-buffer load is an emulated per-lane gather whose cost goes with the
-// number of loads more than their width, so the records are fetched in as few loads as the
-// device allows: with 64-bit integers (shader def BVH_INT64, where the device has
-// SHADER_INT64) a node is two vec4<u64> loads and a triangle two loads, otherwise four and
-// three vec4/vec2 loads (README "Where the time goes": on the dense benchmark scene the earlier
-// layout of seven and five vec2 loads ran at 0.73x the samples per second of the 64-bit loads,
-// the 32-bit ones at 0.89x). The bytes are the same either way.
+// The records (src/bvh/mod.rs, src/bvh/wide.rs): a node is 64 bytes, the 4-wide node of
+// WideNode: its grid origin, the biased exponents of its grid steps, four child references,
+// the children's box corners as bytes per axis (qlo, qhi) and 8 bytes of padding; a triangle
+// is 32 bytes in bvh_tris (p0, p1, p2.xy) and 8 in bvh_tri_tails (p2.z, then its index in the
+// scene's arrays as bits). On llvmpipe every storage-buffer load is an emulated per-lane
+// gather whose cost goes with the number of components loaded more than their width, so the
+// records are fetched in as few loads as the device allows: with 64-bit integers (shader def
+// BVH_INT64, where the device has SHADER_INT64) a node is three loads of seven 64-bit
+// components (the padding is not read) and a triangle two loads, otherwise four and three
+// vec4/vec2 loads (README "Where the time goes"). The bytes are the same either way.
 #ifdef BVH_INT64
 struct bvh_Node {
     a: vec4<u64>,
-    b: vec4<u64>,
+    b: vec2<u64>,
+    c: u64,
+    pad: u64,
 }
 struct bvh_Tri {
     a: vec4<u64>,
@@ -48,17 +50,27 @@ fn bvh_lo(x: u64) -> f32 {
 fn bvh_hi(x: u64) -> f32 {
     return bitcast<f32>(u32(x >> 32u));
 }
+fn bvh_lo_u(x: u64) -> u32 {
+    return u32(x & 0xfffffffflu);
+}
+fn bvh_hi_u(x: u64) -> u32 {
+    return u32(x >> 32u);
+}
 
 fn bvh_node(i: u32) -> bvh_Unpacked {
     let a = bvh_nodes[i].a;
     let b = bvh_nodes[i].b;
-    return bvh_Unpacked(
-        vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)),
-        vec3<f32>(bvh_hi(a.y), bvh_lo(a.z), bvh_hi(a.z)),
-        vec3<f32>(bvh_lo(a.w), bvh_hi(a.w), bvh_lo(b.x)),
-        vec3<f32>(bvh_hi(b.x), bvh_lo(b.y), bvh_hi(b.y)),
-        u32(b.z & 0xfffffffflu),
-        u32(b.z >> 32u));
+    let c = bvh_nodes[i].c;
+    return bvh_unpack(vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)), bvh_hi_u(a.y),
+                      vec4<u32>(bvh_lo_u(a.z), bvh_hi_u(a.z), bvh_lo_u(a.w), bvh_hi_u(a.w)),
+                      vec3<u32>(bvh_lo_u(b.x), bvh_hi_u(b.x), bvh_lo_u(b.y)),
+                      vec3<u32>(bvh_hi_u(b.y), bvh_lo_u(c), bvh_hi_u(c)));
+}
+
+// Bvh::scene_scale: the largest magnitude over the root's grid origin and last grid line.
+fn bvh_root_scale() -> f32 {
+    let a = bvh_nodes[0].a;
+    return bvh_scale_of(vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)), bvh_hi_u(a.y));
 }
 
 fn bvh_triangle_at(i: u32) -> bvh_Triangle {
@@ -72,10 +84,11 @@ fn bvh_triangle_at(i: u32) -> bvh_Triangle {
 }
 #else
 struct bvh_Node {
-    a: vec4<f32>,
-    b: vec4<f32>,
-    c: vec4<f32>,
-    refs: vec2<u32>,
+    a: vec4<u32>,
+    children: vec4<u32>,
+    c: vec4<u32>,
+    d: vec2<u32>,
+    pad: vec2<u32>,
 }
 struct bvh_Tri {
     a: vec4<f32>,
@@ -86,9 +99,17 @@ struct bvh_Tri {
 @group(0) @binding(10) var<storage, read> bvh_tri_tails: array<vec2<u32>>;
 
 fn bvh_node(i: u32) -> bvh_Unpacked {
-    let nd = bvh_nodes[i];
-    return bvh_Unpacked(nd.a.xyz, vec3<f32>(nd.a.w, nd.b.xy), vec3<f32>(nd.b.zw, nd.c.x),
-                        nd.c.yzw, nd.refs.x, nd.refs.y);
+    let a = bvh_nodes[i].a;
+    let children = bvh_nodes[i].children;
+    let c = bvh_nodes[i].c;
+    let d = bvh_nodes[i].d;
+    return bvh_unpack(bitcast<vec3<f32>>(a.xyz), a.w, children, c.xyz,
+                      vec3<u32>(c.w, d.x, d.y));
+}
+
+fn bvh_root_scale() -> f32 {
+    let a = bvh_nodes[0].a;
+    return bvh_scale_of(bitcast<vec3<f32>>(a.xyz), a.w);
 }
 
 fn bvh_triangle_at(i: u32) -> bvh_Triangle {
@@ -99,14 +120,45 @@ fn bvh_triangle_at(i: u32) -> bvh_Triangle {
 }
 #endif
 
-// A node as traversal reads it: the children's boxes and references.
+// A node as traversal reads it: the four children's decoded boxes, one vec4 per axis and
+// corner (component c is child c), and their references.
 struct bvh_Unpacked {
-    lmin: vec3<f32>,
-    lmax: vec3<f32>,
-    rmin: vec3<f32>,
-    rmax: vec3<f32>,
-    left: u32,
-    right: u32,
+    lo_x: vec4<f32>,
+    lo_y: vec4<f32>,
+    lo_z: vec4<f32>,
+    hi_x: vec4<f32>,
+    hi_y: vec4<f32>,
+    hi_z: vec4<f32>,
+    children: vec4<u32>,
+}
+
+// The grid step 2^(e - 127) of the biased exponent in byte `k` of `exps`.
+fn bvh_step(exps: u32, k: u32) -> f32 {
+    return bitcast<f32>(((exps >> (8u * k)) & 0xffu) << 23u);
+}
+
+fn bvh_scale_of(origin: vec3<f32>, exps: u32) -> f32 {
+    let top = origin
+        + vec3<f32>(bvh_step(exps, 0u), bvh_step(exps, 1u), bvh_step(exps, 2u)) * 255.0;
+    let m = max(abs(origin), abs(top));
+    return max(max(m.x, m.y), m.z);
+}
+
+// Bytes 0..3 of `w` as floats.
+fn bvh_bytes(w: u32) -> vec4<f32> {
+    return vec4<f32>((vec4<u32>(w) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu));
+}
+
+// origin + step * q per child (WideNode::child_box): step * q is exact.
+fn bvh_unpack(origin: vec3<f32>, exps: u32, children: vec4<u32>, qlo: vec3<u32>,
+              qhi: vec3<u32>) -> bvh_Unpacked {
+    let sx = bvh_step(exps, 0u);
+    let sy = bvh_step(exps, 1u);
+    let sz = bvh_step(exps, 2u);
+    return bvh_Unpacked(
+        origin.x + sx * bvh_bytes(qlo.x), origin.y + sy * bvh_bytes(qlo.y),
+        origin.z + sz * bvh_bytes(qlo.z), origin.x + sx * bvh_bytes(qhi.x),
+        origin.y + sy * bvh_bytes(qhi.y), origin.z + sz * bvh_bytes(qhi.z), children);
 }
 
 // A triangle's vertices p0, p1, p2 and its index in the scene's arrays.
@@ -127,7 +179,8 @@ fn hit_shade(hit: Hit) -> ShadeTri {
 }
 
 const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;  // bvh::MAX_DEPTH (a shared def)
-// The stack's registers in bvh_traverse (s0 ... s31) are written out for this depth.
+// The stack's registers in bvh_traverse (st0 ... st7, four entries each) are written out for
+// this depth.
 const_assert bvh_STACK_SIZE == 32u;
 const bvh_LEAF_BIT: u32 = 0x80000000u;
 const bvh_FAR_SCALE: f32 = 1.0000019073486328;  // 1 + 2^-19: Ize 2013, widened (intersect.rs)
@@ -137,6 +190,10 @@ const bvh_DET_EPS: f32 = 2.384185791015625e-7;  // 2^-22
 const bvh_BIG_INV: f32 = 1e38;
 const bvh_T_LIMIT: f32 = 3.40282347e38;
 const bvh_MISS: u32 = 0xffffffffu;
+// Sort keys of the children a step enters are their near distances clamped to bvh_KEY_MAX, so
+// that they sort before the others (bvh_LAST), whatever the distances (bvh::KEY_MAX).
+const bvh_KEY_MAX: f32 = 1e38;
+const bvh_LAST: f32 = 3.40282347e38;
 
 struct bvh_Ray {
     org: vec3<f32>,
@@ -154,15 +211,25 @@ fn bvh_pick(a: vec3<f32>, k: u32) -> f32 {
     return select(select(a.x, a.y, k == 1u), a.z, k == 2u);
 }
 
-// Near distance of the robust slab test; > far (x > y of the result) means a certain miss.
-fn bvh_slab(r: bvh_Ray, lo: vec3<f32>, hi: vec3<f32>, t_far: f32) -> vec2<f32> {
-    let t0 = (lo - r.org_lo) * r.inv;
-    let t1 = (hi - r.org_hi) * r.inv;
-    let mn = min(t0, t1);
-    let mx = max(t0, t1);
-    let near = max(max(mn.x, mn.y), max(mn.z, r.t_min));
-    let far = min(min(mx.x, mx.y), min(mx.z, t_far)) * bvh_FAR_SCALE;
-    return vec2<f32>(near, far);
+// The robust slab test (PreparedRay::slab) for the four children of a node at once (component
+// c is child c): the same operations per child, in the same order. Returns the near distances and which children the
+// ray may touch.
+struct bvh_Slab4 {
+    near: vec4<f32>,
+    hit: vec4<bool>,
+}
+
+fn bvh_slab4(r: bvh_Ray, nd: bvh_Unpacked, t_far: f32) -> bvh_Slab4 {
+    let t0x = (nd.lo_x - r.org_lo.x) * r.inv.x;
+    let t0y = (nd.lo_y - r.org_lo.y) * r.inv.y;
+    let t0z = (nd.lo_z - r.org_lo.z) * r.inv.z;
+    let t1x = (nd.hi_x - r.org_hi.x) * r.inv.x;
+    let t1y = (nd.hi_y - r.org_hi.y) * r.inv.y;
+    let t1z = (nd.hi_z - r.org_hi.z) * r.inv.z;
+    let near = max(max(min(t0x, t1x), min(t0y, t1y)), max(min(t0z, t1z), vec4<f32>(r.t_min)));
+    let far = min(min(max(t0x, t1x), max(t0y, t1y)), min(max(t0z, t1z), vec4<f32>(t_far)))
+        * bvh_FAR_SCALE;
+    return bvh_Slab4(near, near <= far);
 }
 
 // Woop, Benthin, Wald 2013 watertight test, both faces, with a conditioning guard instead of
@@ -234,11 +301,10 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     let zero = ad < vec3<f32>(bvh_TINY_DIR);
     var delta = vec3<f32>(0.0);
     if (any(zero)) {
-        // The zero-axis margin needs the scene's scale: the largest coordinate in the root's
-        // child boxes. Rays without a zero component skip this load.
-        let root = bvh_node(0u);
-        let m = max(max(abs(root.lmin), abs(root.lmax)), max(abs(root.rmin), abs(root.rmax)));
-        delta = (abs(org) + max(max(m.x, m.y), m.z)) * bvh_ZERO_AXIS_MARGIN;
+        // The zero-axis margin needs the scene's scale: the largest coordinate magnitude over
+        // the root's grid origin and its last grid line (Bvh::scene_scale). Rays without a
+        // zero component skip this load.
+        delta = (abs(org) + bvh_root_scale()) * bvh_ZERO_AXIS_MARGIN;
     }
     var r: bvh_Ray;
     r.org = org;
@@ -251,35 +317,35 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
     r.kz = kz;
     r.t_min = t_min;
 
-    // The traversal stack, in registers: s0 is its top, sp its depth. On llvmpipe an array
+    // The traversal stack, in registers: st0.x is its top, sp its depth. On llvmpipe an array
     // indexed by a per-lane depth is an emulated scatter at every push and a gather at every pop
     // (and both run in every iteration, since a branch that no lane takes is still executed
-    // there), where shifting 32 registers is a select each: 1.13x the samples per second on the
-    // dense benchmark scene (README "Every branch runs"). bvh::MAX_DEPTH bounds the depth.
-    var s0 = 0u; var s1 = 0u; var s2 = 0u; var s3 = 0u; var s4 = 0u; var s5 = 0u; var s6 = 0u; var s7 = 0u;
-    var s8 = 0u; var s9 = 0u; var s10 = 0u; var s11 = 0u; var s12 = 0u; var s13 = 0u; var s14 = 0u; var s15 = 0u;
-    var s16 = 0u; var s17 = 0u; var s18 = 0u; var s19 = 0u; var s20 = 0u; var s21 = 0u; var s22 = 0u; var s23 = 0u;
-    var s24 = 0u; var s25 = 0u; var s26 = 0u; var s27 = 0u; var s28 = 0u; var s29 = 0u; var s30 = 0u; var s31 = 0u;
+    // there), where shifting registers is a select each: 1.13x the samples per second on the
+    // dense benchmark scene (README "Every branch runs"). bvh::MAX_DEPTH bounds the depth
+    // (the collapse in src/bvh/wide.rs keeps every path within it).
+    var st0 = vec4<u32>(0u); var st1 = vec4<u32>(0u); var st2 = vec4<u32>(0u); var st3 = vec4<u32>(0u);
+    var st4 = vec4<u32>(0u); var st5 = vec4<u32>(0u); var st6 = vec4<u32>(0u); var st7 = vec4<u32>(0u);
     var sp = 0u;
     var node = 0u;
     loop {
         let nd = bvh_node(node);
-        let sl = bvh_slab(r, nd.lmin, nd.lmax, best.t);
-        let sr = bvh_slab(r, nd.rmin, nd.rmax, best.t);
-        let n_left = nd.left;
-        let n_right = nd.right;
-        let hit_l = sl.x <= sl.y;
-        let hit_r = sr.x <= sr.y;
-        let leaf_l = (n_left & bvh_LEAF_BIT) != 0u;
-        let leaf_r = (n_right & bvh_LEAF_BIT) != 0u;
+        let sl = bvh_slab4(r, nd, best.t);
+        let refs = nd.children;
+        let leaf = (refs & vec4<u32>(bvh_LEAF_BIT)) != vec4<u32>(0u);
 
-        // Both leaf children in one loop: first the left's triangles, then the right's.
-        let count_l = select(0u, (n_left >> 27u) & 15u, hit_l && leaf_l);
-        let count_r = select(0u, (n_right >> 27u) & 15u, hit_r && leaf_r);
-        let first_l = n_left & 0x07ffffffu;
-        let first_r = n_right & 0x07ffffffu;
-        for (var k = 0u; k < count_l + count_r; k++) {
-            let i = select(first_l + k, first_r + k - count_l, k >= count_l);
+        // The leaf children's triangles in one loop, child 0's first.
+        let counts = select(vec4<u32>(0u), (refs >> vec4<u32>(27u)) & vec4<u32>(15u),
+                            sl.hit & leaf);
+        let firsts = refs & vec4<u32>(0x07ffffffu);
+        let end0 = counts.x;
+        let end1 = end0 + counts.y;
+        let end2 = end1 + counts.z;
+        let end3 = end2 + counts.w;
+        for (var k = 0u; k < end3; k++) {
+            var i = firsts.w + (k - end2);
+            i = select(i, firsts.z + (k - end1), k < end2);
+            i = select(i, firsts.y + (k - end0), k < end1);
+            i = select(i, firsts.x + k, k < end0);
             let tri = bvh_triangle_at(i);
             let h = bvh_triangle(r, tri, best.t);
             if (h.w != 0.0 && (h.x < best.t || tri.index < best.tri)
@@ -294,32 +360,53 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
             }
         }
 
+        // The inner children the ray enters before its closest hit, nearest first (the
+        // network of bvh::sort4; the others sort last).
         let limit = best.t * bvh_FAR_SCALE;
-        let go_l = hit_l && !leaf_l && sl.x <= limit;
-        let go_r = hit_r && !leaf_r && sr.x <= limit;
-        if (go_l && go_r) {
-            let left_first = sl.x <= sr.x;
-            s31 = s30; s30 = s29; s29 = s28; s28 = s27; s27 = s26; s26 = s25; s25 = s24; s24 = s23;
-            s23 = s22; s22 = s21; s21 = s20; s20 = s19; s19 = s18; s18 = s17; s17 = s16; s16 = s15;
-            s15 = s14; s14 = s13; s13 = s12; s12 = s11; s11 = s10; s10 = s9; s9 = s8; s8 = s7;
-            s7 = s6; s6 = s5; s5 = s4; s4 = s3; s3 = s2; s2 = s1; s1 = s0;
-            s0 = select(n_left, n_right, left_first);
-            sp++;
-            node = select(n_right, n_left, left_first);
-        } else if (go_l) {
-            node = n_left;
-        } else if (go_r) {
-            node = n_right;
-        } else {
+        let go = sl.hit & !leaf & (sl.near <= vec4<f32>(limit));
+        let d = select(vec4<f32>(bvh_LAST), min(sl.near, vec4<f32>(bvh_KEY_MAX)), go);
+        var d0 = d.x; var d1 = d.y; var d2 = d.z; var d3 = d.w;
+        var r0 = refs.x; var r1 = refs.y; var r2 = refs.z; var r3 = refs.w;
+        var sw = d1 < d0;
+        var td = select(d0, d1, sw); d1 = select(d1, d0, sw); d0 = td;
+        var tr = select(r0, r1, sw); r1 = select(r1, r0, sw); r0 = tr;
+        sw = d3 < d2;
+        td = select(d2, d3, sw); d3 = select(d3, d2, sw); d2 = td;
+        tr = select(r2, r3, sw); r3 = select(r3, r2, sw); r2 = tr;
+        sw = d2 < d0;
+        td = select(d0, d2, sw); d2 = select(d2, d0, sw); d0 = td;
+        tr = select(r0, r2, sw); r2 = select(r2, r0, sw); r0 = tr;
+        sw = d3 < d1;
+        td = select(d1, d3, sw); d3 = select(d3, d1, sw); d1 = td;
+        tr = select(r1, r3, sw); r3 = select(r3, r1, sw); r1 = tr;
+        sw = d2 < d1;
+        td = select(d1, d2, sw); d2 = select(d2, d1, sw); d1 = td;
+        tr = select(r1, r2, sw); r2 = select(r2, r1, sw); r1 = tr;
+        let n_go = dot(select(vec4<u32>(0u), vec4<u32>(1u), go), vec4<u32>(1u));
+
+        if (n_go == 0u) {
             if (sp == 0u) {
                 break;
             }
             sp--;
-            node = s0;
-            s0 = s1; s1 = s2; s2 = s3; s3 = s4; s4 = s5; s5 = s6; s6 = s7; s7 = s8;
-            s8 = s9; s9 = s10; s10 = s11; s11 = s12; s12 = s13; s13 = s14; s14 = s15; s15 = s16;
-            s16 = s17; s17 = s18; s18 = s19; s19 = s20; s20 = s21; s21 = s22; s22 = s23; s23 = s24;
-            s24 = s25; s25 = s26; s26 = s27; s27 = s28; s28 = s29; s29 = s30; s30 = s31;
+            node = st0.x;
+            st0 = vec4<u32>(st0.yzw, st1.x); st1 = vec4<u32>(st1.yzw, st2.x);
+            st2 = vec4<u32>(st2.yzw, st3.x); st3 = vec4<u32>(st3.yzw, st4.x);
+            st4 = vec4<u32>(st4.yzw, st5.x); st5 = vec4<u32>(st5.yzw, st6.x);
+            st6 = vec4<u32>(st6.yzw, st7.x); st7 = vec4<u32>(st7.yzw, 0u);
+        } else {
+            // Push the farther ones, farthest first, then go to the nearest.
+            for (var j = 3u; j >= 1u; j--) {
+                let v = select(select(r3, r2, j == 2u), r1, j == 1u);
+                if (j < n_go) {
+                    st7 = vec4<u32>(st6.w, st7.xyz); st6 = vec4<u32>(st5.w, st6.xyz);
+                    st5 = vec4<u32>(st4.w, st5.xyz); st4 = vec4<u32>(st3.w, st4.xyz);
+                    st3 = vec4<u32>(st2.w, st3.xyz); st2 = vec4<u32>(st1.w, st2.xyz);
+                    st1 = vec4<u32>(st0.w, st1.xyz); st0 = vec4<u32>(v, st0.xyz);
+                    sp++;
+                }
+            }
+            node = r0;
         }
     }
     return best;

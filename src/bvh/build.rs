@@ -38,11 +38,13 @@ const SAMPLES: usize = 1024;
 /// Ranges of at most this many primitives get the exact SAH (sorted sweep) instead of bins.
 const SMALL: usize = 16;
 
-/// SAH cost of visiting an inner node (fetching it and testing both child boxes), relative to
-/// [`COST_TRIANGLE`]. On lavapipe, trees built with 1.5, 3 and 5 traverse within a few percent
-/// of each other; 3 gives leaves of about 3 (random soups) to 4.5 (meshes) triangles, which keeps
-/// nodes and triangles under 64 bytes per triangle and the build shallow.
-pub const COST_NODE: f32 = 3.0;
+/// SAH cost of visiting an inner node, relative to [`COST_TRIANGLE`], for the binary build and
+/// for the collapse into the wide tree the GPU traverses (`wide.rs`). On lavapipe the binary
+/// traversal ran within a few percent with trees built with 1.5, 3 and 5; the wide traversal
+/// runs fastest with 1 (README "A wide BVH": on the dense benchmark scene 0.70 M samples/s
+/// against 0.60 with 3, 0.66 with 2, 0.69 with 0.5): a wide step tests four boxes for one
+/// fetch, and a leaf loop runs as long as its lane with the most triangles, so small leaves pay.
+pub const COST_NODE: f32 = 1.0;
 
 /// SAH cost of one ray–triangle test.
 pub const COST_TRIANGLE: f32 = 1.0;

@@ -1,30 +1,37 @@
-//! The bounding volume hierarchy: a binned SAH BVH over the scene's triangles, laid out for the
-//! GPU, with the CPU reference traversal and a brute-force reference beside it.
+//! The bounding volume hierarchy: a binned SAH BVH over the scene's triangles, collapsed into a
+//! 4-wide tree with quantized boxes for the GPU, with the CPU reference traversal and a
+//! brute-force reference beside it.
 //!
 //! ## Layout
-//! The tree is binary and stores only inner nodes. Each [`GpuNode`] (64 bytes) holds the boxes
-//! of its two children and a reference to each; a reference is either the index of another
-//! inner node or a leaf — a run of consecutive entries of the reordered triangle array. A ray
-//! therefore fetches one node per step and tests both children together, and leaves cost no
-//! node of their own. Triangles ([`GpuTriangle`], 40 bytes) carry their three vertices and
-//! their index in the scene's arrays; the GPU gets each as 32 bytes ([`GpuTriangleVerts`]) and 8
-//! ([`GpuTriangleTail`]) in two buffers, so that both parts load in few, wide loads
-//! (`shaders/bvh/traverse.wgsl`). Node 0 is the root; nodes are in depth-first order.
+//! The builder makes a binary tree that stores only inner nodes ([`Bvh::nodes`]). Each
+//! [`GpuNode`] (64 bytes) holds the boxes of its two children and a reference to each; a
+//! reference is either the index of another inner node or a leaf — a run of consecutive entries
+//! of the reordered triangle array — so leaves cost no node of their own. Node 0 is the root;
+//! nodes are in depth-first order. The traversals read its collapse into 4-wide nodes
+//! ([`Bvh::wide`], [`WideNode`], 64 bytes, `wide.rs`): four children per node with their boxes on
+//! an 8-bit grid, the same references, so a ray fetches one node per step, tests four boxes and
+//! takes about half the steps of the binary tree. Triangles ([`GpuTriangle`], 40 bytes) carry
+//! their three vertices and their index in the scene's arrays; the GPU gets each as 32 bytes
+//! ([`GpuTriangleVerts`]) and 8 ([`GpuTriangleTail`]) in two buffers, so that both parts load in
+//! few, wide loads (`shaders/bvh/traverse.wgsl`).
 //!
 //! ## Guarantees
-//! - No root-to-leaf path has more than [`MAX_DEPTH`] inner nodes, so a traversal stack of
-//!   [`MAX_DEPTH`] entries never overflows (the builder falls back to median splits near the cap).
+//! - No root-to-leaf path has more than [`MAX_DEPTH`] binary inner nodes, and the collapse keeps
+//!   the traversal stack of the wide tree within [`MAX_DEPTH`] entries (the builder falls back
+//!   to median splits near the cap; the collapse merges fewer nodes near it).
 //! - Leaves hold at most [`MAX_LEAF_SIZE`] triangles.
 //! - Hit tests are watertight (Woop, Benthin, Wald 2013, with a conditioning guard in place of
 //!   their double-precision fallback, see `intersect.rs`) and hit both faces; ties in `t`
 //!   resolve to the lower original triangle index. Box tests are conservative beyond every
-//!   hit the triangle test can report, so the BVH and the brute-force reference return the
-//!   same hit, bit for bit; the WGSL traversal repeats the same operations.
+//!   hit the triangle test can report (a quantized box contains its exact box as decoded in
+//!   f32), so the BVH and the brute-force reference return the same hit, bit for bit; the WGSL
+//!   traversal repeats the same operations.
 
 mod build;
 pub mod gpu;
 mod intersect;
 pub mod synth;
+pub mod wide;
 
 use crate::geometry::Ray;
 use bytemuck::{Pod, Zeroable};
@@ -32,6 +39,7 @@ use glam::Vec3;
 use intersect::PreparedRay;
 
 pub use build::{COST_NODE, COST_TRIANGLE};
+pub use wide::WideNode;
 
 // ---------------------------------------------------------------------------------------------
 // Layout constants
@@ -153,12 +161,14 @@ pub struct BvhStats {
     /// Surface-area-heuristic cost of the tree, `(COST_NODE · Σ_inner A + COST_TRIANGLE ·
     /// Σ_leaf n·A) / A_root`: the expected cost of a ray through the root box.
     pub sah_cost: f32,
+    /// Nodes of the 4-wide tree the traversals read ([`Bvh::wide`]).
+    pub wide_nodes: usize,
     /// Nodes taken by the median fallback (coincident centroids or the depth cap).
     pub median_splits: usize,
-    /// Size of the node and triangle arrays together.
+    /// Size of the arrays the GPU gets: wide nodes and triangles together.
     pub bytes: usize,
     pub bytes_per_triangle: f64,
-    /// Wall-clock build time, including the reordering of triangles.
+    /// Wall-clock build time, including the reordering of triangles and the collapse.
     pub build_seconds: f64,
 }
 
@@ -176,7 +186,12 @@ pub struct Hit {
 /// A BVH over a triangle soup in the layout the GPU traverses.
 #[derive(Clone, Debug)]
 pub struct Bvh {
+    /// The binary tree the builder made (validated by [`Bvh::validate`], measured in
+    /// [`BvhStats`]); traversal reads its collapsed form, [`Bvh::wide`].
     pub nodes: Vec<GpuNode>,
+    /// The 4-wide tree with quantized boxes that the CPU and GPU traversals read
+    /// ([`wide`]).
+    pub wide: Vec<WideNode>,
     pub triangles: Vec<GpuTriangle>,
     pub stats: BvhStats,
 }
@@ -192,9 +207,17 @@ impl Bvh {
     /// MAX_DEPTH]`), for testing the fallback and for comparison: a cap of 1 forces median
     /// splits wherever the depth budget binds, which is most of the way down from the root.
     pub fn build_with_depth_cap(positions: &[[Vec3; 3]], max_depth: u32) -> Bvh {
-        let (nodes, triangles, stats) = build::build(positions, max_depth);
+        let clock = std::time::Instant::now();
+        let (nodes, triangles, mut stats) = build::build(positions, max_depth);
+        let wide = wide::collapse(&nodes);
+        stats.wide_nodes = wide.len();
+        stats.bytes =
+            std::mem::size_of_val(wide.as_slice()) + std::mem::size_of_val(triangles.as_slice());
+        stats.bytes_per_triangle = stats.bytes as f64 / triangles.len() as f64;
+        stats.build_seconds = clock.elapsed().as_secs_f64();
         Bvh {
             nodes,
+            wide,
             triangles,
             stats,
         }
@@ -210,18 +233,18 @@ impl Bvh {
         self.traverse::<true>(ray).is_some()
     }
 
-    /// The largest coordinate magnitude in the scene (from the root's child boxes).
+    /// A bound on the largest coordinate magnitude in the scene: the largest over the root's
+    /// grid origin and its last grid line (`origin + 255 · step`), as the GPU computes it.
     fn scene_scale(&self) -> f32 {
-        let n = &self.nodes[0];
-        [n.left_min, n.left_max, n.right_min, n.right_max]
-            .iter()
-            .flatten()
-            .fold(0.0f32, |m, &c| m.max(c.abs()))
+        let n = &self.wide[0];
+        let o = Vec3::from(n.origin);
+        let top = o + n.steps() * 255.0;
+        o.abs().max(top.abs()).max_element()
     }
 
-    /// The node array as bytes, for upload.
+    /// The wide node array as bytes, for upload (binding 0 of the traversal).
     pub fn node_bytes(&self) -> &[u8] {
-        bytemuck::cast_slice(&self.nodes)
+        bytemuck::cast_slice(&self.wide)
     }
 
     /// The triangle array as the GPU reads it: each triangle's vertices but p2's z (binding 1 of
@@ -245,8 +268,9 @@ impl Bvh {
             .unzip()
     }
 
-    /// Stack traversal, nearer child first; leaves met as children are tested at once. With
-    /// `ANY` it returns the first hit found.
+    /// Stack traversal of the wide tree, nearest child first; leaves met as children are tested
+    /// at once, in slot order. With `ANY` it returns the first hit found. The operations and
+    /// their order are those of `bvh_traverse` in `shaders/bvh/traverse.wgsl`.
     fn traverse<const ANY: bool>(&self, ray: &Ray) -> Option<Hit> {
         let r = PreparedRay::new(ray, self.scene_scale())?;
         let mut best = Hit {
@@ -259,76 +283,82 @@ impl Bvh {
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
-            let n = &self.nodes[node];
-            let hl = r.slab(Vec3::from(n.left_min), Vec3::from(n.left_max), best.t);
-            let hr = r.slab(Vec3::from(n.right_min), Vec3::from(n.right_max), best.t);
-            let mut inner = [(0u32, 0f32); 2];
-            let mut inner_count = 0;
-            for (hit, child) in [(hl, n.left), (hr, n.right)] {
-                let Some(t_near) = hit else { continue };
-                match decode_leaf(child) {
-                    Some((first, count)) => {
-                        let tris = &self.triangles[first as usize..(first + count) as usize];
-                        for tri in tris {
-                            let Some((t, u, v)) = r.triangle(
-                                Vec3::from(tri.p0),
-                                Vec3::from(tri.p1),
-                                Vec3::from(tri.p2),
-                                best.t,
-                            ) else {
-                                continue;
-                            };
-                            if t < best.t || tri.index < best.triangle {
-                                best = Hit {
-                                    t,
-                                    triangle: tri.index,
-                                    u,
-                                    v,
-                                };
-                                if ANY {
-                                    return Some(best);
-                                }
-                            }
+            let n = &self.wide[node];
+            let mut near = [0f32; wide::WIDTH];
+            let mut hit = [false; wide::WIDTH];
+            for c in 0..wide::WIDTH {
+                let (lo, hi) = n.child_box(c);
+                if let Some(t) = r.slab(lo, hi, best.t) {
+                    (near[c], hit[c]) = (t, true);
+                }
+            }
+            for (&child, &entered) in n.children.iter().zip(&hit) {
+                let Some((first, count)) = decode_leaf(child).filter(|_| entered) else {
+                    continue;
+                };
+                for tri in &self.triangles[first as usize..(first + count) as usize] {
+                    let Some((t, u, v)) = r.triangle(
+                        Vec3::from(tri.p0),
+                        Vec3::from(tri.p1),
+                        Vec3::from(tri.p2),
+                        best.t,
+                    ) else {
+                        continue;
+                    };
+                    if t < best.t || tri.index < best.triangle {
+                        best = Hit {
+                            t,
+                            triangle: tri.index,
+                            u,
+                            v,
+                        };
+                        if ANY {
+                            return Some(best);
                         }
-                    }
-                    None => {
-                        inner[inner_count] = (child, t_near);
-                        inner_count += 1;
                     }
                 }
             }
             // A leaf hit may have brought the closest hit in front of an inner child.
             let limit = best.t * intersect::FAR_SCALE;
-            let mut pending = [0u32; 2];
+            let mut order = [(f32::MAX, 0u32); wide::WIDTH];
             let mut count = 0;
-            for &(child, t_near) in &inner[..inner_count] {
-                if t_near <= limit {
-                    pending[count] = child;
+            for c in 0..wide::WIDTH {
+                let r = n.children[c];
+                if hit[c] && decode_leaf(r).is_none() && near[c] <= limit {
+                    order[c] = (near[c].min(KEY_MAX), r);
                     count += 1;
                 }
             }
-            node = match count {
-                2 => {
-                    let (near, far) = if inner[0].1 <= inner[1].1 {
-                        (pending[0], pending[1])
-                    } else {
-                        (pending[1], pending[0])
-                    };
+            sort4(&mut order);
+            if count == 0 {
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                node = stack[sp] as usize;
+            } else {
+                for &(_, far) in order[1..count].iter().rev() {
                     stack[sp] = far;
                     sp += 1;
-                    near as usize
                 }
-                1 => pending[0] as usize,
-                _ => {
-                    if sp == 0 {
-                        break;
-                    }
-                    sp -= 1;
-                    stack[sp] as usize
-                }
-            };
+                node = order[0].1 as usize;
+            }
         }
         (best.triangle != u32::MAX).then_some(best)
+    }
+}
+
+/// The largest sort key of a child a step enters (its near distance, clamped), below the key
+/// `f32::MAX` of the others, so that the entered children sort first whatever their distances.
+const KEY_MAX: f32 = 1e38;
+
+/// Sorts four (distance, reference) pairs by distance with the network of `bvh_traverse`
+/// (comparators (0,1), (2,3), (0,2), (1,3), (1,2); a pair moves only when strictly nearer).
+fn sort4(v: &mut [(f32, u32); wide::WIDTH]) {
+    for (a, b) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+        if v[b].0 < v[a].0 {
+            v.swap(a, b);
+        }
     }
 }
 
@@ -345,6 +375,8 @@ pub struct LayoutReport {
     pub max_leaf_size: u32,
     /// SAH cost with [`COST_NODE`] and [`COST_TRIANGLE`], as in [`BvhStats::sah_cost`].
     pub sah_cost: f32,
+    /// The wide tree's own check ([`wide::validate`]).
+    pub wide: wide::WideReport,
 }
 
 fn half_area(lo: Vec3, hi: Vec3) -> f64 {
@@ -357,6 +389,7 @@ impl Bvh {
     /// triangle array is a permutation of `positions` carrying the right indices, every node is
     /// reached exactly once from the root, every triangle lies in exactly one leaf, each child
     /// box contains everything below it and leaves hold at most [`MAX_LEAF_SIZE`] triangles.
+    /// The wide tree is checked too ([`wide::validate`]).
     /// Returns the first violation found. The depth is reported, not checked, so that trees
     /// from other builders can be measured too; [`Bvh::build`]'s trees have
     /// `depth <= MAX_DEPTH`, which traversal relies on.
@@ -385,12 +418,15 @@ impl Bvh {
 
         let mut node_seen = vec![false; self.nodes.len()];
         let mut slot_seen = vec![false; self.triangles.len()];
+        let wide =
+            wide::validate(&self.wide, &self.triangles).map_err(|e| format!("wide tree: {e}"))?;
         let mut report = LayoutReport {
             depth: 0,
             leaves: 0,
             min_leaf_size: u32::MAX,
             max_leaf_size: 0,
             sah_cost: 0.0,
+            wide,
         };
         let root = &self.nodes[0];
         let root_lo = Vec3::from(root.left_min).min(Vec3::from(root.right_min));
