@@ -39,7 +39,7 @@ var<private> brute_skip_tri: u32 = 0u;
 // (README "Loads, measured again"). Scenes of more than 64 triangles loop over the uniform
 // buffer brute_tris instead: (p0, 0), (p1 − p0, 0), (p2 − p0, 0) per triangle.
 #import pathlab::trace::brute_data::{brute_const, brute_shade, brute_flat, brute_light}
-#import pathlab::render::scene::{ShadeTri, shade_tris}
+#import pathlab::render::scene::{ShadeTri, shade_tri}
 
 const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
 
@@ -78,7 +78,7 @@ struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
 // The shading record of the hit triangle (hit.tri is not MISS).
 fn hit_shade(hit: Hit) -> ShadeTri {
-    return shade_tris[hit.tri];
+    return shade_tri(hit.tri);
 }
 #endif
 

@@ -7,7 +7,7 @@
 // and the CPU reference agree (layout: src/bvh/mod.rs and src/bvh/wide.rs).
 #define_import_path pathlab::trace
 
-#import pathlab::render::scene::{ShadeTri, shade_tris}
+#import pathlab::render::scene::{ShadeTri, shade_tri}
 
 #ifdef ALPHA
 #import pathlab::render::alpha::{alpha_hit_counts, ALPHA_MAX_LAYERS}
@@ -175,7 +175,7 @@ struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
 // The shading record of the hit triangle (hit.tri is not MISS).
 fn hit_shade(hit: Hit) -> ShadeTri {
-    return shade_tris[hit.tri];
+    return shade_tri(hit.tri);
 }
 
 const bvh_STACK_SIZE: u32 = #{BVH_MAX_DEPTH}u;  // bvh::MAX_DEPTH (a shared def)

@@ -11,7 +11,7 @@
 // ---------------------------------------------------------------------------------------------
 #define_import_path pathlab::render::alpha
 
-#import pathlab::render::scene::{shade_tris, material_at}
+#import pathlab::render::scene::{shade_material, material_at}
 #import pathlab::sampler::hash::{pcg4d, u32_to_unit}
 #ifdef TEXTURE_COLOR
 #import pathlab::texture::attributes::surface_color
@@ -23,7 +23,7 @@
 const ALPHA_MAX_LAYERS: u32 = 64u;
 
 fn alpha_hit_counts(tri: u32, u: f32, v: f32, org: vec3<f32>, dir: vec3<f32>) -> bool {
-    let mat = material_at(shade_tris[tri].material);
+    let mat = material_at(shade_material(tri));
     let cutoff = mat.alpha_cutoff;
     if cutoff == 0.0 {
         return true;

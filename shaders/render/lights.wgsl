@@ -14,7 +14,7 @@
 #define_import_path pathlab::render::lights
 
 #import pathlab::render::common::{params, offset_ray, max3, F32_MAX, LightSample}
-#import pathlab::render::scene::{ShadeTri, shade_tris, material_at}
+#import pathlab::render::scene::{ShadeTri, shade_tri, material_at}
 #import pathlab::render::material::surface_emission
 #import pathlab::trace::trace_any
 #ifdef ENV_MAP
@@ -63,7 +63,7 @@ fn light_shade(i: u32) -> ShadeTri {
     let r = brute_light_record(i);
     return ShadeTri(r[3].xyz, u32(r[3].w), r[4].xyz, r[4].w, r[5].xyz, r[5].w, r[6].xyz, 0u);
 #else
-    return shade_tris[lights[i].tri];
+    return shade_tri(lights[i].tri);
 #endif
 }
 

@@ -35,7 +35,50 @@ struct Material {
     textures: vec4<u32>,
 }
 
+#ifdef BVH_INT64
+// The shading records read as two vec4<u64> each (8 components instead of ShadeTri's 16: on
+// llvmpipe a storage load costs per component, and a 64-bit one counts once), where the BVH
+// reads its own records so too (shader def BVH_INT64). The bytes are ShadeTri's.
+struct ShadeTriBits {
+    a: vec4<u64>,
+    b: vec4<u64>,
+}
+@group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTriBits>;
+
+fn shade_lo(x: u64) -> f32 {
+    return bitcast<f32>(u32(x & 0xfffffffflu));
+}
+fn shade_hi(x: u64) -> f32 {
+    return bitcast<f32>(u32(x >> 32u));
+}
+
+// Triangle `i`'s shading record.
+fn shade_tri(i: u32) -> ShadeTri {
+    let a = shade_tris[i].a;
+    let b = shade_tris[i].b;
+    return ShadeTri(vec3<f32>(shade_lo(a.x), shade_hi(a.x), shade_lo(a.y)), u32(a.y >> 32u),
+                    vec3<f32>(shade_lo(a.z), shade_hi(a.z), shade_lo(a.w)), shade_hi(a.w),
+                    vec3<f32>(shade_lo(b.x), shade_hi(b.x), shade_lo(b.y)), shade_hi(b.y),
+                    vec3<f32>(shade_lo(b.z), shade_hi(b.z), shade_lo(b.w)), 0u);
+}
+
+// Triangle `i`'s material index.
+fn shade_material(i: u32) -> u32 {
+    return u32(shade_tris[i].a.y >> 32u);
+}
+#else
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTri>;
+
+// Triangle `i`'s shading record.
+fn shade_tri(i: u32) -> ShadeTri {
+    return shade_tris[i];
+}
+
+// Triangle `i`'s material index.
+fn shade_material(i: u32) -> u32 {
+    return shade_tris[i].material;
+}
+#endif
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
 
 #ifdef PRIVATE_MATERIALS
