@@ -187,14 +187,16 @@ fn options_are_compiled_in_only_when_asked_for() {
         assert!(!k.wgsl().unwrap().contains("var<uniform>"), "{n:?}");
     }
     // The straight-line brute force reads the hit's shading record from its constants, and with
-    // `const_lights` the lights' records too: then the path kernel binds neither the light table
-    // (binding 4) nor the shading records (binding 2). Above 64 triangles, and with the BVH, the
-    // option changes nothing.
-    for (n, const_lights, buffers) in [
-        (Some(32), 0, true),
-        (Some(32), 2, false),
-        (Some(65), 2, true),
-        (None, 2, true),
+    // `const_lights` every kernel reads the lights' records from them too: then the path kernel
+    // binds no light table (binding 4), and the straight-line one no shading records (binding 2)
+    // either; above 64 triangles and with the BVH a hit still reads its shading record.
+    for (n, const_lights, lights, shading) in [
+        (Some(32), 0, true, true),
+        (Some(32), 2, false, false),
+        (Some(65), 2, false, true),
+        (Some(65), 0, true, true),
+        (None, 2, false, true),
+        (None, 0, true, true),
     ] {
         let k = compose(
             &KernelFeatures {
@@ -209,8 +211,8 @@ fn options_are_compiled_in_only_when_asked_for() {
         );
         let used = k.used_bindings("render").unwrap();
         let what = format!("{n:?} triangles, const_lights {const_lights}");
-        assert_eq!(used.contains(&(0, 4)), buffers, "{what}");
-        assert_eq!(used.contains(&(0, 2)), buffers, "{what}");
+        assert_eq!(used.contains(&(0, 4)), lights, "{what}");
+        assert_eq!(used.contains(&(0, 2)), shading, "{what}");
     }
 }
 

@@ -173,6 +173,17 @@ struct bvh_Triangle {
 // u, v: barycentric weights of p1 and p2.
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
+#ifdef CONST_LIGHTS
+#import pathlab::trace::brute_data::brute_light
+
+// Light i's record and its triangle's shading record from the constants the host generates
+// (src/render/scene_data.rs, brute_force_wgsl: seven vec4), for render::lights under the shader
+// def CONST_LIGHTS.
+fn brute_light_record(i: u32) -> array<vec4<f32>, 7> {
+    return brute_light(i);
+}
+#endif
+
 // The shading record of the hit triangle (hit.tri is not MISS).
 fn hit_shade(hit: Hit) -> ShadeTri {
     return shade_tri(hit.tri);

@@ -39,11 +39,11 @@ struct Light {
 @group(0) @binding(4) var<storage, read> lights: array<Light>;
 
 #ifdef CONST_LIGHTS
-// The brute force on constants (scenes of at most 64 triangles, so at most MAX_CONST_LIGHTS
-// area lights: src/render/kernel.rs) reads each light's record and its triangle's shading
-// record from constants the host generates (brute_light in pathlab::trace::brute_data, a chain
-// of selects over the lights) instead of the light and ShadeTri buffers: on llvmpipe those
-// loads are per-lane gathers of 12 and 16 components at every light sample.
+// Scenes of at most MAX_CONST_LIGHTS area lights (src/render/kernel.rs) read each light's
+// record and its triangle's shading record from constants the host generates (brute_light in
+// pathlab::trace::brute_data, a chain of selects over the lights; each ray caster provides
+// brute_light_record) instead of the light and ShadeTri buffers: on llvmpipe those loads are
+// per-lane gathers of 12 and 8 to 16 components at every light sample.
 #import pathlab::trace::brute_light_record
 #endif
 

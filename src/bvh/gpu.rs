@@ -25,12 +25,19 @@ pub fn raycast_composition(entry: CastEntry, int64: bool) -> Composition {
         CastEntry::ClosestOnly => (true, false, false),
         CastEntry::AnyOnly => (false, true, false),
     };
-    Composition::new("bvh/raycast.wgsl")
+    let c = Composition::new("bvh/raycast.wgsl")
         .bind("pathlab::trace", "bvh/traverse.wgsl")
         .flag("CAST_CLOSEST", closest)
         .flag("CAST_ANY", any)
         .flag("CAST_PUBLIC", public)
-        .flag("BVH_INT64", int64)
+        .flag("BVH_INT64", int64);
+    // traverse.wgsl imports the scene's light constants where a renderer reads them (shader def
+    // CONST_LIGHTS, never set here): an empty module.
+    crate::render::kernel::with_brute_module(
+        c,
+        "no scene",
+        crate::render::scene_data::brute_force_wgsl(&[], &[], &[]),
+    )
 }
 
 /// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.

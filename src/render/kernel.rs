@@ -211,20 +211,20 @@ pub struct KernelOptions {
     /// invocation and reads them there (shader def PRIVATE_MATERIALS; `n` must be the material
     /// buffer's length). 0, and outside the refill layout: every hit reads the storage buffer.
     pub private_materials: u32,
-    /// `n > 0`: the brute force on constants (at most `BRUTE_STRAIGHT_LINE_MAX` triangles) reads
-    /// the scene's `n` area lights from its constants module (shader def CONST_LIGHTS; `n` must
-    /// be the light table's length, at most [`MAX_CONST_LIGHTS`], and the module the scene's:
-    /// `PreparedScene::brute_source`). 0, and for other kernels: the light and ShadeTri buffers.
+    /// `n > 0`: light samples read the scene's `n` area lights from its constants module (shader
+    /// def CONST_LIGHTS; `n` must be the light table's length, at most [`MAX_CONST_LIGHTS`], and
+    /// the module the scene's: `PreparedScene::brute_source`), whatever casts the rays. 0: the
+    /// light table and the ShadeTri buffer.
     pub const_lights: u32,
 }
 
-/// Scenes traced by the brute force on constants with at most this many area lights read them
-/// from constants ([`KernelOptions::const_lights`]): a light sample then selects among the
-/// lights' records instead of loading them, which costs per light, but less than the loads even
-/// with many: `pathlab bench --spp 64` on the Cornell box with its light cut into 8 and 32
-/// triangles ran at 1.12× and 1.08× the samples per second of the buffer reads (5.65/5.76 vs
-/// 5.06/5.09 and 3.64/3.66 vs 3.39/3.39 M samples/s), so every scene of the straight-line brute
-/// force (at most 64 triangles, hence lights) has it.
+/// Scenes with at most this many area lights read them from constants
+/// ([`KernelOptions::const_lights`]): a light sample then selects among the lights' records
+/// instead of loading them, which costs per light, but less than the loads even with many:
+/// `pathlab bench --spp 64` on the Cornell box with its light cut into 8 and 32 triangles ran at
+/// 1.12× and 1.08× the samples per second of the buffer reads (5.65/5.76 vs 5.06/5.09 and
+/// 3.64/3.66 vs 3.39/3.39 M samples/s) with the brute force on constants; the BVH kernels
+/// gained 1.04–1.07× (README "A wide BVH").
 pub const MAX_CONST_LIGHTS: u32 = super::scene_data::BRUTE_STRAIGHT_LINE_MAX as u32;
 
 /// Scenes with at most this many materials get them in private memory in the refill layout
@@ -353,12 +353,7 @@ pub fn composition(
     if options.refill && options.private_materials > 0 {
         c = c.def("PRIVATE_MATERIALS", Def::UInt(options.private_materials));
     }
-    if options.const_lights > 0
-        && features.area_lights
-        && features
-            .brute_force
-            .is_some_and(|n| n as usize <= super::scene_data::BRUTE_STRAIGHT_LINE_MAX)
-    {
+    if options.const_lights > 0 && features.area_lights {
         c = c.def("CONST_LIGHTS", Def::UInt(options.const_lights));
     }
     if options.nan_every > 0 {
@@ -373,7 +368,12 @@ pub fn composition(
             "no scene",
             &vec![[glam::Vec3::ZERO; 3]; n as usize],
         ),
-        None => c.bind("pathlab::trace", "bvh/traverse.wgsl"),
+        // The lights' constants are empty here: a renderer provides its scene's.
+        None => with_brute_module(
+            c.bind("pathlab::trace", "bvh/traverse.wgsl"),
+            "no scene",
+            super::scene_data::brute_force_wgsl(&[], &[], &[]),
+        ),
     };
     Ok(c)
 }
@@ -397,7 +397,7 @@ pub fn brute_force_source(
 pub fn with_brute_module(composition: Composition, label: &str, module: String) -> Composition {
     composition.source(
         super::scene_data::BRUTE_DATA,
-        &format!("brute-force triangles of {label}"),
+        &format!("scene constants of {label}"),
         module,
     )
 }

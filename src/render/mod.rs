@@ -461,7 +461,9 @@ impl<'a> Renderer<'a> {
                 && !options.pixel_major
                 && kernel::refill_fits(&features, settings.max_depth),
             int64: prepared.ctx.int64,
-            const_lights: if prepared.light_count <= kernel::MAX_CONST_LIGHTS {
+            const_lights: if prepared.light_count <= kernel::MAX_CONST_LIGHTS
+                && prepared.brute_source.is_some()
+            {
                 prepared.light_count
             } else {
                 0
@@ -475,11 +477,10 @@ impl<'a> Renderer<'a> {
         };
         let mut composition = kernel::composition(&features, &estimator, &options)
             .map_err(|e| anyhow::anyhow!("{}: {e} (estimator {})", scene.name, estimator.name()))?;
-        if features.brute_force.is_some() {
-            let Some(module) = &prepared.brute_source else {
-                bail!("internal: a brute-force kernel for a scene prepared without its triangles");
-            };
+        if let Some(module) = &prepared.brute_source {
             composition = kernel::with_brute_module(composition, &scene.name, module.clone());
+        } else if features.brute_force.is_some() {
+            bail!("internal: a brute-force kernel for a scene prepared without its triangles");
         }
         let kernel = composition.compose().map_err(|e| {
             anyhow::anyhow!("{}: {e:#} (estimator {})", scene.name, estimator.name())

@@ -56,9 +56,11 @@ pub struct PreparedScene<'a> {
     pub light_count: u32,
     /// Entries of the material buffer.
     pub material_count: u32,
-    /// The brute-force kernel's module of the scene's triangles as constants (moved to the
-    /// render origin, as the buffers are), for scenes the brute force traces
-    /// (`scene_data::brute_force_wgsl`); made once, composed into every renderer's kernel.
+    /// The module of the scene's constants (`scene_data::brute_force_wgsl`): for scenes the
+    /// brute force traces, the triangles (moved to the render origin, as the buffers are), their
+    /// shading records and the lights; for larger scenes with at most
+    /// `kernel::MAX_CONST_LIGHTS` area lights, the lights alone (`CONST_LIGHTS`). Made once,
+    /// composed into every renderer's kernel; `None` for scenes with neither.
     pub brute_source: Option<String>,
     /// How next-event estimation shares its samples among the environment map, the punctual
     /// lights and the area lights (by power, `light::light_choice`).
@@ -249,8 +251,22 @@ impl<'a> PreparedScene<'a> {
             ctx,
             light_count: data.lights.len() as u32,
             material_count: data.materials.len() as u32,
-            brute_source: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES)
-                .then(|| scene_data::brute_force_wgsl(&local, &data.shade_tris, &data.lights)),
+            brute_source: if scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES {
+                Some(scene_data::brute_force_wgsl(
+                    &local,
+                    &data.shade_tris,
+                    &data.lights,
+                ))
+            } else if data.lights.len() <= super::kernel::MAX_CONST_LIGHTS as usize {
+                // The lights alone, for the BVH kernels' light samples (CONST_LIGHTS).
+                Some(scene_data::brute_force_wgsl(
+                    &[],
+                    &data.shade_tris,
+                    &data.lights,
+                ))
+            } else {
+                None
+            },
             light_choice,
             punctual_count: punctual.len() as u32,
             env_size,

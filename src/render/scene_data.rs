@@ -135,7 +135,8 @@ pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
 ///   carries one of them;
 /// - `brute_light(i)`: light i's [`GpuLight`] and its triangle's [`ShadeTri`] as seven vec4
 ///   (indices as f32 values), a chain of selects over `lights` (zeros without lights), which
-///   render::lights reads under the shader def CONST_LIGHTS.
+///   render::lights reads under the shader def CONST_LIGHTS, with either ray caster (a scene
+///   the BVH traces gets this module with no triangles: `positions` empty).
 ///
 /// The straight-line tests index the arrays at constant offsets, so the driver compiles the
 /// scene into the code as immediates instead of loading it: on llvmpipe a load inside the
