@@ -287,6 +287,15 @@ fn bvh_triangle(r: bvh_Ray, tri: bvh_Triangle, t_max: f32) -> vec4<f32> {
     return vec4<f32>(0.0);
 }
 
+// Stack register `cur` after the stack shifts by d entries (-1 to 3; the entry below the top
+// moves down on a push), between its neighbours `prev` (nearer the top) and `next`.
+fn bvh_shift(prev: vec4<u32>, cur: vec4<u32>, next: vec4<u32>, d: i32) -> vec4<u32> {
+    var v = select(cur, vec4<u32>(cur.yzw, next.x), d == -1);
+    v = select(v, vec4<u32>(prev.w, cur.xyz), d == 1);
+    v = select(v, vec4<u32>(prev.zw, cur.xy), d == 2);
+    return select(v, vec4<u32>(prev.yzw, cur.x), d == 3);
+}
+
 fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_hit: bool) -> Hit {
     var best = Hit(min(t_max_in, bvh_T_LIMIT), bvh_MISS, 0.0, 0.0);
 
@@ -395,30 +404,27 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         tr = select(r1, r2, sw); r2 = select(r2, r1, sw); r1 = tr;
         let n_go = dot(select(vec4<u32>(0u), vec4<u32>(1u), go), vec4<u32>(1u));
 
-        if (n_go == 0u) {
-            if (sp == 0u) {
-                break;
-            }
-            sp--;
-            node = st0.x;
-            st0 = vec4<u32>(st0.yzw, st1.x); st1 = vec4<u32>(st1.yzw, st2.x);
-            st2 = vec4<u32>(st2.yzw, st3.x); st3 = vec4<u32>(st3.yzw, st4.x);
-            st4 = vec4<u32>(st4.yzw, st5.x); st5 = vec4<u32>(st5.yzw, st6.x);
-            st6 = vec4<u32>(st6.yzw, st7.x); st7 = vec4<u32>(st7.yzw, 0u);
-        } else {
-            // Push the farther ones, farthest first, then go to the nearest.
-            for (var j = 3u; j >= 1u; j--) {
-                let v = select(select(r3, r2, j == 2u), r1, j == 1u);
-                if (j < n_go) {
-                    st7 = vec4<u32>(st6.w, st7.xyz); st6 = vec4<u32>(st5.w, st6.xyz);
-                    st5 = vec4<u32>(st4.w, st5.xyz); st4 = vec4<u32>(st3.w, st4.xyz);
-                    st3 = vec4<u32>(st2.w, st3.xyz); st2 = vec4<u32>(st1.w, st2.xyz);
-                    st1 = vec4<u32>(st0.w, st1.xyz); st0 = vec4<u32>(v, st0.xyz);
-                    sp++;
-                }
-            }
-            node = r0;
+        // One update of the stack for pop and push alike: a shift by `shift` entries, -1 to pop
+        // (no child entered) or the number of farther children pushed, 0 to 3, the nearest of
+        // them on top. llvmpipe runs both sides of a branch anyway, and a pop and a push in the
+        // two sides of an `if` cost it a merge of all 32 registers besides: this form ran at
+        // 1.15x the samples per second on the dense benchmark scene (README "A wide BVH").
+        if (n_go == 0u && sp == 0u) {
+            break;
         }
+        let pop = n_go == 0u;
+        node = select(r0, st0.x, pop);
+        let shift = select(i32(n_go) - 1, -1, pop);
+        sp = u32(i32(sp) + shift);
+        let o0 = st0; let o1 = st1; let o2 = st2; let o3 = st3;
+        let o4 = st4; let o5 = st5; let o6 = st6; let o7 = st7;
+        st0 = bvh_shift(vec4<u32>(0u, r3, r2, r1), o0, o1, shift);
+        st0 = select(st0, vec4<u32>(r1, r2, o0.xy), shift == 2);
+        st0 = select(st0, vec4<u32>(r1, r2, r3, o0.x), shift == 3);
+        st1 = bvh_shift(o0, o1, o2, shift); st2 = bvh_shift(o1, o2, o3, shift);
+        st3 = bvh_shift(o2, o3, o4, shift); st4 = bvh_shift(o3, o4, o5, shift);
+        st5 = bvh_shift(o4, o5, o6, shift); st6 = bvh_shift(o5, o6, o7, shift);
+        st7 = bvh_shift(o6, o7, vec4<u32>(0u), shift);
     }
     return best;
 }
