@@ -128,7 +128,8 @@ fn flatten_obvhs(b: &obvhs::bvh2::Bvh2, positions: &[[Vec3; 3]]) -> Option<Bvh> 
         }
     }
     Some(Bvh {
-        wide: pathlab::bvh::wide::collapse(&nodes),
+        // Trees deeper than MAX_DEPTH get none (and are not traversed: `row_for`).
+        wide: pathlab::bvh::wide::collapse(&nodes).unwrap_or_default(),
         nodes,
         triangles,
         stats: BvhStats::default(),

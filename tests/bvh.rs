@@ -106,8 +106,12 @@ fn built(positions: &[[Vec3; 3]]) -> Bvh {
     );
     assert_eq!(report.depth, bvh.stats.depth);
     assert_eq!(report.leaves, bvh.stats.leaves);
-    assert_eq!(report.wide.nodes, bvh.stats.wide_nodes);
-    assert!(report.wide.stack <= MAX_DEPTH);
+    let wide = report
+        .wide
+        .as_ref()
+        .expect("the builder's trees have a wide tree");
+    assert_eq!(wide.nodes, bvh.stats.wide_nodes);
+    assert!(wide.stack <= MAX_DEPTH);
     bvh
 }
 
@@ -431,16 +435,17 @@ fn stats_are_sane_on_a_100k_soup() {
     // The collapse fills the wide nodes: on this soup 3.12 children per node of 4 (the binary
     // tree's leaves hold 1 to 3 triangles), boxes 4.6% larger in surface area than exact ones
     // (8-bit grids).
-    eprintln!("100k soup, wide tree: {:?}", report.wide);
+    let wide = report.wide.as_ref().unwrap();
+    eprintln!("100k soup, wide tree: {wide:?}");
     assert!(
-        report.wide.mean_children >= 3.0,
+        wide.mean_children >= 3.0,
         "{} children per wide node",
-        report.wide.mean_children
+        wide.mean_children
     );
     assert!(
-        report.wide.mean_area_ratio >= 1.0 && report.wide.mean_area_ratio < 1.1,
+        wide.mean_area_ratio >= 1.0 && wide.mean_area_ratio < 1.1,
         "quantized boxes {}x the exact area",
-        report.wide.mean_area_ratio
+        wide.mean_area_ratio
     );
     assert!(
         s.bytes_per_triangle <= 72.0,
@@ -677,16 +682,78 @@ fn the_collapse_keeps_the_stack_bound_on_deep_trees() {
     for cap in [MAX_DEPTH, 20] {
         let bvh = Bvh::build_with_depth_cap(&soup, cap);
         let report = bvh.validate(&soup).unwrap();
-        eprintln!(
-            "chain, cap {cap}: binary depth {}, {:?}",
-            report.depth, report.wide
-        );
-        assert!(report.wide.stack <= MAX_DEPTH);
-        assert!(
-            report.wide.depth < report.depth,
-            "the wide tree is shallower"
-        );
+        let wide = report.wide.as_ref().unwrap();
+        eprintln!("chain, cap {cap}: binary depth {}, {wide:?}", report.depth);
+        assert!(wide.stack <= MAX_DEPTH);
+        assert!(wide.depth < report.depth, "the wide tree is shallower");
     }
+    // A binary tree deeper than the bound allows is refused, not collapsed into one that could
+    // overflow the stack: a chain of MAX_DEPTH + 1 inner nodes.
+    let chain: Vec<GpuNode> = (0..=MAX_DEPTH)
+        .map(|i| GpuNode {
+            left_min: [0.0; 3],
+            left_max: [1.0; 3],
+            right_min: [0.0; 3],
+            right_max: [1.0; 3],
+            left: if i == MAX_DEPTH {
+                leaf_ref_for_test(0)
+            } else {
+                i + 1
+            },
+            right: leaf_ref_for_test(i + 1),
+            pad: [0; 2],
+        })
+        .collect();
+    assert!(wide::collapse(&chain).is_err());
+    assert!(wide::collapse(
+        &chain[1..]
+            .iter()
+            .map(|n| GpuNode {
+                left: if n.left & (1 << 31) == 0 {
+                    n.left - 1
+                } else {
+                    n.left
+                },
+                ..*n
+            })
+            .collect::<Vec<_>>()
+    )
+    .is_ok());
+}
+
+/// A leaf of one triangle at `first` (the layout's encoding: src/bvh/mod.rs).
+fn leaf_ref_for_test(first: u32) -> u32 {
+    (1 << 31) | (1 << 27) | first
+}
+
+/// Boxes whose surface areas exceed f32's range (a ground quad 2e20 across beside ordinary
+/// triangles) still collapse: the collapse orders its costs in f64.
+#[test]
+fn huge_triangles_collapse_and_match_brute_force() {
+    let mut rng = Rng::new(23);
+    let mut soup = synth::random_soup(300, 0.05, &mut rng);
+    soup.push([
+        Vec3::new(-1e20, -1.0, -1e20),
+        Vec3::new(1e20, -1.0, -1e20),
+        Vec3::new(1e20, -1.0, 1e20),
+    ]);
+    soup.push([
+        Vec3::new(-1e20, -1.0, -1e20),
+        Vec3::new(1e20, -1.0, 1e20),
+        Vec3::new(-1e20, -1.0, 1e20),
+    ]);
+    let bvh = built(&soup);
+    let bounds = synth::bounds(&soup[..300]);
+    let mut rays = synth::aimed_rays(&soup[..300], &bounds, 2000, &mut rng);
+    rays.extend((0..500).map(|_| {
+        let o = rng.vec3(Vec3::ZERO, Vec3::ONE);
+        Ray::new(
+            o,
+            Vec3::new(rng.range(-1.0, 1.0), -1.0, rng.range(-1.0, 1.0)),
+        )
+    }));
+    let hits = check_agreement("huge ground", &soup, &bvh, &rays);
+    assert!(hits >= 2000, "only {hits} hits");
 }
 
 /// 300k more rays over 30 adversarial soups: `cargo test --release --test bvh -- --ignored`.

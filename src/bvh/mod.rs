@@ -209,7 +209,7 @@ impl Bvh {
     pub fn build_with_depth_cap(positions: &[[Vec3; 3]], max_depth: u32) -> Bvh {
         let clock = std::time::Instant::now();
         let (nodes, triangles, mut stats) = build::build(positions, max_depth);
-        let wide = wide::collapse(&nodes);
+        let wide = wide::collapse(&nodes).expect("the builder caps the depth at MAX_DEPTH");
         stats.wide_nodes = wide.len();
         stats.bytes =
             std::mem::size_of_val(wide.as_slice()) + std::mem::size_of_val(triangles.as_slice());
@@ -323,9 +323,9 @@ impl Bvh {
             let mut order = [(f32::MAX, 0u32); wide::WIDTH];
             let mut count = 0;
             for c in 0..wide::WIDTH {
-                let r = n.children[c];
-                if hit[c] && decode_leaf(r).is_none() && near[c] <= limit {
-                    order[c] = (near[c].min(KEY_MAX), r);
+                let child = n.children[c];
+                if hit[c] && decode_leaf(child).is_none() && near[c] <= limit {
+                    order[c] = (near[c].min(KEY_MAX), child);
                     count += 1;
                 }
             }
@@ -375,8 +375,9 @@ pub struct LayoutReport {
     pub max_leaf_size: u32,
     /// SAH cost with [`COST_NODE`] and [`COST_TRIANGLE`], as in [`BvhStats::sah_cost`].
     pub sah_cost: f32,
-    /// The wide tree's own check ([`wide::validate`]).
-    pub wide: wide::WideReport,
+    /// The wide tree's own check ([`wide::validate`]); `None` for a tree without one (a
+    /// binary tree from elsewhere deeper than [`MAX_DEPTH`], which no traversal may read).
+    pub wide: Option<wide::WideReport>,
 }
 
 fn half_area(lo: Vec3, hi: Vec3) -> f64 {
@@ -389,10 +390,10 @@ impl Bvh {
     /// triangle array is a permutation of `positions` carrying the right indices, every node is
     /// reached exactly once from the root, every triangle lies in exactly one leaf, each child
     /// box contains everything below it and leaves hold at most [`MAX_LEAF_SIZE`] triangles.
-    /// The wide tree is checked too ([`wide::validate`]).
+    /// The wide tree is checked too ([`wide::validate`]), where there is one.
     /// Returns the first violation found. The depth is reported, not checked, so that trees
     /// from other builders can be measured too; [`Bvh::build`]'s trees have
-    /// `depth <= MAX_DEPTH`, which traversal relies on.
+    /// `depth <= MAX_DEPTH`, which the collapse into the wide tree and its stack bound rely on.
     pub fn validate(&self, positions: &[[Vec3; 3]]) -> Result<LayoutReport, String> {
         if self.triangles.len() != positions.len() {
             return Err(format!(
@@ -418,8 +419,14 @@ impl Bvh {
 
         let mut node_seen = vec![false; self.nodes.len()];
         let mut slot_seen = vec![false; self.triangles.len()];
-        let wide =
-            wide::validate(&self.wide, &self.triangles).map_err(|e| format!("wide tree: {e}"))?;
+        let wide = if self.wide.is_empty() {
+            None
+        } else {
+            Some(
+                wide::validate(&self.wide, &self.triangles)
+                    .map_err(|e| format!("wide tree: {e}"))?,
+            )
+        };
         let mut report = LayoutReport {
             depth: 0,
             leaves: 0,

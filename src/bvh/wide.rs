@@ -14,8 +14,9 @@
 //! references (the binary layout's encoding: an inner node's index, or a leaf of consecutive
 //! triangles, see [`super::decode_leaf`]) and each child's box as bytes `q`: the corner
 //! coordinate is `origin + scale · q`, computed in f32. `scale · q` is exact (an 8-bit integer
-//! times a power of two), so the decoded value is the same whether a device fuses the multiply
-//! and add or not, and the builder picks each `q` so that the decoded box contains the child's
+//! times a power of two; finite, as the step is the smallest whose 255 steps cover the node,
+//! at most 2^120 unless a node spans more than 3.4e38), so the decoded value is the same whether
+//! a device fuses the multiply and add or not, and the builder picks each `q` so that the decoded box contains the child's
 //! exact box: the slab test on decoded boxes stays conservative, and the wide BVH returns the
 //! binary BVH's and brute force's hits bit for bit. Unused slots are empty leaves (count 0).
 //!
@@ -94,8 +95,10 @@ struct Child {
     hi: Vec3,
 }
 
-fn half_area(lo: Vec3, hi: Vec3) -> f32 {
-    let e = (hi - lo).max(Vec3::ZERO);
+/// Half the surface area of `[lo, hi]`, in f64: boxes of f32 coordinates up to f32's range have
+/// areas far beyond it (a box 1e20 on a side: 3e40), which the collapse's costs must order.
+fn half_area(lo: Vec3, hi: Vec3) -> f64 {
+    let e = (hi.as_dvec3() - lo.as_dvec3()).max(glam::DVec3::ZERO);
     e.x * e.y + e.y * e.z + e.z * e.x
 }
 
@@ -137,15 +140,15 @@ fn heights(nodes: &[GpuNode]) -> Vec<u32> {
 /// and `i − k` to the right, or 0 where `i − 1` slots cost as little.
 #[derive(Clone, Copy)]
 struct Plan {
-    cost: [f32; WIDTH],
+    cost: [f64; WIDTH],
     split: [u8; WIDTH],
 }
 
 /// Costs of a child reference: a leaf costs its triangle tests whatever its slots (an empty
 /// leaf nothing), an inner node its plan.
-fn child_cost(plans: &[Plan], r: u32, area: f32) -> [f32; WIDTH] {
+fn child_cost(plans: &[Plan], r: u32, area: f64) -> [f64; WIDTH] {
     match decode_leaf(r) {
-        Some((_, count)) => [super::COST_TRIANGLE * count as f32 * area; WIDTH],
+        Some((_, count)) => [super::COST_TRIANGLE as f64 * count as f64 * area; WIDTH],
         None => plans[r as usize].cost,
     }
 }
@@ -174,8 +177,10 @@ fn plan(nodes: &[GpuNode]) -> Vec<Plan> {
             child_cost(&plans, n.right, ra),
         );
         // Sharing j slots between the children, j = 2 ..= WIDTH.
-        let mut shared = [f32::INFINITY; WIDTH];
-        let mut shared_k = [0u8; WIDTH];
+        // (Starting from the first split, so that a plan always names one even if every
+        // cost compared were NaN.)
+        let mut shared = [f64::INFINITY; WIDTH];
+        let mut shared_k = [1u8; WIDTH];
         for j in 2..=WIDTH {
             for k in 1..j {
                 let c = lc[k - 1] + rc[j - k - 1];
@@ -188,7 +193,7 @@ fn plan(nodes: &[GpuNode]) -> Vec<Plan> {
             cost: [0.0; WIDTH],
             split: [0; WIDTH],
         };
-        p.cost[0] = super::COST_NODE * area + shared[WIDTH - 1];
+        p.cost[0] = super::COST_NODE as f64 * area + shared[WIDTH - 1];
         p.split[0] = shared_k[WIDTH - 1];
         for j in 2..=WIDTH {
             if shared[j - 1] < p.cost[j - 2] {
@@ -213,7 +218,7 @@ fn gather(nodes: &[GpuNode], plans: &[Plan], c: Child, slots: usize, out: &mut V
     }
     let p = &plans[c.r as usize];
     let mut j = slots;
-    while p.split[j - 1] == 0 {
+    while j > 1 && p.split[j - 1] == 0 {
         j -= 1;
     }
     if j == 1 {
@@ -247,15 +252,25 @@ fn binary_children(nodes: &[GpuNode], i: u32) -> [Child; 2] {
 /// children after parents, depth-first).
 ///
 /// Which binary nodes merge into which wide node is the SAH-optimal choice of Ylitie, Karras
-/// and Laine's dynamic programme ([`Plan`]; binary leaves stay leaves), under the stack bound:
+/// and Laine's dynamic programme ([`Plan`]; binary leaves stay leaves), taken where it keeps
+/// the stack bound and replaced by the binary node's two children where it does not:
 /// a step that enters `k` inner children pushes `k − 1`, and below a binary node of height `h`
 /// (inner nodes on its longest path down) a binary traversal pushes at most `h − 1` more. With
 /// `d` entries on the stack when a wide node is visited, its children are taken only if
 /// `d + (k − 1) + (h_c − 1) ≤ MAX_DEPTH` for each inner child `c`; otherwise the node keeps the
 /// binary node's two children, which always satisfy it (by induction from the root, whose
 /// height is at most `MAX_DEPTH`), so the bound holds on every path.
-pub fn collapse(nodes: &[GpuNode]) -> Vec<WideNode> {
+///
+/// The bound needs the binary tree's height within `MAX_DEPTH` (which [`super::Bvh::build`]
+/// guarantees); a deeper tree is refused.
+pub fn collapse(nodes: &[GpuNode]) -> Result<Vec<WideNode>, String> {
     let height = heights(nodes);
+    if height.first().is_none_or(|&h| h > MAX_DEPTH) {
+        return Err(format!(
+            "a binary tree of height {} (at most {MAX_DEPTH} can be collapsed)",
+            height.first().copied().unwrap_or(0)
+        ));
+    }
     let plans = plan(nodes);
     let mut out: Vec<WideNode> = Vec::with_capacity(nodes.len() / 2 + 1);
     // (binary node, the wide node slot to fill, stack entries when it is visited)
@@ -296,7 +311,7 @@ pub fn collapse(nodes: &[GpuNode]) -> Vec<WideNode> {
         }
         out[slot] = quantize(&kids, refs);
     }
-    out
+    Ok(out)
 }
 
 /// A node over `kids` (1 to [`WIDTH`] of them, boxes exact) with references `refs`.
@@ -472,9 +487,9 @@ pub fn validate(wide: &[WideNode], triangles: &[GpuTriangle]) -> Result<WideRepo
                     exact[r as usize]
                 }
             };
-            let exact_area = half_area(lo, hi) as f64;
+            let exact_area = half_area(lo, hi);
             ratio_sum += if exact_area > 0.0 {
-                half_area(dlo, dhi) as f64 / exact_area
+                half_area(dlo, dhi) / exact_area
             } else {
                 1.0
             };

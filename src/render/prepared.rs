@@ -257,8 +257,11 @@ impl<'a> PreparedScene<'a> {
                     &data.shade_tris,
                     &data.lights,
                 ))
-            } else if data.lights.len() <= super::kernel::MAX_CONST_LIGHTS as usize {
-                // The lights alone, for the BVH kernels' light samples (CONST_LIGHTS).
+            } else if data.lights.len() <= super::kernel::MAX_CONST_LIGHTS as usize
+                && scene.triangle_count() <= 1 << 24
+            {
+                // The lights alone, for the BVH kernels' light samples (CONST_LIGHTS). The
+                // constants carry triangle indices as f32 values, exact below 2^24.
                 Some(scene_data::brute_force_wgsl(
                     &[],
                     &data.shade_tris,
