@@ -14,16 +14,18 @@
 //! references (the binary layout's encoding: an inner node's index, or a leaf of consecutive
 //! triangles, see [`super::decode_leaf`]) and each child's box as bytes `q`: the corner
 //! coordinate is `origin + scale · q`, computed in f32. `scale · q` is exact (an 8-bit integer
-//! times a power of two; finite, as the step is the smallest whose 255 steps cover the node,
-//! at most 2^120 unless a node spans more than 3.4e38), so the decoded value is the same whether
-//! a device fuses the multiply and add or not, and the builder picks each `q` so that the decoded box contains the child's
-//! exact box: the slab test on decoded boxes stays conservative, and the wide BVH returns the
-//! binary BVH's and brute force's hits bit for bit. Unused slots are empty leaves (count 0).
+//! times a power of two; finite, as the step is the smallest whose 255 steps cover the node, at
+//! most 2^120 unless a node spans more than 3.4e38), so the decoded value is the same whether a
+//! device fuses the multiply and add or not, and the builder picks each `q` so that the decoded
+//! box contains the child's exact box: the slab test on decoded boxes stays conservative, and
+//! the wide BVH returns the binary BVH's and brute force's hits bit for bit. Unused slots are
+//! empty leaves (count 0).
 //!
 //! ## Stack bound
-//! A step pushes all but the nearest of the inner children it enters. The collapse only merges
-//! a child into its parent while every path below still fits [`super::MAX_DEPTH`] stack
-//! entries (see [`collapse`]), so the traversal stack of `MAX_DEPTH` entries never overflows.
+//! A step pushes all but the nearest of the inner children it enters. The collapse merges
+//! binary nodes into a wide node only where every path below still fits [`super::MAX_DEPTH`]
+//! stack entries (see [`collapse`]), so the traversal stack of `MAX_DEPTH` entries never
+//! overflows.
 
 use super::{decode_leaf, GpuNode, GpuTriangle, MAX_DEPTH};
 use bytemuck::{Pod, Zeroable};
