@@ -59,12 +59,17 @@ pub struct Params {
 }
 
 /// Scenes with at most this many triangles are traced by brute force
-/// (`shaders/bvh/brute_force.wgsl`): those of at most `scene_data::BRUTE_STRAIGHT_LINE_MAX` from
-/// triangles compiled into the kernel as constants, larger ones from a uniform buffer (48 bytes
-/// each, within a 64 KiB uniform binding). Measured on
-/// lavapipe (furnace sphere, 128², depth 4, M samples per CPU-second, brute force vs BVH):
-/// 80 triangles 0.151 vs 0.030, 320: 0.037 vs 0.026, 1280: 0.010 vs 0.023.
-pub const BRUTE_FORCE_MAX_TRIANGLES: usize = 512;
+/// (`shaders/bvh/brute_force.wgsl`), from triangles compiled into the kernel as constants; larger
+/// ones by the BVH. (The brute force's loop over a uniform buffer, for up to 512 triangles,
+/// stays in the shader for kernels composed with more, e.g. by tests, but no renderer takes it.)
+/// Measured on lavapipe with the 4-wide BVH (M samples per CPU-second at 128², 64 spp, loop vs
+/// BVH): the Cornell box with a tessellated cube, depth 8: 80 triangles 0.244 vs 0.454, 140:
+/// 0.144–0.147 vs 0.421–0.425, 224: 0.082–0.084 vs 0.421–0.425, 332: 0.058–0.065 vs
+/// 0.454–0.507, 464: 0.046 vs 0.532–0.535; the furnace sphere, depth 4, whose every triangle
+/// is an emitter and every ray starts inside: 80 triangles 0.426–0.430 vs 0.351–0.355, 320:
+/// 0.107–0.109 vs 0.299–0.304. (With the binary BVH an earlier stop measured 0.151 vs 0.030 at
+/// 80, 0.037 vs 0.026 at 320.)
+pub const BRUTE_FORCE_MAX_TRIANGLES: usize = super::scene_data::BRUTE_STRAIGHT_LINE_MAX;
 
 /// What a kernel variant contains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

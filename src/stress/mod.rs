@@ -541,8 +541,8 @@ fn case_far(env: &Env) -> Result<Vec<Row>> {
 // ---------------------------------------------------------------------------------------------
 
 /// The Cornell box plus triangles that must change nothing: zero-area and needle triangles,
-/// coincident duplicates of every non-emissive triangle, a zero-area emitter and a mesh of one
-/// vertex repeated.
+/// coincident duplicates of eight non-emissive triangles, a zero-area emitter and a mesh of one
+/// vertex repeated; 61 triangles, so that the brute force (at most 64) traces it too.
 pub fn degenerate_box() -> Scene {
     let mut scene = builtin::cornell_box();
     scene.name = "cornell-box with degenerate triangles".into();
@@ -552,12 +552,13 @@ pub fn degenerate_box() -> Scene {
         .position(|m| !m.is_emissive())
         .unwrap_or(0) as u32;
     let n = scene.triangle_count();
-    for i in 0..n {
-        let m = scene.material_ids[i];
-        if !scene.materials[m as usize].is_emissive() {
-            let p = scene.positions[i];
-            scene.push_triangle(p, m);
-        }
+    let plain: Vec<usize> = (0..n)
+        .filter(|&i| !scene.materials[scene.material_ids[i] as usize].is_emissive())
+        .take(8)
+        .collect();
+    for i in plain {
+        let (p, m) = (scene.positions[i], scene.material_ids[i]);
+        scene.push_triangle(p, m);
     }
     let c = Vec3::new(2.78, 2.7, 2.8);
     // Zero area: three collinear points, and two coincident ones.
@@ -587,10 +588,11 @@ pub fn degenerate_box() -> Scene {
     let glow = scene.materials.len() as u32 - 1;
     scene.push_triangle([c, c + Vec3::Z, c + 2.0 * Vec3::Z], glow);
     // A mesh of one vertex repeated.
-    for _ in 0..64 {
+    for _ in 0..16 {
         scene.push_triangle([c; 3], white);
     }
     scene.collect_area_lights();
+    debug_assert!(scene.triangle_count() <= crate::render::kernel::BRUTE_FORCE_MAX_TRIANGLES);
     scene
 }
 
