@@ -8,6 +8,9 @@
 #define_import_path pathlab::trace
 
 #import pathlab::render::scene::{ShadeTri, shade_tri}
+#ifdef BVH_INT64
+#import pathlab::render::scene::{word_lo, word_hi, word_lo_f32, word_hi_f32}
+#endif
 
 #ifdef ALPHA
 #import pathlab::render::alpha::{alpha_hit_counts, ALPHA_MAX_LAYERS}
@@ -43,44 +46,32 @@ struct bvh_Tri {
 @group(0) @binding(1) var<storage, read> bvh_tris: array<bvh_Tri>;
 @group(0) @binding(10) var<storage, read> bvh_tri_tails: array<u64>;
 
-// The f32 in the low and the high half of a 64-bit word (little-endian records).
-fn bvh_lo(x: u64) -> f32 {
-    return bitcast<f32>(u32(x & 0xfffffffflu));
-}
-fn bvh_hi(x: u64) -> f32 {
-    return bitcast<f32>(u32(x >> 32u));
-}
-fn bvh_lo_u(x: u64) -> u32 {
-    return u32(x & 0xfffffffflu);
-}
-fn bvh_hi_u(x: u64) -> u32 {
-    return u32(x >> 32u);
-}
-
 fn bvh_node(i: u32) -> bvh_Unpacked {
     let a = bvh_nodes[i].a;
     let b = bvh_nodes[i].b;
     let c = bvh_nodes[i].c;
-    return bvh_unpack(vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)), bvh_hi_u(a.y),
-                      vec4<u32>(bvh_lo_u(a.z), bvh_hi_u(a.z), bvh_lo_u(a.w), bvh_hi_u(a.w)),
-                      vec3<u32>(bvh_lo_u(b.x), bvh_hi_u(b.x), bvh_lo_u(b.y)),
-                      vec3<u32>(bvh_hi_u(b.y), bvh_lo_u(c), bvh_hi_u(c)));
+    return bvh_unpack(vec3<f32>(word_lo_f32(a.x), word_hi_f32(a.x), word_lo_f32(a.y)),
+                      word_hi(a.y),
+                      vec4<u32>(word_lo(a.z), word_hi(a.z), word_lo(a.w), word_hi(a.w)),
+                      vec3<u32>(word_lo(b.x), word_hi(b.x), word_lo(b.y)),
+                      vec3<u32>(word_hi(b.y), word_lo(c), word_hi(c)));
 }
 
 // Bvh::scene_scale: the largest magnitude over the root's grid origin and last grid line.
 fn bvh_root_scale() -> f32 {
     let a = bvh_nodes[0].a;
-    return bvh_scale_of(vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)), bvh_hi_u(a.y));
+    return bvh_scale_of(vec3<f32>(word_lo_f32(a.x), word_hi_f32(a.x), word_lo_f32(a.y)),
+                        word_hi(a.y));
 }
 
 fn bvh_triangle_at(i: u32) -> bvh_Triangle {
     let a = bvh_tris[i].a;
     let t = bvh_tri_tails[i];
     return bvh_Triangle(
-        vec3<f32>(bvh_lo(a.x), bvh_hi(a.x), bvh_lo(a.y)),
-        vec3<f32>(bvh_hi(a.y), bvh_lo(a.z), bvh_hi(a.z)),
-        vec3<f32>(bvh_lo(a.w), bvh_hi(a.w), bvh_lo(t)),
-        u32(t >> 32u));
+        vec3<f32>(word_lo_f32(a.x), word_hi_f32(a.x), word_lo_f32(a.y)),
+        vec3<f32>(word_hi_f32(a.y), word_lo_f32(a.z), word_hi_f32(a.z)),
+        vec3<f32>(word_lo_f32(a.w), word_hi_f32(a.w), word_lo_f32(t)),
+        word_hi(t));
 }
 #else
 struct bvh_Node {
@@ -287,6 +278,19 @@ fn bvh_triangle(r: bvh_Ray, tri: bvh_Triangle, t_max: f32) -> vec4<f32> {
     return vec4<f32>(0.0);
 }
 
+// One comparator of the sort network: the pair (db, rb) goes before (da, ra) only when strictly
+// nearer (bvh::sort4).
+fn bvh_order(da: ptr<function, f32>, ra: ptr<function, u32>, db: ptr<function, f32>,
+             rb: ptr<function, u32>) {
+    let swap = *db < *da;
+    let d = *da;
+    let r = *ra;
+    *da = select(d, *db, swap);
+    *db = select(*db, d, swap);
+    *ra = select(r, *rb, swap);
+    *rb = select(*rb, r, swap);
+}
+
 // Stack register `cur` after the stack shifts by d entries (-1 to 3; the entry below the top
 // moves down on a push), between its neighbours `prev` (nearer the top) and `next`.
 fn bvh_shift(prev: vec4<u32>, cur: vec4<u32>, next: vec4<u32>, d: i32) -> vec4<u32> {
@@ -387,21 +391,11 @@ fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_h
         let d = select(vec4<f32>(bvh_LAST), min(sl.near, vec4<f32>(bvh_KEY_MAX)), go);
         var d0 = d.x; var d1 = d.y; var d2 = d.z; var d3 = d.w;
         var r0 = refs.x; var r1 = refs.y; var r2 = refs.z; var r3 = refs.w;
-        var sw = d1 < d0;
-        var td = select(d0, d1, sw); d1 = select(d1, d0, sw); d0 = td;
-        var tr = select(r0, r1, sw); r1 = select(r1, r0, sw); r0 = tr;
-        sw = d3 < d2;
-        td = select(d2, d3, sw); d3 = select(d3, d2, sw); d2 = td;
-        tr = select(r2, r3, sw); r3 = select(r3, r2, sw); r2 = tr;
-        sw = d2 < d0;
-        td = select(d0, d2, sw); d2 = select(d2, d0, sw); d0 = td;
-        tr = select(r0, r2, sw); r2 = select(r2, r0, sw); r0 = tr;
-        sw = d3 < d1;
-        td = select(d1, d3, sw); d3 = select(d3, d1, sw); d1 = td;
-        tr = select(r1, r3, sw); r3 = select(r3, r1, sw); r1 = tr;
-        sw = d2 < d1;
-        td = select(d1, d2, sw); d2 = select(d2, d1, sw); d1 = td;
-        tr = select(r1, r2, sw); r2 = select(r2, r1, sw); r1 = tr;
+        bvh_order(&d0, &r0, &d1, &r1);
+        bvh_order(&d2, &r2, &d3, &r3);
+        bvh_order(&d0, &r0, &d2, &r2);
+        bvh_order(&d1, &r1, &d3, &r3);
+        bvh_order(&d1, &r1, &d2, &r2);
         let n_go = dot(select(vec4<u32>(0u), vec4<u32>(1u), go), vec4<u32>(1u));
 
         // One update of the stack for pop and push alike: a shift by `shift` entries, -1 to pop

@@ -45,26 +45,37 @@ struct ShadeTriBits {
 }
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTriBits>;
 
-fn shade_lo(x: u64) -> f32 {
-    return bitcast<f32>(u32(x & 0xfffffffflu));
+// The low and the high half of a 64-bit word (little-endian records), as bits and as an f32;
+// the BVH's records (shaders/bvh/traverse.wgsl) are read with the same.
+fn word_lo(x: u64) -> u32 {
+    return u32(x & 0xfffffffflu);
 }
-fn shade_hi(x: u64) -> f32 {
-    return bitcast<f32>(u32(x >> 32u));
+fn word_hi(x: u64) -> u32 {
+    return u32(x >> 32u);
+}
+fn word_lo_f32(x: u64) -> f32 {
+    return bitcast<f32>(word_lo(x));
+}
+fn word_hi_f32(x: u64) -> f32 {
+    return bitcast<f32>(word_hi(x));
 }
 
 // Triangle `i`'s shading record.
 fn shade_tri(i: u32) -> ShadeTri {
     let a = shade_tris[i].a;
     let b = shade_tris[i].b;
-    return ShadeTri(vec3<f32>(shade_lo(a.x), shade_hi(a.x), shade_lo(a.y)), u32(a.y >> 32u),
-                    vec3<f32>(shade_lo(a.z), shade_hi(a.z), shade_lo(a.w)), shade_hi(a.w),
-                    vec3<f32>(shade_lo(b.x), shade_hi(b.x), shade_lo(b.y)), shade_hi(b.y),
-                    vec3<f32>(shade_lo(b.z), shade_hi(b.z), shade_lo(b.w)), 0u);
+    return ShadeTri(vec3<f32>(word_lo_f32(a.x), word_hi_f32(a.x), word_lo_f32(a.y)),
+                    word_hi(a.y),
+                    vec3<f32>(word_lo_f32(a.z), word_hi_f32(a.z), word_lo_f32(a.w)),
+                    word_hi_f32(a.w),
+                    vec3<f32>(word_lo_f32(b.x), word_hi_f32(b.x), word_lo_f32(b.y)),
+                    word_hi_f32(b.y),
+                    vec3<f32>(word_lo_f32(b.z), word_hi_f32(b.z), word_lo_f32(b.w)), 0u);
 }
 
 // Triangle `i`'s material index.
 fn shade_material(i: u32) -> u32 {
-    return u32(shade_tris[i].a.y >> 32u);
+    return word_hi(shade_tris[i].a.y);
 }
 #else
 @group(0) @binding(2) var<storage, read> shade_tris: array<ShadeTri>;
