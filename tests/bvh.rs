@@ -456,20 +456,27 @@ fn stats_are_sane_on_a_100k_soup() {
     assert_eq!(s.median_splits, 0, "a random soup needs no fallback splits");
 }
 
+/// 400 triangles, each 1.15× farther out than the last and proportionally larger: binned SAH
+/// peels them off a few at a time and the tree gets deep.
+fn exponential_chain() -> Vec<[Vec3; 3]> {
+    (0..400)
+        .map(|i| {
+            let x = 1.15f32.powi(i - 200);
+            [
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(1.1 * x, 0.1 * x, 0.0),
+                Vec3::new(x, 0.0, 0.1 * x),
+            ]
+        })
+        .collect()
+}
+
 #[test]
 fn depth_cap_holds_on_exponentially_spaced_triangles() {
     // Each triangle sits 1.15× farther out than the last and is proportionally larger: binned
     // SAH peels them off a few at a time and the tree gets deep. (Float range limits how deep:
     // about 35 levels, so the fallback is tested with lower caps too.)
-    let mut soup = Vec::new();
-    for i in 0..400 {
-        let x = 1.15f32.powi(i - 200);
-        soup.push([
-            Vec3::new(x, 0.0, 0.0),
-            Vec3::new(1.1 * x, 0.1 * x, 0.0),
-            Vec3::new(x, 0.0, 0.1 * x),
-        ]);
-    }
+    let soup = exponential_chain();
     let mut rng = Rng::new(8);
     let mut rays = Vec::new();
     for t in &soup {
@@ -670,15 +677,7 @@ fn the_wide_check_finds_a_box_rounded_inwards() {
 /// would not: a step pushes up to three children.
 #[test]
 fn the_collapse_keeps_the_stack_bound_on_deep_trees() {
-    let mut soup = Vec::new();
-    for i in 0..400 {
-        let x = 1.15f32.powi(i - 200);
-        soup.push([
-            Vec3::new(x, 0.0, 0.0),
-            Vec3::new(1.1 * x, 0.1 * x, 0.0),
-            Vec3::new(x, 0.0, 0.1 * x),
-        ]);
-    }
+    let soup = exponential_chain();
     for cap in [MAX_DEPTH, 20] {
         let bvh = Bvh::build_with_depth_cap(&soup, cap);
         let report = bvh.validate(&soup).unwrap();

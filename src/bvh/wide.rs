@@ -106,18 +106,9 @@ fn half_area(lo: Vec3, hi: Vec3) -> f64 {
 
 /// The binary node's non-empty children.
 fn children_of(nodes: &[GpuNode], i: u32) -> impl Iterator<Item = Child> + '_ {
-    let n = &nodes[i as usize];
-    [
-        (n.left, n.left_min, n.left_max),
-        (n.right, n.right_min, n.right_max),
-    ]
-    .into_iter()
-    .filter(|&(r, _, _)| decode_leaf(r).is_none_or(|(_, count)| count > 0))
-    .map(|(r, lo, hi)| Child {
-        r,
-        lo: Vec3::from(lo),
-        hi: Vec3::from(hi),
-    })
+    binary_children(nodes, i)
+        .into_iter()
+        .filter(|c| decode_leaf(c.r).is_none_or(|(_, count)| count > 0))
 }
 
 /// Inner nodes on the longest path down from each binary node (1 for a node whose children are
@@ -414,19 +405,12 @@ pub fn validate(wide: &[WideNode], triangles: &[GpuTriangle]) -> Result<WideRepo
                     {
                         return Err(format!("wide node {i} child {c}: bad leaf {r:#x}"));
                     }
-                    let mut clo = Vec3::INFINITY;
-                    let mut chi = Vec3::NEG_INFINITY;
-                    for k in first..first + count {
-                        if std::mem::replace(&mut slot_seen[k], true) {
-                            return Err(format!("triangles[{k}] is in two leaves"));
-                        }
-                        let t = &triangles[k];
-                        for p in [t.p0, t.p1, t.p2] {
-                            clo = clo.min(Vec3::from(p));
-                            chi = chi.max(Vec3::from(p));
-                        }
+                    let slots = &mut slot_seen[first..first + count];
+                    if let Some(k) = slots.iter().position(|&seen| seen) {
+                        return Err(format!("triangles[{}] is in two leaves", first + k));
                     }
-                    (clo, chi)
+                    slots.fill(true);
+                    leaf_box(triangles, r)
                 }
                 None => {
                     if r as usize <= i || r as usize >= wide.len() {

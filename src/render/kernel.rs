@@ -209,8 +209,9 @@ pub struct KernelOptions {
     /// next path as soon as one ends (shader def REFILL; the integrator must offer `segments`,
     /// and the paths must fit llvmpipe's loop bound: [`refill_fits`]).
     pub refill: bool,
-    /// The BVH traversal reads its records as 64-bit vectors (shader def BVH_INT64; the device
-    /// must have `SHADER_INT64`: [`crate::gpu::GpuContext::int64`]). No effect on brute force.
+    /// The BVH traversal reads its records, and the kernel the shading records, as 64-bit
+    /// vectors (shader def BVH_INT64; the device must have `SHADER_INT64`:
+    /// [`crate::gpu::GpuContext::int64`]). No effect on brute force.
     pub int64: bool,
     /// `n > 0`: the refill layout copies the scene's `n` materials into private memory once per
     /// invocation and reads them there (shader def PRIVATE_MATERIALS; `n` must be the material
