@@ -1,8 +1,8 @@
 //! The brute-force traversal that small scenes use (`shaders/bvh/brute_force.wgsl`) agrees with
 //! the CPU reference (watertight test, `pathlab::bvh::brute_force_closest`): on the Cornell box
 //! (32 triangles: straight-line tests of the triangles' affine maps compiled in as constants)
-//! and on the same box with every triangle cut in four (128 triangles: Möller–Trumbore in a loop
-//! over the uniform buffer).
+//! and on the same box with every triangle cut in two (64 triangles, the most the straight-line
+//! tests are written out for); a kernel for more is refused.
 
 mod common;
 
@@ -13,9 +13,8 @@ use pathlab::gpu::util::{
     compute_pipeline, read_pod, run_once, storage_buffer, storage_buffer_zeroed,
 };
 use pathlab::render::kernel::brute_force_source;
-use pathlab::render::scene_data::{brute_force_triangles, BRUTE_STRAIGHT_LINE_MAX};
+use pathlab::render::scene_data::BRUTE_STRAIGHT_LINE_MAX;
 use pathlab::shader::{Composition, Def};
-use wgpu::util::DeviceExt;
 
 const DRIVER: &str = r#"
 #import pathlab::trace::{trace_closest, trace_any}
@@ -46,19 +45,49 @@ fn brute_force_matches_cpu_reference_on_the_cornell_box() {
 }
 
 #[test]
-fn the_brute_force_loop_matches_cpu_reference() {
+fn the_largest_straight_line_scene_matches_cpu_reference() {
     let scene = pathlab::scene::builtin::cornell_box();
-    // Each triangle cut into four at its edges' midpoints: the same surfaces, 128 triangles.
+    // Each triangle cut in two at its first edge's midpoint: the same surfaces, 64 triangles.
     let positions: Vec<[Vec3; 3]> = scene
         .positions
         .iter()
         .flat_map(|&[a, b, c]| {
-            let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
-            [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+            let ab = (a + b) * 0.5;
+            [[a, ab, c], [ab, b, c]]
         })
         .collect();
-    assert!(positions.len() > BRUTE_STRAIGHT_LINE_MAX);
+    assert_eq!(positions.len(), BRUTE_STRAIGHT_LINE_MAX);
     check(&positions, scene.bounds());
+}
+
+/// The straight-line tests are written out for 64 triangles: the shader refuses more, and so
+/// does the render kernel's composition, naming the limit.
+#[test]
+fn a_brute_force_kernel_for_more_triangles_is_refused() {
+    let n = BRUTE_STRAIGHT_LINE_MAX as u32 + 1;
+    let err = brute_force_source(
+        Composition::inline("brute-force test", DRIVER)
+            .bind("pathlab::trace", "bvh/brute_force.wgsl")
+            .def("BRUTE_TRIS", Def::UInt(n)),
+        "the test",
+        &[],
+    )
+    .compose()
+    .err()
+    .expect("65 triangles composed");
+    assert!(format!("{err:#}").contains("const_assert"), "{err:#}");
+    let features = pathlab::render::kernel::KernelFeatures {
+        brute_force: Some(n),
+        ..pathlab::render::kernel::KernelFeatures::ALL
+    };
+    let e = pathlab::render::kernel::composition(
+        &features,
+        &pathlab::integrator::Estimator::default(),
+        &Default::default(),
+    )
+    .err()
+    .expect("65 triangles accepted");
+    assert!(e.contains("at most 64"), "{e}");
 }
 
 /// Casts 16 384 rays at `positions` through the brute-force kernel and compares every answer
@@ -110,14 +139,6 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
             ]
         })
         .collect();
-    // The uniform buffer, which only the loop reads (a straight-line kernel has no binding 0).
-    let tris = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("triangles"),
-            contents: bytemuck::cast_slice(&brute_force_triangles(positions)),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
     let ray_buf = storage_buffer(
         ctx,
         "rays",
@@ -128,15 +149,10 @@ fn check(positions: &[[Vec3; 3]], b: pathlab::geometry::Aabb) {
     let out_buf =
         storage_buffer_zeroed(ctx, "hits", count as u64 * 32, wgpu::BufferUsages::COPY_SRC)
             .unwrap();
+    // The triangles are constants: the kernel binds only the rays and the answers.
     let used = kernel.used_bindings("cast_rays").unwrap();
-    assert_eq!(
-        used.contains(&(0, 0)),
-        positions.len() > BRUTE_STRAIGHT_LINE_MAX
-    );
-    let mut bindings = vec![(1, &ray_buf), (2, &out_buf)];
-    if used.contains(&(0, 0)) {
-        bindings.push((0, &tris));
-    }
+    assert_eq!(used.len(), 2, "{used:?}");
+    let bindings = vec![(1, &ray_buf), (2, &out_buf)];
     run_once(ctx, &pipeline, 0, &bindings, [count.div_ceil(64), 1, 1]).unwrap();
     let out: Vec<[u32; 8]> = read_pod(ctx, &out_buf, count as usize).unwrap();
 

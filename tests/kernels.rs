@@ -19,7 +19,7 @@ fn compose(f: &KernelFeatures, e: &Estimator, o: &KernelOptions) -> pathlab::sha
 fn every_path_kernel_variant_validates() {
     for area_lights in [false, true] {
         for &sampler in SamplerKind::ALL {
-            for brute_force in [None, Some(1), Some(32), Some(256)] {
+            for brute_force in [None, Some(1), Some(32), Some(64)] {
                 for pixel_major in [false, true] {
                     for (env, punctual) in [
                         (EnvFeature::None, false),
@@ -156,10 +156,9 @@ fn options_are_compiled_in_only_when_asked_for() {
     .unwrap();
     assert!(!plain.contains("atomicAdd(&counters") || plain.matches("atomicAdd").count() == 1);
     assert!(counting.matches("atomicAdd").count() > plain.matches("atomicAdd").count());
-    // The brute-force kernel of a small scene binds no BVH and walks no tree; up to 64
-    // triangles it binds no triangles either (they are constants), above it reads them from a
-    // uniform buffer.
-    for (n, buffer) in [(12, false), (64, false), (65, true), (512, true)] {
+    // The brute-force kernel of a small scene (at most 64 triangles) binds no BVH and walks no
+    // tree, and binds no triangles either (they are constants).
+    for n in [12, 64] {
         let brute = compose(
             &KernelFeatures {
                 brute_force: Some(n),
@@ -168,13 +167,17 @@ fn options_are_compiled_in_only_when_asked_for() {
             &e,
             &KernelOptions::default(),
         );
-        assert_eq!(brute.has_global("brute_tris"), buffer, "{n} triangles");
+        let used = brute.used_bindings("render").unwrap();
+        assert!(
+            !used.contains(&(0, 0)) && !used.contains(&(0, 1)),
+            "{n} triangles"
+        );
         assert!(!brute.has_global("bvh_nodes"));
         assert!(!brute.has_function("bvh_traverse"));
     }
     // No uniform buffer steers a kernel's control flow: lavapipe would inline its values and make
     // a new shader variant whenever they change (the parameters change at every dispatch; they
-    // are a storage buffer). Only the brute-force loop's triangles (above 64) are uniform.
+    // are a storage buffer).
     for n in [None, Some(32)] {
         let k = compose(
             &KernelFeatures {
@@ -189,12 +192,10 @@ fn options_are_compiled_in_only_when_asked_for() {
     // The straight-line brute force reads the hit's shading record from its constants, and with
     // `const_lights` every kernel reads the lights' records from them too: then the path kernel
     // binds no light table (binding 4), and the straight-line one no shading records (binding 2)
-    // either; above 64 triangles and with the BVH a hit still reads its shading record.
+    // either; with the BVH a hit still reads its shading record.
     for (n, const_lights, lights, shading) in [
         (Some(32), 0, true, true),
         (Some(32), 2, false, false),
-        (Some(65), 2, false, true),
-        (Some(65), 0, true, true),
         (None, 2, false, true),
         (None, 0, true, true),
     ] {
@@ -233,10 +234,6 @@ fn refill_is_kept_within_the_loop_bound() {
     assert!(refill_fits(&with(Some(36), false), 62));
     assert!(!refill_fits(&with(Some(36), false), 63));
     assert!(!refill_fits(&with(Some(36), false), 256));
-    // The brute-force loop tests every triangle per ray: 512 triangles at depth 8 would take
-    // 8 × 8 × (64 + 2 × 512) = 69 632 iterations, past the bound itself.
-    assert!(refill_fits(&with(Some(100), false), 8));
-    assert!(!refill_fits(&with(Some(512), false), 8));
     // The BVH at the default depth, not at a deep one; never with cut-out layers.
     assert!(refill_fits(&with(None, false), 8));
     assert!(refill_fits(&with(None, false), 10));

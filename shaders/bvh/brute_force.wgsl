@@ -6,16 +6,16 @@
 // scenes of at most 64 triangles are tested in straight-line code on constants the host
 // generates for the scene (the module pathlab::trace::brute_data: each triangle's affine map,
 // its shading record, the lights' records), so that neither the tests nor the shading load
-// anything; larger small scenes loop over a uniform buffer; either beats walking a BVH whose
-// nodes diverge across lanes (README "Where the time goes"). The host picks this implementation
-// of pathlab::trace instead of traverse.wgsl when the scene has at most
-// `BRUTE_FORCE_MAX_TRIANGLES` triangles, sets the shader def BRUTE_TRIS to their number and
-// provides the module pathlab::trace::brute_data.
+// anything, which beats walking a BVH whose nodes diverge across lanes (README "Where the time
+// goes"); larger scenes take the BVH (a loop over the triangles in a uniform buffer, which the
+// scenes of 65 to 512 triangles took until the 4-wide BVH, lost to it: README "Performance").
+// The host picks this implementation of pathlab::trace instead of traverse.wgsl when the scene
+// has at most `BRUTE_FORCE_MAX_TRIANGLES` (64) triangles, sets the shader def BRUTE_TRIS to
+// their number and provides the module pathlab::trace::brute_data.
 //
-// The straight-line tests map the ray through each triangle's affine map to its barycentric
-// frame (Baldwin & Weber 2016: brute_tested_map, a third of the arithmetic of Möller–Trumbore
-// when the map is made of constants), the loop uses Möller–Trumbore on precomputed edges
-// (brute_tested); both widen the barycentric bounds by 1e-6 so that no ray slips between two
+// The tests map the ray through each triangle's affine map to its barycentric frame (Baldwin &
+// Weber 2016: brute_tested_map, a third of the arithmetic of Möller–Trumbore when the map is
+// made of constants) and widen the barycentric bounds by 1e-6 so that no ray slips between two
 // triangles that share an edge (a double hit there is harmless: the nearest is kept, ties to the
 // lower index, as in the BVH traversal).
 // ---------------------------------------------------------------------------------------------
@@ -36,21 +36,14 @@ var<private> brute_skip_tri: u32 = 0u;
 // and its triangle's ShadeTri, selected by index). The unrolled tests of brute_trace read them
 // at literal indices, so the driver compiles them into the code: a load in the kernel's loops is
 // an emulated per-lane gather on llvmpipe even from a uniform buffer at a constant offset
-// (README "Loads, measured again"). Scenes of more than 64 triangles loop over the uniform
-// buffer brute_tris instead: (p0, 0), (p1 − p0, 0), (p2 − p0, 0) per triangle.
+// (README "Loads, measured again").
 #import pathlab::trace::brute_data::{brute_const, brute_shade, brute_flat, brute_light}
-#import pathlab::render::scene::{ShadeTri, shade_tri}
+#import pathlab::render::scene::ShadeTri
 
 const BRUTE_TRIS: u32 = #{BRUTE_TRIS}u;
+// The straight-line tests below are written out for this many triangles.
+const_assert BRUTE_TRIS <= 64u;
 
-#if BRUTE_TRIS > 64
-// Three vec4 per triangle.
-@group(0) @binding(0) var<uniform> brute_tris: array<vec4<f32>, 3u * BRUTE_TRIS>;
-#endif
-
-
-
-#if BRUTE_TRIS <= 64
 // The hit carries its triangle's shading record (ShadeTri as four vec4, from brute_shade:
 // see hit_shade), selected from constants at each test that takes the hit, so that shading
 // reads no buffer either: on llvmpipe the 64-byte record was a 16-component per-lane gather at
@@ -73,14 +66,6 @@ fn hit_shade(hit: Hit) -> ShadeTri {
     let nc = select(hit.sc.xyz, na, brute_flat);
     return ShadeTri(na, u32(hit.sa.w), nb, hit.sb.w, nc, hit.sc.w, hit.sd.xyz, 0u);
 }
-#else
-struct Hit { t: f32, tri: u32, u: f32, v: f32 }
-
-// The shading record of the hit triangle (hit.tri is not MISS).
-fn hit_shade(hit: Hit) -> ShadeTri {
-    return shade_tri(hit.tri);
-}
-#endif
 
 // Light i's record and its triangle's shading record from the constants: seven vec4, for
 // render::lights under the shader def CONST_LIGHTS (the generated module's brute_light).
@@ -96,19 +81,11 @@ fn brute_miss(t_max: f32) -> Hit {
     return h;
 }
 
-#if BRUTE_TRIS > 64
-// Triangle k of the uniform buffer against the ray.
-fn brute_test(k: u32, org: vec3<f32>, dir: vec3<f32>, best: ptr<function, Hit>) {
-    _ = brute_tested(brute_tris[3u * k], brute_tris[3u * k + 1u], brute_tris[3u * k + 2u], k,
-                     org, dir, best);
-}
-#endif
-
-// Keeps triangle k's hit at t with barycentrics (u, v) in `best` when it is one (`valid`, inside
-// the widened bounds, in front, not beyond t_max) and nearer than the best so far (ties to the
-// lower index); whether it was kept. Both triangle tests end here.
-fn brute_take(t: f32, u: f32, v: f32, k: u32, valid: bool, best: ptr<function, Hit>) -> bool {
-    if valid && u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
+// Keeps triangle k's hit at t with barycentrics (u, v) in `best` when it is one (inside the
+// widened bounds, in front, not beyond t_max) and nearer than the best so far (ties to the
+// lower index); whether it was kept.
+fn brute_take(t: f32, u: f32, v: f32, k: u32, best: ptr<function, Hit>) -> bool {
+    if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
         && (t < (*best).t || k < (*best).tri)
 #ifdef ALPHA
         && (t > brute_skip_t || (t == brute_skip_t && k > brute_skip_tri))
@@ -123,30 +100,14 @@ fn brute_take(t: f32, u: f32, v: f32, k: u32, valid: bool, best: ptr<function, H
     return false;
 }
 
-// Triangle k, given as its three vec4s, against the ray, keeping the nearest hit in `best`;
-// whether this triangle's hit was taken. The straight-line tests pass brute_const's entries at
-// literal indices, which the compiler takes as constants (an index it cannot see would copy the
-// whole array into a variable at every call, which costs llvmpipe seconds per pipeline).
-fn brute_tested(a: vec4<f32>, ea: vec4<f32>, eb: vec4<f32>, k: u32, org: vec3<f32>,
-                dir: vec3<f32>, best: ptr<function, Hit>) -> bool {
-    let e1 = ea.xyz;
-    let e2 = eb.xyz;
-    let pv = cross(dir, e2);
-    let det = dot(e1, pv);
-    let inv = 1.0 / det;
-    let tv = org - a.xyz;
-    let u = dot(tv, pv) * inv;
-    let q = cross(tv, e1);
-    let v = dot(dir, q) * inv;
-    let t = dot(e2, q) * inv;
-    return brute_take(t, u, v, k, det != 0.0, best);
-}
-
 // Triangle k, given as its linear map to (u, v, w) about its first corner (three rows, the
 // corner in their w: render::scene_data::brute_force_transforms; Baldwin & Weber 2016), against
 // the ray: the ray meets the plane w = 0 at t, where u and v are the barycentric weights of p1
-// and p2, with the same widened bounds as brute_tested. With the rows as constants a test is
+// and p2, with the bounds widened as brute_take does. With the rows as constants a test is
 // about a third of Möller–Trumbore's work. A degenerate triangle's rows are zero: t is NaN.
+// The tests pass brute_const's entries at literal indices, which the compiler takes as
+// constants (an index it cannot see would copy the whole array into a variable at every call,
+// which costs llvmpipe seconds per pipeline).
 fn brute_tested_map(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, k: u32, org: vec3<f32>,
                     dir: vec3<f32>, best: ptr<function, Hit>) -> bool {
     let o = org - vec3<f32>(r0.w, r1.w, r2.w);
@@ -154,12 +115,11 @@ fn brute_tested_map(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, k: u32, org: ve
     let p = o + t * dir;
     let u = dot(r0.xyz, p);
     let v = dot(r1.xyz, p);
-    return brute_take(t, u, v, k, true, best);
+    return brute_take(t, u, v, k, best);
 }
 
 fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit {
     var best = brute_miss(t_max);
-#if BRUTE_TRIS <= 64
     // Straight-line tests at constant indices (scenes of at most 64 triangles), of constants:
     // see brute_const above. Any-hit queries stop at the first hit, checked after every eight
     // triangles.
@@ -516,14 +476,6 @@ fn brute_trace(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> Hit
 #if BRUTE_TRIS > 63
     if brute_tested_map(brute_const[189], brute_const[190], brute_const[191], 63u, org, dir, &best) {
         brute_carry(&best, brute_shade[252], brute_shade[253], brute_shade[254], brute_shade[255]);
-    }
-#endif
-#else
-    for (var i = 0u; i < BRUTE_TRIS; i++) {
-        brute_test(i, org, dir, &best);
-        if any_hit && best.tri != 0xffffffffu {
-            return best;
-        }
     }
 #endif
     return best;

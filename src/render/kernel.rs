@@ -60,10 +60,10 @@ pub struct Params {
 
 /// Scenes with at most this many triangles are traced by brute force
 /// (`shaders/bvh/brute_force.wgsl`), from triangles compiled into the kernel as constants; larger
-/// ones by the BVH. (The brute force's loop over a uniform buffer, for up to 512 triangles,
-/// stays in the shader for kernels composed with more, e.g. by tests, but no renderer takes it.)
-/// Measured on lavapipe with the 4-wide BVH (M samples per CPU-second at 128², 64 spp, loop vs
-/// BVH): the Cornell box with a tessellated cube, depth 8: 80 triangles 0.244 vs 0.454, 140:
+/// ones by the BVH. Until the 4-wide BVH, scenes of 65 to 512 triangles took a brute-force loop
+/// over a uniform buffer, which lost to the BVH everywhere but in a pathological furnace and was
+/// then removed. Measured on lavapipe with the 4-wide BVH (M samples per CPU-second at 128², 64
+/// spp, loop vs BVH): the Cornell box with a tessellated cube, depth 8: 80 triangles 0.244 vs 0.454, 140:
 /// 0.144–0.147 vs 0.421–0.425, 224: 0.082–0.084 vs 0.421–0.425, 332: 0.058–0.065 vs
 /// 0.454–0.507, 464: 0.046 vs 0.532–0.535; the furnace sphere, depth 4, whose every triangle
 /// is an emitter and every ray starts inside: 80 triangles 0.426–0.430 vs 0.351–0.355, 320:
@@ -78,8 +78,8 @@ pub struct KernelFeatures {
     pub area_lights: bool,
     /// The sample placement.
     pub sampler: SamplerKind,
-    /// `Some(n)`: the scene's `n` triangles are tested by brute force (small scenes); `None`:
-    /// BVH traversal.
+    /// `Some(n)`: the scene's `n` triangles (at most [`BRUTE_FORCE_MAX_TRIANGLES`]) are tested
+    /// by brute force; `None`: BVH traversal.
     pub brute_force: Option<u32>,
     /// What lights the scene from outside (shader defs ENV and ENV_MAP).
     pub env: EnvFeature,
@@ -257,14 +257,12 @@ const SEGMENT_ITERATIONS: u64 = 64;
 
 /// Whether 8 paths of at most `max_depth` segments in one invocation (the REFILL layout) stay
 /// within half of [`LOOP_ITERATION_BOUND`], counting each segment's extension and shadow rays
-/// at their worst: none for straight-line brute force (≤ 64 triangles), every triangle for the
-/// brute-force loop, [`BVH_RAY_ITERATIONS`] for the BVH. Scenes with cut-out (MASK/BLEND)
+/// at their worst: none for the straight-line brute force, [`BVH_RAY_ITERATIONS`] for the BVH. Scenes with cut-out (MASK/BLEND)
 /// materials, whose ray casts may pass over up to 64 layers of hits each, never refill.
 /// Otherwise the kernel traces one path per invocation, whose iterations are an eighth of these.
 pub fn refill_fits(features: &KernelFeatures, max_depth: u32) -> bool {
     let per_ray = match features.brute_force {
-        Some(n) if n <= 64 => 1,
-        Some(n) => n as u64,
+        Some(_) => 1,
         None => BVH_RAY_ITERATIONS,
     };
     let per_segment = SEGMENT_ITERATIONS + 2 * per_ray;
@@ -285,6 +283,15 @@ pub fn composition(
     options: &KernelOptions,
 ) -> Result<Composition, String> {
     crate::integrator::validate(estimator.integrator, estimator.strategy)?;
+    if let Some(n) = features
+        .brute_force
+        .filter(|&n| n as usize > BRUTE_FORCE_MAX_TRIANGLES)
+    {
+        return Err(format!(
+            "a brute-force kernel for {n} triangles: at most {BRUTE_FORCE_MAX_TRIANGLES} (larger \
+             scenes take the BVH)"
+        ));
+    }
     let integrator = estimator.integrator.info();
     if integrator.needs_area_lights && !features.area_lights {
         return Err(format!(

@@ -499,7 +499,7 @@ impl<'a> Renderer<'a> {
         let mut scene_entries: Vec<wgpu::BindGroupEntry> = Vec::new();
         let candidates: [(u32, Option<&wgpu::Buffer>); 12] = match features.brute_force {
             Some(_) => [
-                (0, b.brute_force.as_ref()),
+                (0, None),
                 (1, None),
                 (BVH_TRI_TAILS, None),
                 (2, Some(&b.shade)),

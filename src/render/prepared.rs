@@ -10,7 +10,6 @@ use crate::gpu::GpuContext;
 use crate::scene::{Scene, SceneFeatures};
 use anyhow::Result;
 use glam::Vec3;
-use wgpu::util::DeviceExt;
 
 use super::kernel::BRUTE_FORCE_MAX_TRIANGLES;
 
@@ -23,8 +22,6 @@ pub(crate) struct SceneBuffers {
     pub bvh_nodes: wgpu::Buffer,
     pub bvh_triangles: wgpu::Buffer,
     pub bvh_triangle_tails: wgpu::Buffer,
-    /// Every triangle in one uniform buffer, for the brute-force kernel of small scenes.
-    pub brute_force: Option<wgpu::Buffer>,
     /// The environment map's texel table (shaders/light/environment.wgsl), when it has one.
     pub env_texels: Option<wgpu::Buffer>,
     /// The punctual lights' table (shaders/light/punctual.wgsl), when the scene has any.
@@ -118,9 +115,6 @@ impl<'a> PreparedScene<'a> {
         }
         let usage = wgpu::BufferUsages::empty();
         let (tri_verts, tri_tails) = bvh.gpu_triangles();
-        // The kernel declares at least one triangle's worth (a binding may not be empty).
-        let mut brute = scene_data::brute_force_triangles(&local);
-        brute.resize(brute.len().max(3), [0.0; 4]);
         let features = SceneFeatures::of(&scene);
         let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
         let env_table = scene.environment.as_ref().and_then(|env| {
@@ -237,14 +231,6 @@ impl<'a> PreparedScene<'a> {
                 bytemuck::cast_slice(&tri_tails),
                 usage,
             )?,
-            brute_force: (scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES).then(|| {
-                ctx.device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("triangles (brute force)"),
-                        contents: bytemuck::cast_slice(&brute),
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    })
-            }),
         };
         ctx.check()?;
         Ok(PreparedScene {

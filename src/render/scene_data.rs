@@ -58,20 +58,6 @@ pub struct GpuLight {
     pub alias_index: u32,
 }
 
-/// Triangles for the brute-force traversal (`shaders/bvh/brute_force.wgsl`), in scene order (a
-/// triangle's index is its position): per triangle (p0, 0), (p1 − p0, 0), (p2 − p0, 0).
-pub fn brute_force_triangles(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
-    let mut out = Vec::with_capacity(3 * positions.len());
-    for p in positions {
-        let e1 = p[1] - p[0];
-        let e2 = p[2] - p[0];
-        out.push([p[0].x, p[0].y, p[0].z, 0.0]);
-        out.push([e1.x, e1.y, e1.z, 0.0]);
-        out.push([e2.x, e2.y, e2.z, 0.0]);
-    }
-    out
-}
-
 /// Triangles for the straight-line brute force on constants, as the linear map of each
 /// triangle's coordinate system (Baldwin & Weber 2016) about its first corner: rows (b_i, p0_i),
 /// i = 0, 1, 2, with (u, v, w) = (b_0·(p − p0), b_1·(p − p0), b_2·(p − p0)) for a point p, where
@@ -121,11 +107,12 @@ pub fn brute_force_transforms(positions: &[[Vec3; 3]]) -> Vec<[f32; 4]> {
 pub const BRUTE_DATA: &str = "pathlab::trace::brute_data";
 
 /// Scenes of at most this many triangles are tested in straight-line code, reading the
-/// triangles as constants (`brute_const`); larger ones loop over the uniform buffer.
+/// triangles as constants (`brute_const`; shaders/bvh/brute_force.wgsl is written out for
+/// this many); larger ones are traced through the BVH.
 pub const BRUTE_STRAIGHT_LINE_MAX: usize = 64;
 
-/// The module [`BRUTE_DATA`] for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (larger
-/// ones, and empty ones, get a single zero entry in each array):
+/// The module [`BRUTE_DATA`] for scenes of at most [`BRUTE_STRAIGHT_LINE_MAX`] triangles (empty
+/// ones get a single zero entry in each array):
 /// - `brute_const`: the [`brute_force_transforms`] of `positions` as a WGSL constant array;
 /// - `brute_shade`: each triangle's [`ShadeTri`] as four vec4 (the material index as an f32
 ///   value, exact below 2^24), which a hit carries out of the test that takes it
@@ -150,20 +137,14 @@ pub fn brute_force_wgsl(
     lights: &[GpuLight],
 ) -> String {
     use std::fmt::Write as _;
-    let straight = positions.len() <= BRUTE_STRAIGHT_LINE_MAX;
-    let mut rows = if straight {
-        brute_force_transforms(positions)
-    } else {
-        Vec::new()
-    };
+    debug_assert!(positions.len() <= BRUTE_STRAIGHT_LINE_MAX);
+    let mut rows = brute_force_transforms(positions);
     let mut shade_rows: Vec<[f32; 4]> = Vec::new();
     let mut flat = true;
-    if straight {
-        for i in 0..positions.len() {
-            let st = shade.get(i).copied().unwrap_or_else(ShadeTri::zeroed);
-            flat &= st.normal_a == st.normal_b && st.normal_a == st.normal_c;
-            shade_rows.extend(shade_vec4s(&st));
-        }
+    for i in 0..positions.len() {
+        let st = shade.get(i).copied().unwrap_or_else(ShadeTri::zeroed);
+        flat &= st.normal_a == st.normal_b && st.normal_a == st.normal_c;
+        shade_rows.extend(shade_vec4s(&st));
     }
     if rows.is_empty() {
         rows.push([0.0; 4]);
