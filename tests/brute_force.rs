@@ -85,8 +85,7 @@ fn a_brute_force_kernel_for_more_triangles_is_refused() {
         &pathlab::integrator::Estimator::default(),
         &Default::default(),
     )
-    .err()
-    .expect("65 triangles accepted");
+    .expect_err("65 triangles accepted");
     assert!(e.contains("at most 64"), "{e}");
 }
 
