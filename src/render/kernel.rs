@@ -63,9 +63,9 @@ pub struct Params {
 /// ones by the BVH. Until the 4-wide BVH, scenes of 65 to 512 triangles took a brute-force loop
 /// over a uniform buffer, which lost to the BVH everywhere but in a pathological furnace and was
 /// then removed. Measured on lavapipe with the 4-wide BVH (M samples per CPU-second at 128², 64
-/// spp, loop vs BVH): the Cornell box with a tessellated cube, depth 8: 80 triangles 0.244 vs 0.454, 140:
-/// 0.144–0.147 vs 0.421–0.425, 224: 0.082–0.084 vs 0.421–0.425, 332: 0.058–0.065 vs
-/// 0.454–0.507, 464: 0.046 vs 0.532–0.535; the furnace sphere, depth 4, whose every triangle
+/// spp, loop vs BVH): the Cornell box with a tessellated cube, depth 8: 80 triangles 0.244 vs
+/// 0.454, 140: 0.144–0.147 vs 0.421–0.425, 224: 0.082–0.084 vs 0.421–0.425, 332: 0.058–0.065
+/// vs 0.454–0.507, 464: 0.046 vs 0.532–0.535; the furnace sphere, depth 4, whose every triangle
 /// is an emitter and every ray starts inside: 80 triangles 0.426–0.430 vs 0.351–0.355, 320:
 /// 0.107–0.109 vs 0.299–0.304. (With the binary BVH an earlier stop measured 0.151 vs 0.030 at
 /// 80, 0.037 vs 0.026 at 320.)
@@ -257,8 +257,9 @@ const SEGMENT_ITERATIONS: u64 = 64;
 
 /// Whether 8 paths of at most `max_depth` segments in one invocation (the REFILL layout) stay
 /// within half of [`LOOP_ITERATION_BOUND`], counting each segment's extension and shadow rays
-/// at their worst: none for the straight-line brute force, [`BVH_RAY_ITERATIONS`] for the BVH. Scenes with cut-out (MASK/BLEND)
-/// materials, whose ray casts may pass over up to 64 layers of hits each, never refill.
+/// at their worst: none for the straight-line brute force, [`BVH_RAY_ITERATIONS`] for the BVH.
+/// Scenes with cut-out (MASK/BLEND) materials, whose ray casts may pass over up to 64 layers of
+/// hits each, never refill.
 /// Otherwise the kernel traces one path per invocation, whose iterations are an eighth of these.
 pub fn refill_fits(features: &KernelFeatures, max_depth: u32) -> bool {
     let per_ray = match features.brute_force {
