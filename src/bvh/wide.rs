@@ -307,6 +307,24 @@ pub fn collapse(nodes: &[GpuNode]) -> Result<Vec<WideNode>, String> {
     Ok(out)
 }
 
+/// The most entries the traversal stack holds on `wide` (the bound [`collapse`] keeps within
+/// `MAX_DEPTH`): a step that enters `k` inner children pushes `k − 1` of them, so a node is
+/// visited with at most its parent's entries plus its parent's inner children less one.
+pub fn stack_bound(wide: &[WideNode]) -> u32 {
+    let mut most = 0;
+    let mut todo = vec![(0u32, 0u32)];
+    while let Some((i, stack)) = todo.pop() {
+        most = most.max(stack);
+        let inner = wide[i as usize]
+            .children
+            .iter()
+            .filter(|&&r| decode_leaf(r).is_none());
+        let pushed = inner.clone().count().saturating_sub(1) as u32;
+        todo.extend(inner.map(|&r| (r, stack + pushed)));
+    }
+    most
+}
+
 /// A node over `kids` (1 to [`WIDTH`] of them, boxes exact) with references `refs`.
 fn quantize(kids: &[Child], refs: [u32; WIDTH]) -> WideNode {
     let lo = kids.iter().fold(Vec3::INFINITY, |m, c| m.min(c.lo));
