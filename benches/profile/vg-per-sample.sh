@@ -1,6 +1,7 @@
 #!/bin/bash
 # Instructions per sample of a render kernel, independent of the machine's load: callgrind
-# counts of two renders (8 and 24 spp at 16×16) differenced over the 4,096 extra samples. A
+# counts of two renders (8 and VG_SPP spp at 16×16, default 24) differenced over the extra
+# samples (4,096 by default; cheap kernels want more, e.g. VG_SPP=136). A
 # first run under valgrind fills its own Mesa cache (LLVM JITs the AVX2 path there), so each
 # count is of a warm run. Counts include lavapipe's worker threads (about ±0.3% between runs).
 #
@@ -20,7 +21,8 @@ count() {
     | grep -o 'refs: *[0-9,]*' | tr -d ', ' | cut -d: -f2
 }
 count 8 "$@" >/dev/null  # fills the cache
+spp=${VG_SPP:-24}
 a=$(count 8 "$@")
-b=$(count 24 "$@")
-echo "$(( (b - a) / 4096 )) instructions per sample ($a at 8 spp, $b at 24 spp)"
+b=$(count "$spp" "$@")
+echo "$(( (b - a) / (256 * (spp - 8)) )) instructions per sample ($a at 8 spp, $b at $spp spp)"
 rm -rf "$out"
