@@ -112,8 +112,8 @@ fn built(positions: &[[Vec3; 3]]) -> Bvh {
         .expect("the builder's trees have a wide tree");
     assert_eq!(wide.nodes, bvh.stats.wide_nodes);
     assert!(wide.stack <= MAX_DEPTH);
-    // The stack bound the statistics report (`pathlab info`) is the one the check finds.
-    assert_eq!(wide.stack, bvh.stats.stack);
+    // The stack bound `pathlab info` prints is the one the check finds.
+    assert_eq!(wide.stack, pathlab::bvh::wide::stack_bound(&bvh.wide));
     bvh
 }
 

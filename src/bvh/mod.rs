@@ -163,8 +163,6 @@ pub struct BvhStats {
     pub sah_cost: f32,
     /// Nodes of the 4-wide tree the traversals read ([`Bvh::wide`]).
     pub wide_nodes: usize,
-    /// The most entries the traversal stack holds ([`wide::stack_bound`], ≤ [`MAX_DEPTH`]).
-    pub stack: u32,
     /// Nodes taken by the median fallback (coincident centroids or the depth cap).
     pub median_splits: usize,
     /// Size of the arrays the GPU gets: wide nodes and triangles together.
@@ -213,7 +211,6 @@ impl Bvh {
         let (nodes, triangles, mut stats) = build::build(positions, max_depth);
         let wide = wide::collapse(&nodes).expect("the builder caps the depth at MAX_DEPTH");
         stats.wide_nodes = wide.len();
-        stats.stack = wide::stack_bound(&wide);
         stats.bytes =
             std::mem::size_of_val(wide.as_slice()) + std::mem::size_of_val(triangles.as_slice());
         stats.bytes_per_triangle = stats.bytes as f64 / triangles.len() as f64;

@@ -47,7 +47,7 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     let s = &bvh.stats;
     println!(
         "bvh:          {} binary nodes collapsed to {} 4-wide ones (traversal stack ≤ {} entries), {} leaves ({}..{} triangles, mean {:.2}), depth {}, SAH cost {:.3}, {:.1} bytes/triangle, built in {:.3} s",
-        s.nodes, s.wide_nodes, s.stack, s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth,
+        s.nodes, s.wide_nodes, crate::bvh::wide::stack_bound(&bvh.wide), s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth,
         s.sah_cost, s.bytes_per_triangle, s.build_seconds
     );
     let features = crate::scene::SceneFeatures::of(&scene);
