@@ -16,6 +16,8 @@ use pathlab::bvh::{
 use pathlab::geometry::Ray;
 use std::path::Path;
 
+mod common;
+
 // ---------------------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------------------
@@ -803,4 +805,119 @@ fn the_million_triangle_sample_takes_53_bytes_per_triangle() {
         "{} bytes per triangle",
         s.bytes_per_triangle
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hoisted triangles (src/bvh/hoist.rs)
+// ---------------------------------------------------------------------------------------------
+
+/// Half the surface area of the box of `tris`.
+fn half_area(tris: &[[Vec3; 3]]) -> f64 {
+    let b = synth::bounds(tris);
+    let e = (b.max - b.min).as_dvec3();
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+#[test]
+fn hoisting_takes_the_large_triangles_out_of_the_tree() {
+    use pathlab::bvh::hoist;
+    let scene = common::cornell_with_sphere(40, 80);
+    let pos = &scene.positions;
+    assert_eq!(pos.len(), 32 + 6400);
+    let split = hoist::split(pos, true);
+    // The box's large triangles, and none of the sphere's, leave the tree: each has at least
+    // MIN_AREA_FRACTION of the scene box's surface area.
+    assert!(!split.hoisted.is_empty() && split.hoisted.len() <= hoist::MAX_HOISTED);
+    assert!(split.hoisted.windows(2).all(|w| w[0] < w[1]));
+    let root = half_area(pos);
+    for &i in &split.hoisted {
+        assert!(i < 32, "triangle {i} of the sphere hoisted");
+        let a = half_area(&[pos[i as usize]]) / root;
+        assert!(
+            a >= hoist::MIN_AREA_FRACTION,
+            "triangle {i}: area fraction {a}"
+        );
+    }
+    // The five walls (two triangles each, the largest boxes of the scene) are among them.
+    let mut by_area: Vec<(f64, u32)> = (0..32u32)
+        .map(|i| (half_area(&[pos[i as usize]]), i))
+        .collect();
+    by_area.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for &(_, i) in &by_area[..10] {
+        assert!(split.hoisted.contains(&i), "wall triangle {i} not hoisted");
+    }
+    assert!(split.cost_split <= hoist::MIN_SAVING * split.cost_whole);
+    // The tree holds exactly the others, under their scene indices.
+    let mut in_tree: Vec<u32> = split.bvh.triangles.iter().map(|t| t.index).collect();
+    in_tree.sort_unstable();
+    let others: Vec<u32> = (0..pos.len() as u32)
+        .filter(|i| !split.hoisted.contains(i))
+        .collect();
+    assert_eq!(in_tree, others);
+    for t in &split.bvh.triangles {
+        assert_eq!(
+            [t.p0, t.p1, t.p2],
+            pos[t.index as usize].map(|p| p.to_array())
+        );
+    }
+}
+
+#[test]
+fn hoisted_triangles_and_the_rest_find_the_hits_of_the_whole_tree() {
+    // The nearest of the hoisted triangles' hit (brute force, the same watertight test) and the
+    // rest's tree, ties to the lower scene index as in the tree, is the whole tree's hit, bit
+    // for bit: a lost or invented hit, or a wrong index, would differ.
+    use pathlab::bvh::hoist;
+    let scene = common::cornell_with_sphere(40, 80);
+    let pos = &scene.positions;
+    let split = hoist::split(pos, true);
+    let whole = Bvh::build(pos);
+    let hoisted: Vec<[Vec3; 3]> = split.hoisted.iter().map(|&i| pos[i as usize]).collect();
+    let mut rng = Rng::new(31);
+    let bounds = synth::bounds(pos);
+    let mut rays = synth::random_rays(&bounds, 20_000, &mut rng);
+    rays.extend(synth::aimed_rays(pos, &bounds, 20_000, &mut rng));
+    let mut hits = 0;
+    for (k, ray) in rays.iter().enumerate() {
+        let h = brute_force_closest(&hoisted, ray).map(|h| Hit {
+            triangle: split.hoisted[h.triangle as usize],
+            ..h
+        });
+        let t = split.bvh.closest_hit(ray);
+        let got = match (h, t) {
+            (Some(a), Some(b)) => Some(if b.t < a.t || (b.t == a.t && b.triangle < a.triangle) {
+                b
+            } else {
+                a
+            }),
+            (a, b) => a.or(b),
+        };
+        assert_eq!(got, whole.closest_hit(ray), "ray {k} {ray:?}");
+        let any = brute_force_any(&hoisted, ray) || split.bvh.any_hit(ray);
+        assert_eq!(any, got.is_some(), "ray {k}: any-hit");
+        hits += got.is_some() as usize;
+    }
+    assert!(hits >= 20_000, "only {hits} hits");
+}
+
+#[test]
+fn scenes_without_large_triangles_hoist_nothing() {
+    use pathlab::bvh::hoist;
+    // A sphere of like triangles: no candidate, one tree over all.
+    let sphere = synth::uv_sphere(40, 80, |_| 1.0).triangles();
+    assert!(hoist::candidates(&sphere).is_empty());
+    let split = hoist::split(&sphere, true);
+    assert!(split.hoisted.is_empty());
+    assert_eq!(split.bvh.triangles.len(), sphere.len());
+    assert_eq!(split.cost_split, split.cost_whole);
+    // Scenes the brute force traces (at most 64 triangles) have no candidates either.
+    let cube = synth::tessellated_cube(2).triangles();
+    assert!(cube.len() <= 64);
+    assert!(hoist::candidates(&cube).is_empty());
+    // And `allow: false` hoists nothing where there would be candidates.
+    let boxed = common::cornell_with_sphere(40, 80);
+    assert!(!hoist::candidates(&boxed.positions).is_empty());
+    let none = hoist::split(&boxed.positions, false);
+    assert!(none.hoisted.is_empty());
+    assert_eq!(none.bvh.triangles.len(), boxed.positions.len());
 }

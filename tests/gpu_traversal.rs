@@ -45,6 +45,20 @@ struct Agreement {
 }
 
 fn compare(label: &str, bvh: &Bvh, rays: &[Ray], gpu: &[CastResult], check_any: bool) -> Agreement {
+    compare_within(label, bvh, rays, gpu, check_any, 0.0)
+}
+
+/// [`compare`] with `t` allowed to differ by 1e-5 of `max(t, t_floor)`: for tests whose rounding
+/// grows with the scene's size rather than with `t` (the straight-line test of the hoisted
+/// triangles, which tests/brute_force.rs holds to 1e-5 of the scene's size).
+fn compare_within(
+    label: &str,
+    bvh: &Bvh,
+    rays: &[Ray],
+    gpu: &[CastResult],
+    check_any: bool,
+    t_floor: f32,
+) -> Agreement {
     assert_eq!(gpu.len(), rays.len(), "{label}: result count");
     let mut a = Agreement {
         rays: rays.len(),
@@ -56,7 +70,7 @@ fn compare(label: &str, bvh: &Bvh, rays: &[Ray], gpu: &[CastResult], check_any: 
         match (c, g) {
             (None, None) => {}
             (Some(c), Some(g)) => {
-                let close = (c.t - g.t).abs() <= REL_T * c.t.abs();
+                let close = (c.t - g.t).abs() <= REL_T * c.t.abs().max(t_floor);
                 assert!(close, "{label}: ray {k} {ray:?}: CPU {c:?}, GPU {g:?}");
                 if c.triangle != g.triangle {
                     a.near_ties += 1;
@@ -250,6 +264,56 @@ fn gpu_matches_cpu_on_the_cornell_box() {
     }
     let a = cast_and_compare(ctx, "Cornell box", &scene.positions, &rays);
     assert!(a.hits >= 15_000, "only {} hits", a.hits);
+}
+
+#[test]
+fn gpu_hoisted_triangles_ahead_of_the_bvh_match_the_whole_tree() {
+    // The render kernels' ray casts for a scene split by bvh::hoist (shader def HOISTED): the
+    // box's large triangles in straight-line code, then the BVH of the sphere from their hit.
+    // Against the CPU reference's tree over every triangle, with the agreement rules above (the
+    // straight-line test rounds differently from the watertight one, by up to about 1e-5 of
+    // the scene's size, not of t: same triangle or a near tie at a shared edge).
+    use pathlab::bvh::{gpu::hoisted_raycast_composition, hoist};
+    let ctx = context();
+    let scene = common::cornell_with_sphere(40, 80);
+    let pos = &scene.positions;
+    let split = hoist::split(pos, true);
+    assert!(!split.hoisted.is_empty());
+    let tris: Vec<[Vec3; 3]> = split.hoisted.iter().map(|&i| pos[i as usize]).collect();
+    let kernel = hoisted_raycast_composition(ctx.int64, &tris, &split.hoisted)
+        .compose()
+        .unwrap();
+    let caster = RayCaster::from_kernel(ctx, &split.bvh, &kernel, "cast_main").unwrap();
+    // Rays from inside the box, and shadow-like rays of finite reach, none starting on a
+    // surface (the public interface takes t in (0, t_max]).
+    let mut rng = Rng::new(21);
+    let b = scene.bounds();
+    let inside = |rng: &mut Rng| {
+        rng.vec3(
+            b.min + 0.05 * (b.max - b.min),
+            b.max - 0.05 * (b.max - b.min),
+        )
+    };
+    let mut rays = Vec::new();
+    for k in 0..20_000 {
+        let mut r = Ray::new(inside(&mut rng), rng.unit_vector());
+        if k % 2 == 1 {
+            r.t_max = rng.range(0.0, 6.0);
+        }
+        rays.push(r);
+    }
+    let gpu = caster.cast(&rays).unwrap();
+    let whole = Bvh::build(pos);
+    let size = (b.max - b.min).max_element();
+    let a = compare_within("hoisted", &whole, &rays, &gpu, true, size);
+    let sphere_hits = gpu
+        .iter()
+        .filter(|(h, _)| h.is_some_and(|h| h.triangle >= 32))
+        .count();
+    assert!(
+        a.hits >= 10_000 && sphere_hits >= 500,
+        "{a:?}, {sphere_hits} sphere hits"
+    );
 }
 
 #[test]

@@ -69,6 +69,13 @@ fn every_path_kernel_variant_validates() {
                             private_materials: if area_lights { 3 } else { 0 },
                             // The lights from constants (used by brute force on constants).
                             const_lights: if pixel_major { 0 } else { 2 },
+                            // Large triangles tested ahead of the BVH (bvh::hoist; the brute
+                            // force ignores it).
+                            hoisted: if !f.alpha && sampler == SamplerKind::Sobol {
+                                3
+                            } else {
+                                0
+                            },
                         };
                         compose(&f, &Estimator::default(), &o);
                         // The refill layout (whole dispatches only), with and without the plan.
@@ -118,6 +125,43 @@ fn environment_code_is_left_out_where_the_scene_has_none() {
     assert!(punctual.has_function("direct_punctual"));
     assert!(punctual.used_bindings("render").unwrap().contains(&(0, 6)));
     assert!(!punctual.has_global("env_texels"));
+}
+
+#[test]
+fn hoisted_tests_are_compiled_in_only_for_a_split_scene() {
+    // KernelOptions::hoisted (bvh::hoist): the straight-line tests ahead of the BVH, only where
+    // the scene's BVH leaves its largest triangles out; refused with cut-out materials, whose
+    // scenes hoist nothing.
+    let e = Estimator::default();
+    let with = |hoisted, alpha| {
+        pathlab::render::kernel::composition(
+            &KernelFeatures {
+                alpha,
+                ..KernelFeatures::ALL
+            },
+            &e,
+            &KernelOptions {
+                hoisted,
+                ..KernelOptions::default()
+            },
+        )
+    };
+    let plain = with(0, false).unwrap().compose().unwrap();
+    let split = with(5, false).unwrap().compose().unwrap();
+    assert!(!plain.has_function("brute_hoisted"));
+    assert!(split.has_function("brute_hoisted") && split.has_function("bvh_traverse_from"));
+    let err = with(5, true).expect_err("hoisting with cut-out materials");
+    assert!(err.contains("cut-out"), "{err}");
+    // The brute force tests every triangle itself: the option changes nothing there.
+    let brute = KernelFeatures {
+        brute_force: Some(32),
+        ..KernelFeatures::ALL
+    };
+    let o = KernelOptions {
+        hoisted: 5,
+        ..KernelOptions::default()
+    };
+    assert!(!compose(&brute, &e, &o).has_function("brute_hoisted"));
 }
 
 #[test]

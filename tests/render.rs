@@ -450,3 +450,50 @@ fn time_limited_passes_start_small_and_at_most_double() {
     }
     assert_eq!(*seen.last().unwrap(), 4096);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hoisted triangles (src/bvh/hoist.rs): the same estimate as one BVH over every triangle
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn hoisting_the_large_triangles_keeps_the_estimate() {
+    // The Cornell box with a 6,400-triangle sphere: the BVH kernel tests the box's walls and
+    // blocks ahead of a BVH of the sphere. The same scene prepared with one tree over all
+    // triangles must give the same image: with the same seed the same paths (the two ray casts
+    // differ only in rounding, at the straight-line test's 1e-5 of the scene's size), so nearly
+    // every pixel agrees to 1e-4; with another seed the image means agree within 4 standard
+    // errors of their difference (expected difference 0).
+    let scene = common::cornell_with_sphere(40, 80);
+    let hoisted = common::prepare(scene.clone());
+    assert!(!hoisted.hoisted.is_empty(), "nothing hoisted");
+    let whole = Box::leak(Box::new(
+        pathlab::render::PreparedScene::with_hoisting(ctx(), scene.clone(), false).unwrap(),
+    ));
+    assert!(whole.hoisted.is_empty());
+    let camera = scene.camera(None).unwrap();
+    let run = |p: &'static pathlab::render::PreparedScene<'static>, seed: u32| {
+        let mut r = Renderer::new(p, &camera, &settings(32, 32, 8, false, seed)).unwrap();
+        r.render_spp(64).unwrap();
+        r.sums().unwrap().stats()
+    };
+    let (a, b) = (run(hoisted, 5), run(whole, 5));
+    let same = (0..a.mean.len())
+        .filter(|&i| {
+            (0..3).all(|c| (a.mean[i][c] - b.mean[i][c]).abs() <= 1e-4 * b.mean[i][c].max(1e-2))
+        })
+        .count();
+    assert!(
+        same as f64 >= 0.99 * a.mean.len() as f64,
+        "same seed: only {same} of {} pixels agree",
+        a.mean.len()
+    );
+    let c = run(hoisted, 6);
+    for ch in 0..3 {
+        let ((m1, s1), (m2, s2)) = (c.image_mean(ch), b.image_mean(ch));
+        let z = (m1 - m2) / (s1 * s1 + s2 * s2).sqrt();
+        assert!(
+            z.abs() < 4.0,
+            "channel {ch}: hoisted {m1} ± {s1}, whole tree {m2} ± {s2}: z = {z:.2}"
+        );
+    }
+}

@@ -4,7 +4,9 @@
 // brute_force.wgsl): `Hit`, `trace_closest`, `trace_any`, and `hit_shade` (the hit triangle's
 // shading record). It owns bindings 0, 1 and 10 of group 0.
 // It mirrors src/bvh/intersect.rs and Bvh::traverse operation for operation, so that the GPU
-// and the CPU reference agree (layout: src/bvh/mod.rs and src/bvh/wide.rs).
+// and the CPU reference agree (layout: src/bvh/mod.rs and src/bvh/wide.rs). Where the host
+// hoists a scene's largest triangles out of the tree (shader def HOISTED, src/bvh/hoist.rs),
+// trace_closest and trace_any test them first, in straight-line code.
 #define_import_path pathlab::trace
 
 #import pathlab::render::scene::{ShadeTri, shade_tri}
@@ -164,6 +166,13 @@ struct bvh_Triangle {
 // u, v: barycentric weights of p1 and p2.
 struct Hit { t: f32, tri: u32, u: f32, v: f32 }
 
+#ifdef HOISTED
+// The scene's largest triangles, tested in straight-line code before the BVH, which holds the
+// rest (src/bvh/hoist.rs; the host generates brute_hoisted into the scene's constants module:
+// render::scene_data::hoisted_wgsl). Not with ALPHA: cut-out materials hoist nothing.
+#import pathlab::trace::brute_data::brute_hoisted
+#endif
+
 #ifdef CONST_LIGHTS
 #import pathlab::trace::brute_data::brute_light
 
@@ -301,7 +310,16 @@ fn bvh_shift(prev: vec4<u32>, cur: vec4<u32>, next: vec4<u32>, d: i32) -> vec4<u
 }
 
 fn bvh_traverse(org: vec3<f32>, dir: vec3<f32>, t_min: f32, t_max_in: f32, any_hit: bool) -> Hit {
-    var best = Hit(min(t_max_in, bvh_T_LIMIT), bvh_MISS, 0.0, 0.0);
+    return bvh_traverse_from(org, dir, t_min, Hit(min(t_max_in, bvh_T_LIMIT), bvh_MISS, 0.0, 0.0),
+                             any_hit);
+}
+
+// bvh_traverse from a hit found before (or a miss at the ray's t_max): `best_in.t` limits the
+// ray, and a triangle of the tree replaces `best_in` where it is nearer or, at the same t, of
+// a lower index, as within the tree (the hoisted triangles' hit, shader def HOISTED).
+fn bvh_traverse_from(org: vec3<f32>, dir: vec3<f32>, t_min: f32, best_in: Hit,
+                     any_hit: bool) -> Hit {
+    var best = best_in;
 
     // Ray set-up (PreparedRay::new).
     let ad = abs(dir);
@@ -428,7 +446,12 @@ fn trace_closest(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
 #ifdef ALPHA
     return bvh_alpha_trace(origin, dir, t_max);
 #else
+#ifdef HOISTED
+    let h = brute_hoisted(origin, dir, min(t_max, bvh_T_LIMIT), false);
+    return bvh_traverse_from(origin, dir, 0.0, Hit(h.t, h.tri, h.u, h.v), false);
+#else
     return bvh_traverse(origin, dir, 0.0, t_max, false);
+#endif
 #endif
 }
 
@@ -437,6 +460,13 @@ fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
 #ifdef ALPHA
     return bvh_alpha_trace(origin, dir, t_max).tri != bvh_MISS;
 #else
+#ifdef HOISTED
+    // A lane the hoisted triangles block is done; the others traverse (the loop runs while any
+    // lane does).
+    if brute_hoisted(origin, dir, min(t_max, bvh_T_LIMIT), true).tri != bvh_MISS {
+        return true;
+    }
+#endif
     return bvh_traverse(origin, dir, 0.0, t_max, true).tri != bvh_MISS;
 #endif
 }

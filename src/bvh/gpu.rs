@@ -40,6 +40,27 @@ pub fn raycast_composition(entry: CastEntry, int64: bool) -> Composition {
     )
 }
 
+/// The public-interface ray-cast kernel (`CastEntry::Public`) for a scene split by
+/// `bvh::hoist`: `hoisted` (the hoisted triangles' positions with their scene indices, `ids`)
+/// are tested in straight-line code ahead of the BVH (shader def HOISTED), as the render
+/// kernels of such a scene do. With no hoisted triangles, the plain public kernel.
+pub fn hoisted_raycast_composition(
+    int64: bool,
+    hoisted: &[[glam::Vec3; 3]],
+    ids: &[u32],
+) -> Composition {
+    let c = raycast_composition(CastEntry::Public, int64);
+    if hoisted.is_empty() {
+        return c;
+    }
+    crate::render::kernel::with_brute_module(
+        c.def("HOISTED", crate::shader::Def::UInt(hoisted.len() as u32)),
+        "hoisted triangles",
+        crate::render::scene_data::brute_force_wgsl(&[], &[], &[])
+            + &crate::render::scene_data::hoisted_wgsl(hoisted, ids),
+    )
+}
+
 /// Rays per dispatch: 16384 workgroups of 64, and 32 MiB of rays.
 const CHUNK: usize = 1 << 20;
 

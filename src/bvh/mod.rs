@@ -29,6 +29,7 @@
 
 mod build;
 pub mod gpu;
+pub mod hoist;
 mod intersect;
 pub mod synth;
 pub mod wide;
@@ -221,6 +222,19 @@ impl Bvh {
             triangles,
             stats,
         }
+    }
+
+    /// [`Bvh::build`] over the triangles `subset` of `positions` (indices, ascending, at least
+    /// one): its triangles carry their indices in `positions`, so hits name them as a tree over
+    /// all of `positions` would, ties resolving to the lower of those indices as there.
+    pub fn build_subset(positions: &[[Vec3; 3]], subset: &[u32]) -> Bvh {
+        debug_assert!(subset.windows(2).all(|w| w[0] < w[1]));
+        let picked: Vec<[Vec3; 3]> = subset.iter().map(|&i| positions[i as usize]).collect();
+        let mut bvh = Self::build(&picked);
+        for t in &mut bvh.triangles {
+            t.index = subset[t.index as usize];
+        }
+        bvh
     }
 
     /// The nearest hit with `t` in `[ray.t_min, ray.t_max]`.

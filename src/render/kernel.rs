@@ -222,6 +222,10 @@ pub struct KernelOptions {
     /// the module the scene's: `PreparedScene::brute_source`), whatever casts the rays. 0: the
     /// light table and the ShadeTri buffer.
     pub const_lights: u32,
+    /// `n > 0`: the scene's BVH leaves out its `n` largest triangles, which the ray casts test
+    /// first in straight-line code (shader def HOISTED, `bvh::hoist`; the scene's constants
+    /// module must have them: `PreparedScene::brute_source`). BVH kernels only.
+    pub hoisted: u32,
 }
 
 /// Scenes with at most this many area lights read them from constants
@@ -370,6 +374,16 @@ pub fn composition(
     if options.const_lights > 0 && features.area_lights {
         c = c.def("CONST_LIGHTS", Def::UInt(options.const_lights));
     }
+    if options.hoisted > 0 && features.brute_force.is_none() {
+        if features.alpha {
+            return Err(
+                "internal: hoisted triangles with cut-out materials (a scene with MASK or \
+                        BLEND materials hoists none)"
+                    .into(),
+            );
+        }
+        c = c.def("HOISTED", Def::UInt(options.hoisted));
+    }
     if options.nan_every > 0 {
         c = c.def("NAN_EVERY", Def::UInt(options.nan_every));
     }
@@ -382,11 +396,16 @@ pub fn composition(
             "no scene",
             &vec![[glam::Vec3::ZERO; 3]; n as usize],
         ),
-        // The lights' constants are empty here: a renderer provides its scene's.
+        // The lights' constants are empty here and the hoisted triangles zeros: a renderer
+        // provides its scene's.
         None => with_brute_module(
             c.bind("pathlab::trace", "bvh/traverse.wgsl"),
             "no scene",
-            super::scene_data::brute_force_wgsl(&[], &[], &[]),
+            super::scene_data::brute_force_wgsl(&[], &[], &[])
+                + &super::scene_data::hoisted_wgsl(
+                    &vec![[glam::Vec3::ZERO; 3]; options.hoisted as usize],
+                    &(0..options.hoisted).collect::<Vec<_>>(),
+                ),
         ),
     };
     Ok(c)

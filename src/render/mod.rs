@@ -461,10 +461,9 @@ impl<'a> Renderer<'a> {
                 && !options.pixel_major
                 && kernel::refill_fits(&features, settings.max_depth),
             int64: prepared.ctx.int64,
-            const_lights: if prepared.light_count <= kernel::MAX_CONST_LIGHTS
-                && prepared.brute_source.is_some()
-            {
-                prepared.light_count
+            const_lights: prepared.const_lights,
+            hoisted: if features.brute_force.is_none() {
+                prepared.hoisted.len() as u32
             } else {
                 0
             },

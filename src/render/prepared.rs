@@ -44,8 +44,12 @@ pub struct PreparedScene<'a> {
     /// The world point at the kernels' origin: they see every position (geometry, lights,
     /// cameras) minus this ([`render_origin`]); zero for a scene near the world's origin.
     pub shift: Vec3,
-    /// The BVH of the positions the kernels see (world positions − `shift`).
+    /// The BVH of the positions the kernels see (world positions − `shift`), over the
+    /// triangles not in `hoisted`.
     pub bvh: Bvh,
+    /// The scene's largest triangles, which the BVH kernels test ahead of the BVH and the BVH
+    /// leaves out (`bvh::hoist`; indices into the scene, ascending; empty for most scenes).
+    pub hoisted: Vec<u32>,
     pub features: SceneFeatures,
     /// Emission is uploaded divided by this power of two (see [`radiance_scale`]).
     pub radiance_scale: f64,
@@ -59,6 +63,9 @@ pub struct PreparedScene<'a> {
     /// `kernel::MAX_CONST_LIGHTS` area lights, the lights alone (`CONST_LIGHTS`). Made once,
     /// composed into every renderer's kernel; `None` for scenes with neither.
     pub brute_source: Option<String>,
+    /// Area lights that `brute_source` holds for light samples (`KernelOptions::const_lights`;
+    /// 0: the kernels read the light table).
+    pub const_lights: u32,
     /// How next-event estimation shares its samples among the environment map, the punctual
     /// lights and the area lights (by power, `light::light_choice`).
     pub light_choice: crate::light::LightChoice,
@@ -76,16 +83,24 @@ impl<'a> PreparedScene<'a> {
     /// The kernels see the scene translated by −[`PreparedScene::shift`] ([`render_origin`]):
     /// geometry, lights and cameras alike, so that a scene far from the world's origin renders
     /// with the precision it has near it; `scene` keeps its world coordinates.
-    pub fn new(ctx: &'a GpuContext, mut scene: Scene) -> Result<Self> {
+    pub fn new(ctx: &'a GpuContext, scene: Scene) -> Result<Self> {
+        Self::with_hoisting(ctx, scene, true)
+    }
+
+    /// [`PreparedScene::new`], with `hoist: false` a BVH over every triangle (for comparison:
+    /// the hoisted triangles of `bvh::hoist` change rounding, not the estimate).
+    pub fn with_hoisting(ctx: &'a GpuContext, mut scene: Scene, hoist: bool) -> Result<Self> {
         let shift = render_origin(&scene);
         let local: Vec<[Vec3; 3]> = scene
             .positions
             .iter()
             .map(|t| t.map(|p| p - shift))
             .collect();
-        let bvh = Bvh::build(&local);
-        let mut data = SceneData::new(&scene, &local);
         let kernel_features = super::kernel::KernelFeatures::of_scene(&scene);
+        // Cut-out materials hoist nothing: their ray casts walk hits in order through the BVH.
+        let split = crate::bvh::hoist::split(&local, hoist && !kernel_features.alpha);
+        let (bvh, hoisted) = (split.bvh, split.hoisted);
+        let mut data = SceneData::new(&scene, &local);
         let max_binding = ctx.limits.max_storage_buffer_binding_size;
         let textures = if kernel_features.textures {
             let t = crate::texture::GpuTextures::new(&scene, None, max_binding)?;
@@ -115,6 +130,10 @@ impl<'a> PreparedScene<'a> {
         }
         let usage = wgpu::BufferUsages::empty();
         let (tri_verts, tri_tails) = bvh.gpu_triangles();
+        let hoisted_source = (!hoisted.is_empty()).then(|| {
+            let tris: Vec<[Vec3; 3]> = hoisted.iter().map(|&i| local[i as usize]).collect();
+            scene_data::hoisted_wgsl(&tris, &hoisted)
+        });
         let features = SceneFeatures::of(&scene);
         let radius = 0.5 * scene.bounds().extent().length().max(f32::MIN_POSITIVE);
         let env_table = scene.environment.as_ref().and_then(|env| {
@@ -233,28 +252,35 @@ impl<'a> PreparedScene<'a> {
             )?,
         };
         ctx.check()?;
+        let small = scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES;
+        let lights_in_constants = data.lights.len() <= super::kernel::MAX_CONST_LIGHTS as usize
+            && scene.triangle_count() <= 1 << 24;
         Ok(PreparedScene {
+            const_lights: if small || lights_in_constants {
+                data.lights.len() as u32
+            } else {
+                0
+            },
             ctx,
             light_count: data.lights.len() as u32,
             material_count: data.materials.len() as u32,
-            brute_source: if scene.triangle_count() <= BRUTE_FORCE_MAX_TRIANGLES {
+            brute_source: if small {
                 Some(scene_data::brute_force_wgsl(
                     &local,
                     &data.shade_tris,
                     &data.lights,
                 ))
-            } else if data.lights.len() <= super::kernel::MAX_CONST_LIGHTS as usize
-                && scene.triangle_count() <= 1 << 24
-            {
+            } else if lights_in_constants {
                 // The lights alone, for the BVH kernels' light samples (CONST_LIGHTS). The
-                // constants carry triangle indices as f32 values, exact below 2^24.
-                Some(scene_data::brute_force_wgsl(
-                    &[],
-                    &data.shade_tris,
-                    &data.lights,
-                ))
+                // constants carry triangle indices as f32 values, exact below 2^24. And the
+                // hoisted triangles' tests, where there are any.
+                Some(
+                    scene_data::brute_force_wgsl(&[], &data.shade_tris, &data.lights)
+                        + hoisted_source.as_deref().unwrap_or(""),
+                )
             } else {
-                None
+                // Too many lights for constants: the hoisted triangles' tests alone.
+                hoisted_source.map(|h| scene_data::brute_force_wgsl(&[], &[], &[]) + &h)
             },
             light_choice,
             punctual_count: punctual.len() as u32,
@@ -262,6 +288,7 @@ impl<'a> PreparedScene<'a> {
             scene,
             shift,
             bvh,
+            hoisted,
             features,
             radiance_scale,
             buffers,

@@ -211,6 +211,67 @@ pub fn brute_force_wgsl(
     s
 }
 
+/// The hoisted triangles' tests (`bvh::hoist`) for the module [`BRUTE_DATA`] of a scene the BVH
+/// traces: `positions` (as the kernels see them) with their indices in the scene, `ids`.
+/// `brute_hoisted(org, dir, t_max, any_hit)` tests each in straight-line code, its
+/// [`brute_force_transforms`] rows written into the call as literals (so the driver compiles
+/// them as immediates, as the brute force's constants), with the brute force's rules: the
+/// barycentric bounds widened by 1e-6, t in (0, t_max], the nearest kept, ties to the lower
+/// index; any-hit queries return after every eight tests once something is hit. It returns
+/// `brute_Hoisted` (t, the scene index or 0xffffffff, u, v), where `shaders/bvh/traverse.wgsl`
+/// (shader def HOISTED) starts the BVH traversal.
+pub fn hoisted_wgsl(positions: &[[Vec3; 3]], ids: &[u32]) -> String {
+    use std::fmt::Write as _;
+    debug_assert_eq!(positions.len(), ids.len());
+    let rows = brute_force_transforms(positions);
+    let mut s = String::from(
+        "
+struct brute_Hoisted { t: f32, tri: u32, u: f32, v: f32 }
+
+fn brute_hoisted_test(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, k: u32, org: vec3<f32>,
+                      dir: vec3<f32>, best: ptr<function, brute_Hoisted>) {
+    let o = org - vec3<f32>(r0.w, r1.w, r2.w);
+    let t = -dot(r2.xyz, o) / dot(r2.xyz, dir);
+    let p = o + t * dir;
+    let u = dot(r0.xyz, p);
+    let v = dot(r1.xyz, p);
+    if u >= -1e-6 && v >= -1e-6 && u + v <= 1.000001 && t > 0.0 && t <= (*best).t
+        && (t < (*best).t || k < (*best).tri) {
+        *best = brute_Hoisted(t, k, clamp(u, 0.0, 1.0), clamp(v, 0.0, 1.0));
+    }
+}
+
+fn brute_hoisted(org: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> brute_Hoisted {
+    var best = brute_Hoisted(t_max, 0xffffffffu, 0.0, 0.0);
+",
+    );
+    let lit = |r: &[f32; 4]| {
+        format!(
+            "vec4<f32>({:?}f, {:?}f, {:?}f, {:?}f)",
+            r[0], r[1], r[2], r[3]
+        )
+    };
+    for (k, (tri, id)) in rows.chunks(3).zip(ids).enumerate() {
+        if k > 0 && k % 8 == 0 {
+            s.push_str(
+                "    if any_hit && best.tri != 0xffffffffu {\n        return best;\n    }\n",
+            );
+        }
+        // A triangle spanning more than f32's range gets zero rows: never hit.
+        let finite = tri.iter().flatten().all(|c| c.is_finite());
+        let row = |i: usize| lit(if finite { &tri[i] } else { &[0.0; 4] });
+        let _ = writeln!(
+            s,
+            "    brute_hoisted_test({}, {}, {}, {id}u, org, dir, &best);",
+            row(0),
+            row(1),
+            row(2)
+        );
+    }
+    s.push_str("    return best;\n}\n");
+    s
+}
+
 /// A triangle's shading record as the brute-force constants carry it: (normal_a, material as an
 /// f32 value), (normal_b, light_pmf), (normal_c, area), (ng, 0) — ShadeTri's own layout with the
 /// material index converted (exact below 2^24).

@@ -1,6 +1,5 @@
 //! `pathlab info`: what a scene holds and how pathlab will render it.
 
-use crate::bvh::Bvh;
 use anyhow::Result;
 use std::path::Path;
 
@@ -43,13 +42,30 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             o.x, o.y, o.z
         );
     }
-    let bvh = Bvh::build(&scene.positions);
+    // As the renderer splits it (render::PreparedScene): cut-out materials hoist nothing.
+    let clock = std::time::Instant::now();
+    let alpha = crate::scene::SceneFeatures::of(&scene).alpha;
+    let split = crate::bvh::hoist::split(&scene.positions, !alpha);
+    let split_seconds = clock.elapsed().as_secs_f64();
+    let bvh = &split.bvh;
     let s = &bvh.stats;
     println!(
         "bvh:          {} binary nodes collapsed to {} 4-wide ones (traversal stack ≤ {} entries), {} leaves ({}..{} triangles, mean {:.2}), depth {}, SAH cost {:.3}, {:.1} bytes/triangle, built in {:.3} s",
         s.nodes, s.wide_nodes, crate::bvh::wide::stack_bound(&bvh.wide), s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth,
         s.sah_cost, s.bytes_per_triangle, s.build_seconds
     );
+    if split.hoisted.is_empty() {
+        println!("hoisted:      none (the BVH holds every triangle)");
+    } else {
+        println!(
+            "hoisted:      {} largest triangles tested ahead of the BVH, which holds the other {}: estimated cost per ray {:.2} against {:.2} for one tree over all (SAH units; the split and its trees built in {:.3} s)",
+            split.hoisted.len(),
+            s.triangles,
+            split.cost_split,
+            split.cost_whole,
+            split_seconds
+        );
+    }
     let features = crate::scene::SceneFeatures::of(&scene);
     let names = features.names();
     println!(

@@ -155,3 +155,19 @@ pub fn pathlab_err(dir: &std::path::Path, args: &[&str]) -> String {
     );
     err
 }
+
+/// The Cornell box (`scenes/cornell-box.gltf`, 32 triangles) with a sphere of
+/// `2 · rings · segments` triangles in its white material floating in the middle: more than
+/// 64 triangles, so the BVH traces it, and the box's walls and blocks are large next to the
+/// sphere's triangles, so `bvh::hoist` tests them ahead of a BVH of the sphere.
+pub fn cornell_with_sphere(rings: u32, segments: u32) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.gltf");
+    let mut scene = pathlab::scene::gltf::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let white = scene.material_ids[0];
+    let mut sphere = pathlab::bvh::synth::uv_sphere(rings, segments, |_| 0.8);
+    sphere.transform(glam::Mat3::IDENTITY, glam::Vec3::new(2.78, 3.2, 2.6));
+    for t in sphere.triangles() {
+        scene.push_triangle(t, white);
+    }
+    scene
+}
