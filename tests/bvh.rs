@@ -914,6 +914,15 @@ fn scenes_without_large_triangles_hoist_nothing() {
     let cube = synth::tessellated_cube(2).triangles();
     assert!(cube.len() <= 64);
     assert!(hoist::candidates(&cube).is_empty());
+    // Nor a sliver across the scene (its map to barycentrics would round badly): the sphere
+    // with one needle of a triangle through it.
+    let mut needle = sphere.clone();
+    needle.push([
+        Vec3::new(-3.0, -3.0, -3.0),
+        Vec3::new(3.0, 3.0, 3.0),
+        Vec3::new(3.0, 3.0, 3.0001),
+    ]);
+    assert!(hoist::candidates(&needle).is_empty());
     // And `allow: false` hoists nothing where there would be candidates.
     let boxed = common::cornell_with_sphere(40, 80);
     assert!(!hoist::candidates(&boxed.positions).is_empty());

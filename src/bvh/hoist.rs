@@ -70,8 +70,24 @@ fn half_area_of<'a>(tris: impl Iterator<Item = &'a [Vec3; 3]>) -> f64 {
     e.x * e.y + e.y * e.z + e.z * e.x
 }
 
+/// Whether the straight-line test may stand in for the BVH's watertight one on `t`: its area is
+/// at least [`MIN_FILL`] of its box's largest face (a sliver's map to barycentrics has huge
+/// entries, and rounds badly), and its box is below 1e30 on every side (the map's entries,
+/// about 1 / size, stay normal f32 numbers).
+fn well_shaped(t: &[Vec3; 3]) -> bool {
+    let [a, b, c] = t.map(|p| p.as_dvec3());
+    let area = 0.5 * (b - a).cross(c - a).length();
+    let e = a.max(b).max(c) - a.min(b).min(c);
+    let face = (e.x * e.y).max(e.y * e.z).max(e.z * e.x);
+    e.max_element() < 1e30 && area >= MIN_FILL * face
+}
+
+/// See [`well_shaped`]: a right triangle filling half its box's face has 0.5.
+pub const MIN_FILL: f64 = 1e-3;
+
 /// The candidates of `positions`, largest box first: at most [`MAX_HOISTED`], each with at least
-/// [`MIN_AREA_FRACTION`] of the scene box's surface area. Empty for scenes of at most
+/// [`MIN_AREA_FRACTION`] of the scene box's surface area and well shaped (not a sliver: its
+/// area at least [`MIN_FILL`] of its box's largest face). Empty for scenes of at most
 /// [`MAX_HOISTED`] triangles (the brute force tests them all).
 pub fn candidates(positions: &[[Vec3; 3]]) -> Vec<u32> {
     if positions.len() <= MAX_HOISTED {
@@ -84,6 +100,7 @@ pub fn candidates(positions: &[[Vec3; 3]]) -> Vec<u32> {
     let mut c: Vec<(f64, u32)> = positions
         .iter()
         .enumerate()
+        .filter(|(_, t)| well_shaped(t))
         .map(|(i, t)| (half_area_of(std::iter::once(t)) / root, i as u32))
         .filter(|&(a, _)| a >= MIN_AREA_FRACTION)
         .collect();
