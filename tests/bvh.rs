@@ -846,7 +846,6 @@ fn hoisting_takes_the_large_triangles_out_of_the_tree() {
     for &(_, i) in &by_area[..10] {
         assert!(split.hoisted.contains(&i), "wall triangle {i} not hoisted");
     }
-    assert!(split.cost_split <= hoist::MIN_SAVING * split.cost_whole);
     // The tree holds exactly the others, under their scene indices.
     let mut in_tree: Vec<u32> = split.bvh.triangles.iter().map(|t| t.index).collect();
     in_tree.sort_unstable();

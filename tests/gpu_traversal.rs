@@ -286,8 +286,12 @@ fn gpu_hoisted_triangles_ahead_of_the_bvh_match_the_whole_tree() {
     let caster = RayCaster::from_kernel(ctx, &split.bvh, &kernel, "cast_main").unwrap();
     // Rays from inside the box, and shadow-like rays of finite reach, none starting on a
     // surface (the public interface takes t in (0, t_max]).
+    // A finite reach is kept away from the nearest hit by more than the straight-line test's
+    // rounding, so that hit or miss does not hang on it.
     let mut rng = Rng::new(21);
     let b = scene.bounds();
+    let size = (b.max - b.min).max_element();
+    let whole = Bvh::build(pos);
     let inside = |rng: &mut Rng| {
         rng.vec3(
             b.min + 0.05 * (b.max - b.min),
@@ -295,16 +299,21 @@ fn gpu_hoisted_triangles_ahead_of_the_bvh_match_the_whole_tree() {
         )
     };
     let mut rays = Vec::new();
-    for k in 0..20_000 {
+    while rays.len() < 20_000 {
         let mut r = Ray::new(inside(&mut rng), rng.unit_vector());
-        if k % 2 == 1 {
+        if rays.len() % 2 == 1 {
             r.t_max = rng.range(0.0, 6.0);
+            let far = whole.closest_hit(&Ray {
+                t_max: f32::INFINITY,
+                ..r
+            });
+            if far.is_some_and(|h| (h.t - r.t_max).abs() <= 10.0 * REL_T * size) {
+                continue;
+            }
         }
         rays.push(r);
     }
     let gpu = caster.cast(&rays).unwrap();
-    let whole = Bvh::build(pos);
-    let size = (b.max - b.min).max_element();
     let a = compare_within("hoisted", &whole, &rays, &gpu, true, size);
     let sphere_hits = gpu
         .iter()
@@ -314,6 +323,67 @@ fn gpu_hoisted_triangles_ahead_of_the_bvh_match_the_whole_tree() {
         a.hits >= 10_000 && sphere_hits >= 500,
         "{a:?}, {sphere_hits} sphere hits"
     );
+}
+
+#[test]
+fn gpu_hoisted_and_tree_triangles_leave_no_gap_along_a_shared_edge() {
+    // The unit square at y = 0 cut along its diagonal x = z: the half x ≥ z one triangle tested
+    // ahead of the BVH (shader def HOISTED), the half x ≤ z 400 small triangles of a 20 × 20
+    // grid in the BVH, whose diagonal vertices lie on the big triangle's edge. Every ray aimed
+    // from above at a point of the square, most of them at the shared edge, must hit the plane:
+    // a ray slipping between the two sets' tests would miss.
+    use pathlab::bvh::gpu::hoisted_raycast_composition;
+    let ctx = context();
+    let n = 20;
+    let p = |i: u32, j: u32| Vec3::new(i as f32 / n as f32, 0.0, j as f32 / n as f32);
+    let mut pos = vec![[
+        Vec3::ZERO,
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 1.0),
+    ]];
+    for i in 0..n {
+        for j in i..n {
+            if j == i {
+                pos.push([p(i, i), p(i, i + 1), p(i + 1, i + 1)]);
+            } else {
+                pos.push([p(i, j), p(i + 1, j), p(i + 1, j + 1)]);
+                pos.push([p(i, j), p(i + 1, j + 1), p(i, j + 1)]);
+            }
+        }
+    }
+    assert_eq!(pos.len(), 1 + n as usize * n as usize);
+    let rest: Vec<u32> = (1..pos.len() as u32).collect();
+    let bvh = Bvh::build_subset(&pos, &rest);
+    let kernel = hoisted_raycast_composition(ctx.int64, &pos[..1], &[0])
+        .compose()
+        .unwrap();
+    let caster = RayCaster::from_kernel(ctx, &bvh, &kernel, "cast_main").unwrap();
+    let mut rng = Rng::new(22);
+    let mut rays = Vec::new();
+    for k in 0..20_000 {
+        // Targets inside the square by 1e-3, most on the diagonal to within an ulp or so.
+        let d = rng.range(1e-3, 1.0 - 1e-3);
+        let target = if k % 4 == 0 {
+            Vec3::new(d, 0.0, rng.range(1e-3, 1.0 - 1e-3))
+        } else {
+            Vec3::new(d + rng.range(-1e-7, 1e-7), 0.0, d)
+        };
+        let o = Vec3::new(
+            rng.range(-1.0, 2.0),
+            rng.range(0.2, 2.0),
+            rng.range(-1.0, 2.0),
+        );
+        rays.push(Ray::new(o, target - o));
+    }
+    let gpu = caster.cast(&rays).unwrap();
+    for (k, (r, (h, any))) in rays.iter().zip(&gpu).enumerate() {
+        let h = h.unwrap_or_else(|| panic!("ray {k} {r:?}: no hit, it slipped through"));
+        let y = r.origin.y + h.t * r.dir.y;
+        assert!(
+            y.abs() <= 1e-5 && *any,
+            "ray {k}: hit {h:?} at y = {y}, any-hit {any}"
+        );
+    }
 }
 
 #[test]

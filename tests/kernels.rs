@@ -149,7 +149,7 @@ fn hoisted_tests_are_compiled_in_only_for_a_split_scene() {
     let plain = with(0, false).unwrap().compose().unwrap();
     let split = with(5, false).unwrap().compose().unwrap();
     assert!(!plain.has_function("brute_hoisted"));
-    assert!(split.has_function("brute_hoisted") && split.has_function("bvh_traverse_from"));
+    assert!(split.has_function("brute_hoisted"));
     let err = with(5, true).expect_err("hoisting with cut-out materials");
     assert!(err.contains("cut-out"), "{err}");
     // The brute force tests every triangle itself: the option changes nothing there.

@@ -470,6 +470,15 @@ fn hoisting_the_large_triangles_keeps_the_estimate() {
         pathlab::render::PreparedScene::with_hoisting(ctx(), scene.clone(), false).unwrap(),
     ));
     assert!(whole.hoisted.is_empty());
+    // Cut-out materials hoist nothing (their ray casts walk a ray's hits in order).
+    let mut cut = scene.clone();
+    let m = cut.material_ids[0] as usize;
+    cut.materials[m].alpha_mode = pathlab::scene::AlphaMode::Mask;
+    let cut = pathlab::render::PreparedScene::new(ctx(), cut).unwrap();
+    assert!(
+        cut.hoisted.is_empty(),
+        "cut-out materials and hoisted triangles"
+    );
     let camera = scene.camera(None).unwrap();
     let run = |p: &'static pathlab::render::PreparedScene<'static>, seed: u32| {
         let mut r = Renderer::new(p, &camera, &settings(32, 32, 8, false, seed)).unwrap();

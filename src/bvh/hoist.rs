@@ -72,14 +72,15 @@ fn half_area_of<'a>(tris: impl Iterator<Item = &'a [Vec3; 3]>) -> f64 {
 
 /// Whether the straight-line test may stand in for the BVH's watertight one on `t`: its area is
 /// at least [`MIN_FILL`] of its box's largest face (a sliver's map to barycentrics has huge
-/// entries, and rounds badly), and its box is below 1e30 on every side (the map's entries,
-/// about 1 / size, stay normal f32 numbers).
+/// entries, and rounds badly), and its box's largest side is within 1e-30 to 1e30 (the map's
+/// entries, about 1 / size, stay normal f32 numbers; a non-finite map would lose the triangle,
+/// which is no longer in the BVH).
 fn well_shaped(t: &[Vec3; 3]) -> bool {
     let [a, b, c] = t.map(|p| p.as_dvec3());
     let area = 0.5 * (b - a).cross(c - a).length();
     let e = a.max(b).max(c) - a.min(b).min(c);
     let face = (e.x * e.y).max(e.y * e.z).max(e.z * e.x);
-    e.max_element() < 1e30 && area >= MIN_FILL * face
+    (1e-30..1e30).contains(&e.max_element()) && area >= MIN_FILL * face
 }
 
 /// See [`well_shaped`]: a right triangle filling half its box's face has 0.5.

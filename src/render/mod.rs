@@ -25,7 +25,7 @@ mod timer;
 
 pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
 pub use pacing::{Pacer, Pacing, GPU_TARGET};
-pub use prepared::PreparedScene;
+pub use prepared::{render_origin, PreparedScene};
 
 use crate::bsdf::albedo_table::BINDING as ALBEDO_BINDING;
 use crate::bvh::BINDING_TRI_TAILS as BVH_TRI_TAILS;

@@ -98,7 +98,11 @@ impl<'a> PreparedScene<'a> {
             .collect();
         let kernel_features = super::kernel::KernelFeatures::of_scene(&scene);
         // Cut-out materials hoist nothing: their ray casts walk hits in order through the BVH.
-        let split = crate::bvh::hoist::split(&local, hoist && !kernel_features.alpha);
+        // Nor do the scenes the brute force traces (which has no hoisted tests).
+        let split = crate::bvh::hoist::split(
+            &local,
+            hoist && !kernel_features.alpha && kernel_features.brute_force.is_none(),
+        );
         let (bvh, hoisted) = (split.bvh, split.hoisted);
         let mut data = SceneData::new(&scene, &local);
         let max_binding = ctx.limits.max_storage_buffer_binding_size;

@@ -42,10 +42,17 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             o.x, o.y, o.z
         );
     }
-    // As the renderer splits it (render::PreparedScene): cut-out materials hoist nothing.
+    // As the renderer splits it (render::PreparedScene, on the positions its kernels see):
+    // cut-out materials hoist nothing.
     let clock = std::time::Instant::now();
     let alpha = crate::scene::SceneFeatures::of(&scene).alpha;
-    let split = crate::bvh::hoist::split(&scene.positions, !alpha);
+    let shift = crate::render::render_origin(&scene);
+    let local: Vec<[glam::Vec3; 3]> = scene
+        .positions
+        .iter()
+        .map(|t| t.map(|p| p - shift))
+        .collect();
+    let split = crate::bvh::hoist::split(&local, !alpha);
     let split_seconds = clock.elapsed().as_secs_f64();
     let bvh = &split.bvh;
     let s = &bvh.stats;
@@ -93,8 +100,12 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     );
     scene.environment = env;
     let kernel = crate::render::kernel::KernelFeatures::of_scene(&scene);
+    let options = crate::render::kernel::KernelOptions {
+        hoisted: split.hoisted.len() as u32,
+        ..Default::default()
+    };
     let mut composition =
-        crate::render::kernel::composition(&kernel, &Default::default(), &Default::default())
+        crate::render::kernel::composition(&kernel, &Default::default(), &options)
             .map_err(anyhow::Error::msg)?;
     if kernel.brute_force.is_some() {
         composition =
