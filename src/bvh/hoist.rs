@@ -110,6 +110,15 @@ pub fn candidates(positions: &[[Vec3; 3]]) -> Vec<u32> {
     c.into_iter().map(|(_, i)| i).collect()
 }
 
+/// The indices below `n` that are not in `taken`, ascending.
+fn complement(n: usize, taken: &[u32]) -> Vec<u32> {
+    let mut out = vec![false; n];
+    for &i in taken {
+        out[i as usize] = true;
+    }
+    (0..n as u32).filter(|&i| !out[i as usize]).collect()
+}
+
 /// Most triangles of the trees [`split`] builds to compare costs: scenes of more are
 /// represented by every n-th triangle that is not a candidate, with all the candidates.
 pub const ESTIMATE_TRIANGLES: usize = 1 << 14;
@@ -135,13 +144,7 @@ pub fn split(positions: &[[Vec3; 3]], allow: bool) -> Split {
             cost_split: cost,
         };
     }
-    let mut is_cand = vec![false; positions.len()];
-    for &i in &cand {
-        is_cand[i as usize] = true;
-    }
-    let others: Vec<u32> = (0..positions.len() as u32)
-        .filter(|&i| !is_cand[i as usize])
-        .collect();
+    let others = complement(positions.len(), &cand);
     let stride = others.len().div_ceil(ESTIMATE_TRIANGLES).max(1);
     let sample: Vec<[Vec3; 3]> = others
         .iter()
@@ -185,15 +188,8 @@ pub fn split(positions: &[[Vec3; 3]], allow: bool) -> Split {
     }
     let mut hoisted = cand[..k].to_vec();
     hoisted.sort_unstable();
-    let mut out = vec![false; positions.len()];
-    for &i in &hoisted {
-        out[i as usize] = true;
-    }
-    let rest: Vec<u32> = (0..positions.len() as u32)
-        .filter(|&i| !out[i as usize])
-        .collect();
     Split {
-        bvh: Bvh::build_subset(positions, &rest),
+        bvh: Bvh::build_subset(positions, &complement(positions.len(), &hoisted)),
         hoisted,
         cost_whole,
         cost_split,
