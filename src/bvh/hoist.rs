@@ -126,7 +126,8 @@ pub const ESTIMATE_TRIANGLES: usize = 1 << 14;
 /// Builds the BVH for `positions` and chooses the triangles hoisted ahead of it (module doc);
 /// `allow: false` builds the whole tree and hoists nothing. The costs are compared on trees
 /// over at most [`ESTIMATE_TRIANGLES`] triangles (every n-th of the non-candidates with all
-/// the candidates), so that the choice costs a few milliseconds whatever the scene's size;
+/// the candidates), so that the choice costs a few trees of that size
+/// (tens of milliseconds) whatever the scene's size;
 /// then the chosen tree is built over the whole scene.
 pub fn split(positions: &[[Vec3; 3]], allow: bool) -> Split {
     let cand = if allow {
