@@ -7,7 +7,12 @@ shade (a cap open at the bottom, standing on short gaps above the floor), the sc
 concentrated noise for adaptive sampling: light leaves the shade only through the gaps after a
 bounce off the floor inside it, so the floor around the shade is lit by paths that BSDF sampling
 finds rarely and light sampling never, while the rest of the box is lit smoothly by the ceiling
-light.
+light; and scenes/cornell-box-dim-lamp.gltf: the same lamp in a dim room, the scene where that
+noise is most concentrated: no blocks, the walls and ceiling at DIM_ALBEDO of their colours (the
+floor and the shade keep the white), the ceiling light at DIM_CEILING of its radiance, so that
+nearly every pixel is lit straight from the small ceiling light with little indirect light (a
+relative variance per sample of about 0.01 in the median pixel, against 1.7 in the lamp box)
+while the floor around the shade keeps the lamp's rare paths.
 
 Python 3 standard library only. Run it from anywhere: `python3 scenes/make_cornell_box.py`.
 
@@ -54,6 +59,10 @@ TALL_BLOCK = ([(423.0, 247.0), (265.0, 296.0), (314.0, 456.0), (472.0, 406.0)], 
 LAMP_X, LAMP_Z, LAMP_GAP, LAMP_TOP = (3.7, 4.7), (0.6, 1.6), 0.08, 1.0
 LAMP_LIGHT = [(4.05, 0.98, 0.95), (4.35, 0.98, 0.95), (4.35, 0.98, 1.25), (4.05, 0.98, 1.25)]
 LAMP_RADIANCE = (60.0, 60.0, 60.0)
+
+# The dim room of the lamp (cornell-box-dim-lamp.gltf): walls' and ceiling's albedo and the
+# ceiling light's radiance as fractions of the box's.
+DIM_ALBEDO, DIM_CEILING = 0.15, 0.3
 
 
 def sub(a, b):
@@ -214,9 +223,10 @@ def main():
     write(materials=False)
     write(materials=True)
     write(materials=False, lamp=True)
+    write(materials=False, lamp=True, dim=True)
 
 
-def write(materials, lamp=False):
+def write(materials, lamp=False, dim=False):
     white, red, green = box_walls()
     light = orient(LIGHT, (0.0, -1.0, 0.0))
     short_block = block(*SHORT_BLOCK)
@@ -248,10 +258,23 @@ def write(materials, lamp=False):
                  ("green wall", green, 2), ("light", [light], 3),
                  ("short block", short_block, 5), ("tall block", tall_block, 4)]
         uv = {"floor": 4.0}
+    shade_material = 0
+    if dim:
+        # No blocks; dark walls and ceiling, a white floor and shade, a dimmer ceiling light.
+        mats = [material(m["name"], [c * DIM_ALBEDO for c in
+                                     m["pbrMetallicRoughness"]["baseColorFactor"][:3]])
+                for m in mats[:3]]
+        mats.append(material("light", (0.78, 0.78, 0.78),
+                             emission=tuple(DIM_CEILING * c for c in (17.0, 12.0, 4.0))))
+        mats.append(material("floor", (0.725, 0.71, 0.68)))
+        floor_quad, ceiling_back = white[0], white[1:]
+        parts = [("floor", [floor_quad], 4), ("walls", ceiling_back, 0), ("red wall", red, 1),
+                 ("green wall", green, 2), ("light", [light], 3)]
+        shade_material = 4
     if lamp:
         mats.append(material("lamp", (0.78, 0.78, 0.78), emission=LAMP_RADIANCE))
-        parts += [("lamp shade", lamp_shade(), 0),
-                  ("lamp light", [orient(LAMP_LIGHT, (0.0, -1.0, 0.0))], 4)]
+        parts += [("lamp shade", lamp_shade(), shade_material),
+                  ("lamp light", [orient(LAMP_LIGHT, (0.0, -1.0, 0.0))], len(mats) - 1)]
     b = Builder()
     meshes = [{"name": name, "primitives": [b.primitive(quads, m, uv.get(name))]}
               for name, quads, m in parts]
@@ -289,6 +312,7 @@ def write(materials, lamp=False):
                           + base64.b64encode(checker_png()).decode("ascii")}]
         doc["textures"] = [{"sampler": 0, "source": 0}]
     name = ("cornell-box-materials.gltf" if materials
+            else "cornell-box-dim-lamp.gltf" if dim
             else "cornell-box-lamp.gltf" if lamp else "cornell-box.gltf")
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
     with open(out, "w") as f:

@@ -422,4 +422,15 @@ fn the_lamp_scene_hides_a_bright_light_behind_its_shade() {
         z > 6.0,
         "the lamp's quarter {with} vs {without} without it: z = {z}"
     );
+    // The dim room of the same lamp (scenes/cornell-box-dim-lamp.gltf): no blocks, the ceiling
+    // light at 0.3 of its radiance, the lamp as before, hidden too.
+    let dim = prepare(load("cornell-box-dim-lamp.gltf"));
+    assert_eq!(dim.scene.triangle_count(), 24);
+    assert_eq!(dim.scene.area_lights.len(), emitters);
+    let direct = common::render(dim, &common::settings(32, 1, 5), e, 8);
+    let brightest = direct.mean.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+    assert!(
+        (0.3 * 16.0..=0.3 * 17.0 + 1e-3).contains(&brightest),
+        "dim room: brightest pixel seen directly {brightest}: its ceiling light (5.1), not the lamp"
+    );
 }
