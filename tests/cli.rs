@@ -670,3 +670,21 @@ fn bsdf_option_picks_the_bsdf() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("velvet"));
     assert!(!tmp("bsdf-bad.png").exists());
 }
+
+/// `pathlab info | head -1`: when the reader closes the pipe, `info` ends quietly with success
+/// (as `ls` and `cat` do), not with a panic about a broken pipe. The pipe's read end is closed
+/// before the listing is written (the scene loads first), so the first line's write fails.
+#[test]
+fn info_into_a_closed_pipe_ends_quietly() {
+    let mut child = pathlab()
+        .arg("info")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}

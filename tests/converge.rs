@@ -38,6 +38,17 @@ fn converge(budget: &str, extra: &[&str], dir: &std::path::Path) -> String {
     stdout
 }
 
+/// `converge.csv` in `dir`: its header and its rows, split at the commas.
+fn read_csv(dir: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
 #[test]
 fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
     let dir = tmp("run");
@@ -51,14 +62,9 @@ fn converge_writes_csv_json_and_plots_with_the_documented_columns() {
     assert_eq!((reference.width, reference.height), (16, 16));
 
     // CSV: the documented header, one row per wave, spp doubling from 1 within each sampler.
-    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (header, rows) = read_csv(&dir);
     assert_eq!(header, COLUMNS.to_vec());
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
     assert!(rows.iter().all(|r| r.len() == COLUMNS.len()));
     for sampler in ["independent", "stratified", "sobol"] {
         let mine: Vec<&Vec<String>> = rows
@@ -178,13 +184,8 @@ fn converge_compares_strategies_against_one_reference_per_integrator() {
     assert!(dir.join("reference-irradiance.exr").is_file());
     assert!(!dir.join("reference.exr").exists());
 
-    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (header, rows) = read_csv(&dir);
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
     let of = |e: &str| -> Vec<&Vec<String>> {
         rows.iter().filter(|r| r[col("estimator")] == e).collect()
     };
@@ -435,14 +436,11 @@ fn slope_fit_recovers_a_power_law() {
 
 /// The RMSE column of `dir/converge.csv` for `sampler`, wave by wave.
 fn rmse_column(dir: &std::path::Path, sampler: &str) -> Vec<String> {
-    let csv = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (header, rows) = read_csv(dir);
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
+    rows.into_iter()
         .filter(|r| r[col("sampler")] == sampler)
-        .map(|r| r[col("rmse")].to_string())
+        .map(|r| r[col("rmse")].clone())
         .collect()
 }
 
@@ -522,4 +520,80 @@ fn converge_reuses_a_reference_runs_lhs_and_fixed_and_refuses_a_wrong_size() {
     assert!(!tmp("reuse-wrong-size").join("converge.csv").exists());
     let _ = std::fs::remove_dir_all(&first);
     let _ = std::fs::remove_dir_all(&second);
+}
+
+/// An adaptive study: waves of equal spp run side by side (uniform sampling's 16-spp wave, then
+/// the adaptive render's first, rather than all of one configuration's waves before the
+/// other's), and every spp both reached gets a gain line whose figures are the CSV's own
+/// ratios: uniform rel_mse over adaptive rel_mse at equal spp, times the seconds' ratio by time.
+#[test]
+fn an_adaptive_study_alternates_its_configurations_and_reports_gains_from_its_rows() {
+    let dir = tmp("adaptive");
+    let stdout = converge(
+        "8",
+        &[
+            "--reference-spp",
+            "256",
+            "--sampler",
+            "independent",
+            "--adaptive",
+            "none,pilot",
+        ],
+        &dir,
+    );
+    let line_of = |label: &str, spp: u64| {
+        stdout
+            .lines()
+            .position(|l| {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                f.len() > 3 && f[0] == label && f[2] == spp.to_string() && f[3] == "spp"
+            })
+            .unwrap_or_else(|| panic!("no {label} {spp} spp line in\n{stdout}"))
+    };
+    for spp in [16, 32] {
+        assert_eq!(
+            line_of("independent", spp) + 1,
+            line_of("independent+adaptive-pilot", spp),
+            "waves of equal spp side by side:\n{stdout}"
+        );
+    }
+
+    let (header, rows) = read_csv(&dir);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let row = |sampler: &str, spp: u64| {
+        rows.iter()
+            .find(|r| r[col("sampler")] == sampler && r[col("spp")] == spp.to_string())
+    };
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("converge.json")).unwrap()).unwrap();
+    let gains = json["gains"].as_array().unwrap();
+    // Exactly the adaptive rows uniform sampling also reached.
+    let both: Vec<u64> = rows
+        .iter()
+        .filter(|r| r[col("sampler")] == "independent+adaptive-pilot")
+        .map(|r| r[col("spp")].parse().unwrap())
+        .filter(|&spp| row("independent", spp).is_some())
+        .collect();
+    assert!(!both.is_empty(), "{stdout}");
+    assert_eq!(gains.len(), both.len());
+    let f = |r: &Vec<String>, c: &str| -> f64 { r[col(c)].parse().unwrap() };
+    for (g, &spp) in gains.iter().zip(&both) {
+        assert_eq!(g["spp"].as_u64(), Some(spp));
+        assert_eq!(g["sampler"], "independent+adaptive-pilot");
+        assert_eq!(g["against"], "independent");
+        let (a, u) = (
+            row("independent+adaptive-pilot", spp).unwrap(),
+            row("independent", spp).unwrap(),
+        );
+        let equal = f(u, "rel_mse") / f(a, "rel_mse");
+        let by_wall = equal * f(u, "wall_seconds") / f(a, "wall_seconds");
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs();
+        assert!(close(g["equal_spp"].as_f64().unwrap(), equal), "{g}");
+        assert!(close(g["by_wall"].as_f64().unwrap(), by_wall), "{g}");
+        assert!(
+            stdout.contains(&format!("{spp:>6} spp: gain {equal:.2}\u{d7} at equal spp")),
+            "{stdout}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

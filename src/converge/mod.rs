@@ -5,7 +5,11 @@
 //! # The convergence study (`pathlab converge`)
 //! Each configuration (a sampler with an estimator: `path`, or a direct-lighting or irradiance
 //! strategy such as `direct/light-area`) renders `R` replicas, replica `r` with seed `r + 1`, in waves of 1, 2, 4, … samples per pixel until its share of the budget
-//! (budget / configurations, wall clock, analysis included) would be exceeded by the next wave.
+//! (budget / configurations: the wall seconds of its own waves, analysis included) would be
+//! exceeded by the next wave. Waves of equal spp run together, the configurations' replicas in
+//! turn (replica 1 of every configuration at that spp, then replica 2, …), and the waves in order
+//! of spp, so that a shared machine's slow and fast spells fall on the rows a by-time ratio
+//! compares alike.
 //! Samplers that place a planned number of samples (stratified, lhs) start a fresh render for
 //! every wave; the others continue one progressive render per replica, so a wave's seconds are
 //! the time to reach its spp from zero either way. The reference is a file (`--reference`) or a
@@ -56,6 +60,10 @@
 //! `converge.json` keeps as `allocation_bound`) the most any allocation could gain at equal spp,
 //! [`allocation_bound`] of the reference's per-sample variances: a gain the adaptive rows cannot
 //! be expected to reach, since they must estimate the variances first.
+//! For every spp that an adaptive configuration and uniform sampling (same sampler and
+//! estimator) both reached, it prints the adaptive one's [`Gain`]: uniform `rel_mse` over its
+//! own at equal spp, the same per wall second and per CPU second, and its `bias2` as a share of
+//! its `mse`; `converge.json` keeps them under `gains`.
 //!
 //! ## Slopes
 //! [`fit_slope`] is the least-squares slope of ln `rmse` on ln `spp` (and on ln `wall_seconds`)
@@ -68,7 +76,7 @@ use crate::integrator::{Estimator, Integrator, Strategy};
 use crate::output::{self, ImageMeta};
 use crate::plot;
 use crate::render::adaptive::{self, AdaptiveGoal, AdaptiveMode};
-use crate::render::{PreparedScene, RenderSettings, Renderer};
+use crate::render::{PreparedScene, RenderReport, RenderSettings, Renderer};
 use crate::sampler::SamplerKind;
 use crate::scene::{Camera, Scene};
 use crate::stats::{luminance, PixelStats, LUMINANCE_WEIGHTS};
@@ -220,6 +228,46 @@ pub struct ConvergeResult {
     pub reference_description: String,
     /// Per integrator, the reference's [`allocation_bound`].
     pub allocation_bounds: std::collections::BTreeMap<String, Option<f64>>,
+    /// Each adaptive configuration against uniform sampling with its sampler and estimator.
+    pub gains: Vec<Gain>,
+}
+
+/// An adaptive configuration's gain over uniform sampling at one spp both reached: how many
+/// times lower its relative MSE is, at equal spp and per second (`rel_efficiency` by wall
+/// seconds, and the same by process CPU seconds).
+#[derive(Clone, Debug, Serialize)]
+pub struct Gain {
+    pub sampler: String,
+    pub against: String,
+    pub spp: u64,
+    /// uniform `rel_mse` / adaptive `rel_mse`.
+    pub equal_spp: f64,
+    /// (`rel_mse` · `wall_seconds`) of uniform over the adaptive one's.
+    pub by_wall: f64,
+    /// (`rel_mse` · `cpu_seconds`) of uniform over the adaptive one's.
+    pub by_cpu: f64,
+    /// The adaptive configuration's `bias2` / `mse` (its bias's share of its error; noise
+    /// around 0 for an unbiased mode).
+    pub bias2_share: f64,
+}
+
+/// The gains of the `adaptive` waves over the `uniform` ones at the spp both have.
+pub fn gains_against_uniform(adaptive: &[Wave], uniform: &[Wave]) -> Vec<Gain> {
+    adaptive
+        .iter()
+        .filter_map(|a| {
+            let u = uniform.iter().find(|u| u.spp == a.spp)?;
+            Some(Gain {
+                sampler: a.sampler.clone(),
+                against: u.sampler.clone(),
+                spp: a.spp,
+                equal_spp: u.rel_mse / a.rel_mse,
+                by_wall: (u.rel_mse * u.wall_seconds) / (a.rel_mse * a.wall_seconds),
+                by_cpu: (u.rel_mse * u.cpu_seconds) / (a.rel_mse * a.cpu_seconds),
+                bias2_share: a.bias2 / a.mse,
+            })
+        })
+        .collect()
 }
 
 /// Least-squares slope of ln y on ln x over the points with both positive and finite; `None`
@@ -633,99 +681,112 @@ pub fn run(
         }
     }
     let share = opts.budget / configs.len() as f64;
-    let mut waves = Vec::new();
-    let mut fits = Vec::new();
+    let seeds: Vec<u32> = (1..=opts.replicas).collect();
+    let mut runs: Vec<Run> = Vec::new();
     for &(estimator, sampler, mode) in &configs {
         let (_, reference, ref_mean) = references
             .iter()
             .find(|(i, _, _)| *i == estimator.integrator)
             .context("internal: no reference for an estimator's integrator")?;
-        let new_renderer = |seed: u32| match mode {
-            Some(_) => Renderer::adaptive(prepared, camera, &settings(opts, sampler, seed)),
-            None => Renderer::with_estimator(
-                prepared,
-                camera,
-                &settings(opts, sampler, seed),
-                estimator,
-            ),
-        };
-        // One adaptive render of `spp` mean samples per pixel, from nothing.
-        let render_adaptive = |r: &mut Renderer, mode: AdaptiveMode, spp: u64| {
-            let goal = AdaptiveGoal {
-                spp: Some(spp),
-                ..Default::default()
-            };
-            adaptive::render_adaptive(r, mode, goal, |_| {}).map(|o| o.report)
+        let mut run = Run {
+            estimator,
+            sampler,
+            mode,
+            label: match mode {
+                Some(m) => format!("{}+adaptive-{}", sampler.name(), m.name()),
+                None => sampler.name().to_string(),
+            },
+            reference,
+            ref_mean: *ref_mean,
+            fresh: sampler.needs_total() || mode.is_some(),
+            renderers: Vec::new(),
+            wall: vec![0.0; seeds.len()],
+            cpu: vec![0.0; seeds.len()],
+            gpu: vec![0.0; seeds.len()],
+            spp: if mode.is_some() { 16 } else { 1 },
+            spent: 0.0,
+            last_wave_cost: 0.0,
+            waves: Vec::new(),
+            done: false,
         };
         // Warm-up: lavapipe finishes a kernel's compile at its first real dispatch; keep that
         // out of the measured seconds and the budget.
         match mode {
             Some(m) => {
-                render_adaptive(&mut new_renderer(0)?, m, 16)?;
+                render_adaptive(&mut run.new_renderer(prepared, camera, opts, 0)?, m, 16)?;
             }
             None => {
-                new_renderer(0)?.render_spp(1)?;
+                run.new_renderer(prepared, camera, opts, 0)?.render_spp(1)?;
             }
         }
-        let label = match mode {
-            Some(m) => format!("{}+adaptive-{}", sampler.name(), m.name()),
-            None => sampler.name().to_string(),
-        };
-        let clock = Instant::now();
-        let fresh = sampler.needs_total() || mode.is_some();
-        let seeds: Vec<u32> = (1..=opts.replicas).collect();
-        let mut renderers: Vec<Renderer> = Vec::new();
-        if !fresh {
+        if !run.fresh {
             for &seed in &seeds {
-                renderers.push(new_renderer(seed)?);
+                let r = run.new_renderer(prepared, camera, opts, seed)?;
+                run.renderers.push(r);
             }
         }
-        let mut wall = vec![0.0; seeds.len()];
-        let mut cpu = vec![0.0; seeds.len()];
-        let mut gpu = vec![0.0; seeds.len()];
-        let mut spp = if mode.is_some() { 16u64 } else { 1 };
-        let mut last_wave_cost = 0.0;
-        let mut mine = Vec::new();
-        loop {
-            let wave_start = clock.elapsed().as_secs_f64();
-            let mut images: Vec<PixelStats> = Vec::new();
-            for (i, &seed) in seeds.iter().enumerate() {
+        runs.push(run);
+    }
+    // The configurations whose next wave has the fewest spp take it together, their replicas in
+    // turn, so that waves of equal spp (the rows that by-time ratios compare) run side by side
+    // and a slow or a fast spell of a shared machine falls on all of them alike: run one after
+    // another, the ratios carried the machine's drift between them (two identical studies read
+    // ratios 2.5× apart), and taken by wave index rather than by spp, uniform sampling's 4096
+    // spp (its 13th wave) ran minutes after the adaptive render's (its 9th).
+    while let Some(next) = runs.iter().filter(|r| !r.done).map(|r| r.spp).min() {
+        let active: Vec<usize> = (0..runs.len())
+            .filter(|&c| !runs[c].done && runs[c].spp == next)
+            .collect();
+        let mut images: Vec<Vec<PixelStats>> = vec![Vec::new(); runs.len()];
+        let mut costs = vec![0.0; runs.len()];
+        for (i, &seed) in seeds.iter().enumerate() {
+            for &c in &active {
+                let started = Instant::now();
+                let run = &mut runs[c];
                 let mut own;
-                let r = if fresh {
-                    own = new_renderer(seed)?;
-                    wall[i] = 0.0;
-                    cpu[i] = 0.0;
-                    gpu[i] = 0.0;
+                let r = if run.fresh {
+                    own = run.new_renderer(prepared, camera, opts, seed)?;
+                    run.wall[i] = 0.0;
+                    run.cpu[i] = 0.0;
+                    run.gpu[i] = 0.0;
                     &mut own
                 } else {
-                    &mut renderers[i]
+                    &mut run.renderers[i]
                 };
+                // The render's own seconds: a fresh renderer's set-up is not counted, as a
+                // progressive one's is not.
                 let watch = Stopwatch::start();
-                let report = match mode {
-                    Some(m) => render_adaptive(r, m, spp)?,
-                    None => r.render_spp(spp)?,
+                let report = match run.mode {
+                    Some(m) => render_adaptive(r, m, run.spp)?,
+                    None => r.render_spp(run.spp)?,
                 };
-                cpu[i] += watch.cpu().unwrap_or(f64::NAN);
-                wall[i] += report.seconds;
-                gpu[i] += report.gpu_seconds.unwrap_or(f64::NAN);
-                images.push(r.sums()?.stats());
+                let cpu = watch.cpu().unwrap_or(f64::NAN);
+                images[c].push(r.sums()?.stats());
+                run.cpu[i] += cpu;
+                run.wall[i] += report.seconds;
+                run.gpu[i] += report.gpu_seconds.unwrap_or(f64::NAN);
+                costs[c] += started.elapsed().as_secs_f64();
             }
+        }
+        for &c in &active {
+            let analysis = Instant::now();
+            let run = &mut runs[c];
             let wave = Wave {
-                sampler: label.clone(),
+                sampler: run.label.clone(),
                 ..measure(
-                    sampler,
-                    estimator,
-                    spp,
-                    &images,
-                    reference,
-                    *ref_mean,
-                    [mean(&wall), mean(&cpu), mean(&gpu)],
+                    run.sampler,
+                    run.estimator,
+                    run.spp,
+                    &images[c],
+                    run.reference,
+                    run.ref_mean,
+                    [mean(&run.wall), mean(&run.cpu), mean(&run.gpu)],
                 )
             };
             // The per-pixel relative error one replica estimates from its own samples (only
             // independent samples' per-sample variance estimates the error of the mean).
-            let per_pixel = match images.first() {
-                Some(first) if sampler.independent_samples() && first.has_error_estimate() => {
+            let per_pixel = match images[c].first() {
+                Some(first) if run.sampler.independent_samples() && first.has_error_estimate() => {
                     let e = first.error_summary();
                     format!(
                         "per-pixel median {:.3}%, p95 {:.3}%",
@@ -738,34 +799,58 @@ pub fn run(
             say(&format!(
                 "{:<12} {:<24} {:>6} spp  {:>8.3} s  rel RMSE {:>8.4}%  predicted {:>8.4}% ({})  \
                  {per_pixel}",
-                label,
-                estimator.label(),
-                spp,
+                run.label,
+                run.estimator.label(),
+                run.spp,
                 wave.wall_seconds,
                 100.0 * wave.rel_rmse,
                 100.0 * wave.predicted_rel_rmse,
                 wave.prediction_method
             ));
-            mine.push(wave);
-            let now = clock.elapsed().as_secs_f64();
-            let cost = now - wave_start;
+            run.waves.push(wave);
+            let cost = costs[c] + analysis.elapsed().as_secs_f64();
+            run.spent += cost;
             // The next wave costs about twice this one (its increment doubles) for either kind.
-            let next_cost = 2.0 * cost.max(last_wave_cost);
-            last_wave_cost = cost;
-            if spp >= 4 && now + next_cost > share {
-                break;
+            let next_cost = 2.0 * cost.max(run.last_wave_cost);
+            run.last_wave_cost = cost;
+            if (run.spp >= 4 && run.spent + next_cost > share) || run.spp >= 1 << 30 {
+                run.done = true;
+            } else {
+                run.spp *= 2;
             }
-            if spp >= 1 << 30 {
-                break;
-            }
-            spp *= 2;
         }
-        let resolved: Vec<&Wave> = mine.iter().filter(|w| w.resolved).collect();
+    }
+    let mut gains = Vec::new();
+    for a in runs.iter().filter(|r| r.mode.is_some()) {
+        let uniform = runs
+            .iter()
+            .find(|u| u.mode.is_none() && u.sampler == a.sampler && u.estimator == a.estimator);
+        if let Some(u) = uniform {
+            gains.extend(gains_against_uniform(&a.waves, &u.waves));
+        }
+    }
+    for g in &gains {
+        say(&format!(
+            "{:<32} against {:<12} {:>6} spp: gain {:.2}\u{d7} at equal spp, {:.2}\u{d7} by wall \
+             seconds, {:.2}\u{d7} by CPU seconds; bias\u{b2} {:.0}% of its MSE",
+            g.sampler,
+            g.against,
+            g.spp,
+            g.equal_spp,
+            g.by_wall,
+            g.by_cpu,
+            100.0 * g.bias2_share
+        ));
+    }
+    let mut waves = Vec::new();
+    let mut fits = Vec::new();
+    for run in runs {
+        let resolved: Vec<&Wave> = run.waves.iter().filter(|w| w.resolved).collect();
         let (seconds_to_1pct, extrapolated) = seconds_to_reach(&resolved, 0.01, |w| w.wall_seconds);
         let (cpu_seconds_to_1pct, _) = seconds_to_reach(&resolved, 0.01, |w| w.cpu_seconds);
         fits.push(Fit {
-            sampler: label.clone(),
-            estimator: estimator.label(),
+            sampler: run.label.clone(),
+            estimator: run.estimator.label(),
             slope_spp: fit_slope(
                 &resolved
                     .iter()
@@ -782,16 +867,68 @@ pub fn run(
             cpu_seconds_to_1pct,
             extrapolated,
         });
-        waves.extend(mine);
+        waves.extend(run.waves);
     }
     let result = ConvergeResult {
         waves,
         fits,
         reference_description: descriptions.join("; "),
         allocation_bounds: bounds,
+        gains,
     };
     write_results(&result, opts, scene)?;
     Ok(result)
+}
+
+/// One configuration of a study while it runs: its renders and the waves measured so far.
+struct Run<'r> {
+    estimator: Estimator,
+    sampler: SamplerKind,
+    mode: Option<AdaptiveMode>,
+    label: String,
+    reference: &'r Reference,
+    ref_mean: f64,
+    /// Whether every wave is a fresh render (planned samplers and adaptive modes) rather than
+    /// the continuation of one progressive render per replica.
+    fresh: bool,
+    /// The progressive renders, one per replica (empty when `fresh`).
+    renderers: Vec<Renderer<'r>>,
+    /// Per replica, seconds to reach the current wave's spp from zero.
+    wall: Vec<f64>,
+    cpu: Vec<f64>,
+    gpu: Vec<f64>,
+    /// Samples per pixel of the next wave.
+    spp: u64,
+    /// Seconds its waves took so far, analysis included (what its share of the budget counts).
+    spent: f64,
+    last_wave_cost: f64,
+    waves: Vec<Wave>,
+    done: bool,
+}
+
+impl<'r> Run<'r> {
+    fn new_renderer(
+        &self,
+        prepared: &'r PreparedScene,
+        camera: &'r Camera,
+        opts: &ConvergeOptions,
+        seed: u32,
+    ) -> Result<Renderer<'r>> {
+        let settings = settings(opts, self.sampler, seed);
+        match self.mode {
+            Some(_) => Renderer::adaptive(prepared, camera, &settings),
+            None => Renderer::with_estimator(prepared, camera, &settings, self.estimator),
+        }
+    }
+}
+
+/// One adaptive render of `spp` mean samples per pixel into a new renderer `r`.
+fn render_adaptive(r: &mut Renderer, mode: AdaptiveMode, spp: u64) -> Result<RenderReport> {
+    let goal = AdaptiveGoal {
+        spp: Some(spp),
+        ..Default::default()
+    };
+    Ok(adaptive::render_adaptive(r, mode, goal, |_| {})?.report)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -905,6 +1042,7 @@ fn write_results(result: &ConvergeResult, opts: &ConvergeOptions, scene: &Scene)
         "columns": COLUMNS,
         "waves": result.waves,
         "fits": result.fits,
+        "gains": result.gains,
     });
     let json_path = dir.join("converge.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)?)

@@ -1,27 +1,43 @@
 //! `pathlab info`: what a scene holds and how pathlab will render it.
 
 use anyhow::Result;
+use std::io::Write;
 use std::path::Path;
+
+/// Writes a line to stdout; a closed pipe (`pathlab info | head -3`) ends the listing quietly
+/// rather than in a panic, as other command-line tools do.
+macro_rules! say {
+    ($out:expr, $($arg:tt)*) => {
+        match writeln!($out, $($arg)*) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            Err(e) => return Err(anyhow::Error::from(e).context("cannot write to stdout")),
+        }
+    };
+}
 
 /// `pathlab info`: triangles, materials, lights, cameras, bounds, BVH, features, kernel.
 pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<()> {
     let mut scene = crate::cli::load_scene(path)?;
+    let mut out = std::io::stdout().lock();
     if let Some(bsdf) = bsdf {
         scene.bsdf = bsdf;
     }
     let b = scene.bounds();
-    println!("scene:        {}", scene.name);
-    println!("triangles:    {}", scene.triangle_count());
-    println!("materials:    {}", scene.materials.len());
-    println!("textures:     {}", scene.textures.len());
-    println!(
+    say!(out, "scene:        {}", scene.name);
+    say!(out, "triangles:    {}", scene.triangle_count());
+    say!(out, "materials:    {}", scene.materials.len());
+    say!(out, "textures:     {}", scene.textures.len());
+    say!(
+        out,
         "area lights:  {} emissive triangles, total power {:.4}",
         scene.area_lights.len(),
         scene.total_light_power()
     );
-    println!("punctual:     {} lights", scene.punctual_lights.len());
-    println!("cameras:      {}", scene.cameras.len());
-    println!(
+    say!(out, "punctual:     {} lights", scene.punctual_lights.len());
+    say!(out, "cameras:      {}", scene.cameras.len());
+    say!(
+        out,
         "bounds:       [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]{}",
         b.min.x,
         b.min.y,
@@ -37,9 +53,12 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     );
     if scene.origin != glam::DVec3::ZERO {
         let o = scene.origin;
-        println!(
+        say!(
+            out,
             "origin:       [{}, {}, {}] (the scene is rebased there for f32 precision)",
-            o.x, o.y, o.z
+            o.x,
+            o.y,
+            o.z
         );
     }
     // As the renderer splits it (render::PreparedScene, on the positions its kernels see):
@@ -56,15 +75,17 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     let split_seconds = clock.elapsed().as_secs_f64();
     let bvh = &split.bvh;
     let s = &bvh.stats;
-    println!(
+    say!(
+        out,
         "bvh:          {} binary nodes collapsed to {} 4-wide ones (traversal stack ≤ {} entries), {} leaves ({}..{} triangles, mean {:.2}), depth {}, SAH cost {:.3}, {:.1} bytes/triangle, built in {:.3} s",
         s.nodes, s.wide_nodes, crate::bvh::wide::stack_bound(&bvh.wide), s.leaves, s.min_leaf_size, s.max_leaf_size, s.avg_leaf_size, s.depth,
         s.sah_cost, s.bytes_per_triangle, s.build_seconds
     );
     if split.hoisted.is_empty() {
-        println!("hoisted:      none (the BVH holds every triangle)");
+        say!(out, "hoisted:      none (the BVH holds every triangle)");
     } else {
-        println!(
+        say!(
+            out,
             "hoisted:      {} largest triangles tested ahead of the BVH, which holds the other {}: estimated cost per ray {:.2} against {:.2} for one tree over all (SAH units; the split and its trees built in {:.3} s)",
             split.hoisted.len(),
             s.triangles,
@@ -75,7 +96,8 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     }
     let features = crate::scene::SceneFeatures::of(&scene);
     let names = features.names();
-    println!(
+    say!(
+        out,
         "features:     {}",
         if names.is_empty() {
             "none".to_string()
@@ -83,7 +105,8 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             names.join(", ")
         }
     );
-    println!(
+    say!(
+        out,
         "bsdf:         {} ({})",
         scene.bsdf.name(),
         scene.bsdf.info().help
@@ -91,7 +114,8 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
     // The environment `render` gives the scene without options (a scene with no light gets the
     // default white one).
     let (env, _) = crate::cli::EnvArgs::default().environment(&scene)?;
-    println!(
+    say!(
+        out,
         "environment:  {}",
         env.as_ref().map_or("none".to_string(), |e| format!(
             "{} (the default for a scene without lights; --env none turns it off)",
@@ -112,17 +136,18 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             crate::render::kernel::brute_force_source(composition, &scene.name, &scene.positions);
     }
     let composed = composition.compose()?;
-    println!(
+    say!(
+        out,
         "kernel:       {} ({} bytes of WGSL composed from {})",
         kernel.name(),
         composed.wgsl()?.len(),
         composed.label
     );
     for u in features.unsupported() {
-        println!("note:         {u}");
+        say!(out, "note:         {u}");
     }
     for w in &scene.warnings {
-        println!("warning:      {w}");
+        say!(out, "warning:      {w}");
     }
     Ok(())
 }
