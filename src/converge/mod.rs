@@ -12,8 +12,9 @@
 //! compares alike.
 //! Samplers that place a planned number of samples (stratified, lhs) start a fresh render for
 //! every wave; the others continue one progressive render per replica, so a wave's seconds are
-//! the time to reach its spp from zero either way. The reference is a file (`--reference`) or a
-//! long independent-sampler render with seed 0x5EED (`--reference-spp`), written to
+//! the time to reach its spp from zero either way. In a study with adaptive modes every wave is a
+//! fresh render, so that the seconds a by-time ratio compares were all timed at that wave. The
+//! reference is a file (`--reference`) or a long independent-sampler render with seed 0x5EED (`--reference-spp`), written to
 //! `OUTDIR/reference.exr`. Strategies of one integrator estimate the same image, so they share
 //! a reference; each other integrator gets its own (`reference-direct.exr`,
 //! `reference-irradiance.exr`), rendered with its `mis-power` strategy, and a `--reference`
@@ -681,6 +682,7 @@ pub fn run(
         }
     }
     let share = opts.budget / configs.len() as f64;
+    let adaptive_study = configs.iter().any(|c| c.2.is_some());
     let seeds: Vec<u32> = (1..=opts.replicas).collect();
     let mut runs: Vec<Run> = Vec::new();
     for &(estimator, sampler, mode) in &configs {
@@ -698,7 +700,10 @@ pub fn run(
             },
             reference,
             ref_mean: *ref_mean,
-            fresh: sampler.needs_total() || mode.is_some(),
+            // With adaptive modes in the study, uniform sampling renders afresh at each wave too:
+            // a progressive render's seconds add up its earlier waves', timed minutes before
+            // the adaptive render they are compared with.
+            fresh: sampler.needs_total() || adaptive_study,
             renderers: Vec::new(),
             wall: vec![0.0; seeds.len()],
             cpu: vec![0.0; seeds.len()],
@@ -888,8 +893,9 @@ struct Run<'r> {
     label: String,
     reference: &'r Reference,
     ref_mean: f64,
-    /// Whether every wave is a fresh render (planned samplers and adaptive modes) rather than
-    /// the continuation of one progressive render per replica.
+    /// Whether every wave is a fresh render (planned samplers, and every configuration of a
+    /// study with adaptive modes) rather than the continuation of one progressive render per
+    /// replica.
     fresh: bool,
     /// The progressive renders, one per replica (empty when `fresh`).
     renderers: Vec<Renderer<'r>>,
