@@ -14,8 +14,8 @@
 //! every wave; the others continue one progressive render per replica, so a wave's seconds are
 //! the time to reach its spp from zero either way. In a study with adaptive modes every wave is a
 //! fresh render, so that the seconds a by-time ratio compares were all timed at that wave. The
-//! reference is a file (`--reference`) or a long independent-sampler render with seed 0x5EED (`--reference-spp`), written to
-//! `OUTDIR/reference.exr`. Strategies of one integrator estimate the same image, so they share
+//! reference is a file (`--reference`) or a long independent-sampler render with seed 0x5EED
+//! (`--reference-spp`), written to `OUTDIR/reference.exr`. Strategies of one integrator estimate the same image, so they share
 //! a reference; each other integrator gets its own (`reference-direct.exr`,
 //! `reference-irradiance.exr`), rendered with its `mis-power` strategy, and a `--reference`
 //! file is accepted only for estimators of one integrator.
@@ -701,7 +701,7 @@ pub fn run(
             reference,
             ref_mean: *ref_mean,
             // With adaptive modes in the study, uniform sampling renders afresh at each wave too:
-            // a progressive render's seconds add up its earlier waves', timed minutes before
+            // a progressive render's seconds would add up its earlier waves', timed apart from
             // the adaptive render they are compared with.
             fresh: sampler.needs_total() || adaptive_study,
             renderers: Vec::new(),
@@ -734,10 +734,8 @@ pub fn run(
     }
     // The configurations whose next wave has the fewest spp take it together, their replicas in
     // turn, so that waves of equal spp (the rows that by-time ratios compare) run side by side
-    // and a slow or a fast spell of a shared machine falls on all of them alike: run one after
-    // another, the ratios carried the machine's drift between them (two identical studies read
-    // ratios 2.5× apart), and taken by wave index rather than by spp, uniform sampling's 4096
-    // spp (its 13th wave) ran minutes after the adaptive render's (its 9th).
+    // and a slow or a fast spell of a shared machine falls on all of them alike (README "The
+    // lamp in a dim room" measures what running them apart did).
     while let Some(next) = runs.iter().filter(|r| !r.done).map(|r| r.spp).min() {
         let active: Vec<usize> = (0..runs.len())
             .filter(|&c| !runs[c].done && runs[c].spp == next)

@@ -25,7 +25,7 @@ mod timer;
 
 pub use extreme::{radiance_scale, tile_size, TileRect, DEFAULT_TILE_PIXELS};
 pub use pacing::{Pacer, Pacing, GPU_TARGET};
-pub use prepared::{render_origin, PreparedScene};
+pub use prepared::{bvh_split, kernel_positions, render_origin, PreparedScene};
 
 use crate::bsdf::albedo_table::BINDING as ALBEDO_BINDING;
 use crate::bvh::BINDING_TRI_TAILS as BVH_TRI_TAILS;
@@ -462,11 +462,8 @@ impl<'a> Renderer<'a> {
                 && kernel::refill_fits(&features, settings.max_depth),
             int64: prepared.ctx.int64,
             const_lights: prepared.const_lights,
-            hoisted: if features.brute_force.is_none() {
-                prepared.hoisted.len() as u32
-            } else {
-                0
-            },
+            // Empty for the scenes the brute force traces (`bvh_split`).
+            hoisted: prepared.hoisted.len() as u32,
             private_materials: if prepared.material_count <= kernel::MAX_PRIVATE_MATERIALS {
                 prepared.material_count
             } else {

@@ -90,19 +90,9 @@ impl<'a> PreparedScene<'a> {
     /// [`PreparedScene::new`], with `hoist: false` a BVH over every triangle (for comparison:
     /// the hoisted triangles of `bvh::hoist` change rounding, not the estimate).
     pub fn with_hoisting(ctx: &'a GpuContext, mut scene: Scene, hoist: bool) -> Result<Self> {
-        let shift = render_origin(&scene);
-        let local: Vec<[Vec3; 3]> = scene
-            .positions
-            .iter()
-            .map(|t| t.map(|p| p - shift))
-            .collect();
+        let (shift, local) = kernel_positions(&scene);
         let kernel_features = super::kernel::KernelFeatures::of_scene(&scene);
-        // Cut-out materials hoist nothing: their ray casts walk hits in order through the BVH.
-        // Nor do the scenes the brute force traces (which has no hoisted tests).
-        let split = crate::bvh::hoist::split(
-            &local,
-            hoist && !kernel_features.alpha && kernel_features.brute_force.is_none(),
-        );
+        let split = bvh_split(&kernel_features, &local, hoist);
         let (bvh, hoisted) = (split.bvh, split.hoisted);
         let mut data = SceneData::new(&scene, &local);
         let max_binding = ctx.limits.max_storage_buffer_binding_size;
@@ -327,4 +317,31 @@ pub fn render_origin(scene: &Scene) -> Vec3 {
     } else {
         Vec3::ZERO
     }
+}
+
+/// The kernels' origin ([`render_origin`]) and the scene's triangles as the kernels see them.
+pub fn kernel_positions(scene: &Scene) -> (Vec3, Vec<[Vec3; 3]>) {
+    let shift = render_origin(scene);
+    let local = scene
+        .positions
+        .iter()
+        .map(|t| t.map(|p| p - shift))
+        .collect();
+    (shift, local)
+}
+
+/// The BVH over `local` (the kernels' positions) and the triangles hoisted ahead of it
+/// ([`crate::bvh::hoist::split`]), as a [`PreparedScene`] of a scene with `features` builds
+/// them: cut-out materials hoist nothing (their ray casts walk hits in order through the BVH),
+/// nor do the scenes the brute force traces (which has no hoisted tests), nor any with
+/// `hoist: false`.
+pub fn bvh_split(
+    features: &super::kernel::KernelFeatures,
+    local: &[[Vec3; 3]],
+    hoist: bool,
+) -> crate::bvh::hoist::Split {
+    crate::bvh::hoist::split(
+        local,
+        hoist && !features.alpha && features.brute_force.is_none(),
+    )
 }

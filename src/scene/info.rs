@@ -61,17 +61,14 @@ pub fn run(path: Option<&Path>, bsdf: Option<crate::bsdf::BsdfKind>) -> Result<(
             o.z
         );
     }
-    // As the renderer splits it (render::PreparedScene, on the positions its kernels see):
-    // cut-out materials hoist nothing.
+    // As the renderer splits it (render::PreparedScene, on the positions its kernels see).
     let clock = std::time::Instant::now();
-    let alpha = crate::scene::SceneFeatures::of(&scene).alpha;
-    let shift = crate::render::render_origin(&scene);
-    let local: Vec<[glam::Vec3; 3]> = scene
-        .positions
-        .iter()
-        .map(|t| t.map(|p| p - shift))
-        .collect();
-    let split = crate::bvh::hoist::split(&local, !alpha);
+    let (_, local) = crate::render::kernel_positions(&scene);
+    let split = crate::render::bvh_split(
+        &crate::render::kernel::KernelFeatures::of_scene(&scene),
+        &local,
+        true,
+    );
     let split_seconds = clock.elapsed().as_secs_f64();
     let bvh = &split.bvh;
     let s = &bvh.stats;
