@@ -54,7 +54,8 @@ fn render_structs_match_their_wgsl_twins() {
             rect_corner, rect_area, rect_edge_u, rect_two_sided, rect_edge_v, rect_pad_a,
             rect_normal, rect_pad_b, rect_emission, rect_pad_c, row_offset,
             slices, env_width, env_height, env_radiance, env_rotation, env_light_prob,
-            env_background, punctual_count, punctual_prob),
+            env_background, punctual_count, punctual_prob, plan_full, plan_partial_first,
+            plan_partial_count, plan_pad),
     );
     check(
         &module,

@@ -60,6 +60,13 @@ struct Params {
     // estimation picks them.
     punctual_count: u32,
     punctual_prob: f32,
+    // A planned (adaptive) dispatch's workgroup list (`planned_workgroup` in
+    // shaders/render/entry.wgsl): the runs that take every slice of the dispatch, then the first
+    // entry and the number of entries that name a run and one slice each.
+    plan_full: u32,
+    plan_partial_first: u32,
+    plan_partial_count: u32,
+    plan_pad: u32,
 }
 
 // The parameters of a dispatch, in a storage buffer rather than a uniform one: lavapipe inlines

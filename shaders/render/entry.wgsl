@@ -45,10 +45,34 @@ const LANES: u32 = #{LANES}u;
 // Per pixel: the index of its first sample in this pass, and how many it takes. A dispatch's
 // `sample_base` is then its offset within the pass, so its sample k is the pixel's sample
 // x + sample_base + k, taken when sample_base + k < y. The dispatch runs only the workgroups
-// with samples left: workgroup i (wg.x + 65535 wg.y) is the eight pixels `groups[i]` names
-// (x | row << 16); the list ends in 0xffffffff, whose x lies past any image's width.
+// with samples left (`planned_workgroup`); entry i >= 1 of `groups` names a run of eight pixels
+// (x | row << 16), entry 0 none (0xffffffff, whose x lies past any image's width).
 @group(1) @binding(4) var<storage, read> plan: array<vec2<u32>>;
 @group(1) @binding(5) var<storage, read> groups: array<u32>;
+
+// Workgroup `id` of a planned dispatch as the workgroup of the full grid it stands for:
+// (entry of `groups` as x + 65535 y, slice z). The dispatch is a list, not a grid, so that no
+// workgroup is launched without samples (on llvmpipe an empty one costs about as much as a full
+// one): the runs are listed most samples first, and of a dispatch of zd = spp / 8 slices the
+// first `plan_full` runs take every slice (workgroup i: run 1 + i / zd, slice i % zd); then
+// `plan_partial_count` entries from `plan_partial_first` each name a run that takes fewer and
+// one of its slices (index | z << 16); workgroups past those take entry 0, which names none.
+fn planned_workgroup(id: vec3<u32>) -> vec3<u32> {
+    let i = id.x + 65535u * id.y;
+    let zd = max((params.spp + LANES - 1u) / LANES, 1u);
+    let full = params.plan_full * zd;
+    var index = 0u;
+    var z = 0u;
+    if i < full {
+        index = 1u + i / zd;
+        z = i % zd;
+    } else if i - full < params.plan_partial_count {
+        let e = groups[params.plan_partial_first + i - full];
+        index = e & 0xffffu;
+        z = e >> 16u;
+    }
+    return vec3<u32>(index % 65535u, index / 65535u, z);
+}
 #endif
 
 // A sample's value as the accumulator takes it (RGB and luminance). NaN and Inf never reach
@@ -168,11 +192,16 @@ var<workgroup> lane_of: array<u32, 8>;
 
 @compute @workgroup_size(8, 1, 1)
 fn render(
-    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(workgroup_id) id: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
 ) {
     params = params_buffer;
     load_materials();
+#ifdef ADAPTIVE
+    let wg = planned_workgroup(id);
+#else
+    let wg = id;
+#endif
     // lid.x: the pixel within the run of eight; wg.z: the slice, which takes samples
     // 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows start at
     // `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).
@@ -259,12 +288,17 @@ var<workgroup> wg_sq: array<vec4<f32>, 64>;
 
 @compute @workgroup_size(8, 8, 1)
 fn render(
-    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(workgroup_id) id: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
     params = params_buffer;
     load_materials();
+#ifdef ADAPTIVE
+    let wg = planned_workgroup(id);
+#else
+    let wg = id;
+#endif
     // lid.x: the sample lane, lid.y: the pixel within the run of eight; wg.z: the slice, which
     // takes samples 8 wg.z .. 8 wg.z + 7 of the dispatch into its own copy of the image. Rows
     // start at `row_offset` (the preview runs a pass as tiles of rows; 0 otherwise).

@@ -56,6 +56,13 @@ pub struct Params {
     /// estimation picks them.
     pub punctual_count: u32,
     pub punctual_prob: f32,
+    /// A planned (adaptive) dispatch's workgroup list (shaders/render/entry.wgsl
+    /// `planned_workgroup`): the runs that take every slice of the dispatch, and where the
+    /// dispatch's entries for runs that take fewer start in the list, and how many there are.
+    pub plan_full: u32,
+    pub plan_partial_first: u32,
+    pub plan_partial_count: u32,
+    pub plan_pad: u32,
 }
 
 /// Scenes with at most this many triangles are traced by brute force
@@ -341,6 +348,13 @@ pub fn composition(
              (integrator '{}') and whole dispatches of 8 samples",
             estimator.integrator
         ));
+    }
+    if options.adaptive && options.pixel_major {
+        return Err(
+            "internal: adaptive passes list runs of 8 pixels with slices of 8 samples, \
+                    which the pixel-major layout does not have"
+                .to_string(),
+        );
     }
     let mut c = Composition::new(ENTRY)
         .bind("pathlab::integrator", integrator.wgsl)

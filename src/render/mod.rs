@@ -195,10 +195,13 @@ pub struct Renderer<'a> {
 struct Plan {
     /// Per pixel, (first sample, samples) of the pass (binding 4 of group 1).
     pixels: wgpu::Buffer,
-    /// The workgroups (8 pixels of a row, `x | row << 16`) that take samples, most samples
-    /// first (binding 5): dispatch i of a pass runs the first `active[i]`.
+    /// The workgroup list (binding 5; `planned_workgroup` in shaders/render/entry.wgsl): entry
+    /// 0 names no run, then the runs of 8 pixels of a row (`x | row << 16`) that take samples,
+    /// most first, then each dispatch's entries for the runs that take only some of its slices.
     groups: wgpu::Buffer,
-    active: Vec<u32>,
+    /// Per dispatch of the pass: (runs that take every slice, first entry and number of the
+    /// entries that name one run's slice), as `Params::plan_full` and the two after it.
+    dispatches: Vec<[u32; 3]>,
     /// Each pixel's samples in the GPU's sums not yet folded.
     pending: Vec<u64>,
     /// The refill layout's lanes share a run's samples in chunks of eight (`lane_chunk` in
@@ -210,15 +213,51 @@ struct Plan {
 /// Most workgroups in a dispatch's x dimension; a planned pass with more runs rows of this many.
 const MAX_GROUPS_X: u32 = 65_535;
 
-/// Entries of a planned pass's workgroup list: one per 8 pixels of a row, padded to whole rows
-/// of [`MAX_GROUPS_X`] when there are more than one row's worth.
-fn plan_group_entries(width: u32, height: u32) -> usize {
-    let n = width.div_ceil(DISPATCH_SPP) as usize * height as usize;
-    if n <= MAX_GROUPS_X as usize {
-        n
-    } else {
-        n.div_ceil(MAX_GROUPS_X as usize) * MAX_GROUPS_X as usize
+/// Entries of a planned pass's workgroup list: the one that names no run, one per 8 pixels of a
+/// row, and the entries of runs that take only some of a dispatch's slices. A run takes some
+/// but not all of them in one dispatch at most (the last it reaches), so fewer than
+/// runs × (slices − 1) of those.
+fn plan_group_entries(width: u32, height: u32, slices: u32) -> usize {
+    1 + width.div_ceil(DISPATCH_SPP) as usize * height as usize * slices as usize
+}
+
+/// A planned pass's workgroup list and its dispatches (`planned_workgroup` in
+/// shaders/render/entry.wgsl), from its runs `(dispatch samples, x | row << 16)`, most samples
+/// first, in dispatches of `per` dispatch samples (8 per slice). Entry 0 names no run, entries
+/// 1 ..= runs the runs; then, for each dispatch, one entry (run index | slice << 16) for each
+/// slice of a run that reaches the dispatch but not its last slice. Per dispatch:
+/// (runs that take every slice, first and number of its single-slice entries).
+pub(crate) fn planned_dispatches(
+    runs: &[(u32, u32)],
+    per: u32,
+) -> Result<(Vec<u32>, Vec<[u32; 3]>)> {
+    let spp = runs.first().map_or(0, |r| r.0);
+    let mut ids: Vec<u32> = Vec::with_capacity(1 + runs.len());
+    ids.push(u32::MAX);
+    ids.extend(runs.iter().map(|r| r.1));
+    let mut dispatches = Vec::new();
+    for d in 0..spp.div_ceil(per) {
+        let zd = (spp - d * per).min(per).div_ceil(DISPATCH_SPP);
+        let before = d * per / DISPATCH_SPP;
+        let slices_of = |most: u32| most.div_ceil(DISPATCH_SPP).saturating_sub(before).min(zd);
+        let full = runs.partition_point(|r| slices_of(r.0) == zd);
+        let first = ids.len();
+        for (index, r) in runs.iter().enumerate().skip(full) {
+            let taken = slices_of(r.0);
+            if taken == 0 {
+                break;
+            }
+            // Only images of at most 32 768 pixels have more than one slice (`SLICE_PIXELS`),
+            // and so fewer runs than 16 bits count.
+            let index = 1 + index as u32;
+            if index > 0xffff || taken > 0xffff {
+                bail!("internal: run {index}'s {taken} slices do not fit the list's 16 bits");
+            }
+            ids.extend((0..taken).map(|z| index | z << 16));
+        }
+        dispatches.push([full as u32, first as u32, (ids.len() - first) as u32]);
     }
+    Ok((ids, dispatches))
 }
 
 /// Checks an image size before any buffer is made.
@@ -554,7 +593,7 @@ impl<'a> Renderer<'a> {
         ];
         let counters = storage_buffer_zeroed(ctx, "counters", 16, acc_usage)?;
         let plan = if options.adaptive {
-            let groups = plan_group_entries(settings.width, settings.height) as u64;
+            let groups = plan_group_entries(settings.width, settings.height, slices) as u64;
             Some(Plan {
                 pixels: storage_buffer_zeroed(
                     ctx,
@@ -568,7 +607,7 @@ impl<'a> Renderer<'a> {
                     groups * 4,
                     wgpu::BufferUsages::COPY_DST,
                 )?,
-                active: Vec::new(),
+                dispatches: Vec::new(),
                 pending: vec![0u64; pixels as usize],
                 chunked: options.refill,
             })
@@ -880,9 +919,10 @@ impl<'a> Renderer<'a> {
         if spp > room {
             bail!("internal: a planned pass of {spp} samples in a pixel, at most {room} fit");
         }
-        // The workgroups with samples to take, most first, so that dispatch i runs a prefix. A
-        // run takes the dispatch samples of its busiest pixel, or with chunks its chunk count
-        // (at most `room` either way, as `room` is whole chunks).
+        // The runs with samples to take, most first, so that the runs that reach a dispatch
+        // are a prefix of the list. A run takes the dispatch samples of its busiest pixel, or
+        // with chunks its chunk count (at most `room` either way, as `room` is whole chunks);
+        // slice z of dispatch d covers its dispatch samples (d · per + 8 z) + 0..8.
         let columns = width.div_ceil(DISPATCH_SPP);
         let mut groups: Vec<(u32, u32)> = Vec::new();
         for row in 0..height {
@@ -903,12 +943,14 @@ impl<'a> Renderer<'a> {
         groups.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         // The pass's dispatch samples: its first (busiest) run's.
         let spp = groups.first().map_or(0, |g| g.0);
-        state.active = (0..spp.div_ceil(per))
-            .map(|i| groups.partition_point(|g| g.0 > i * per) as u32)
-            .collect();
-        // Past the list, a 2D dispatch's last row finds the sentinel, which names no pixel.
-        let mut ids: Vec<u32> = groups.iter().map(|g| g.1).collect();
-        ids.resize(plan_group_entries(width, height), u32::MAX);
+        let (ids, dispatches) = planned_dispatches(&groups, per)?;
+        state.dispatches = dispatches;
+        if ids.len() > plan_group_entries(width, height, self.slices) {
+            bail!(
+                "internal: a planned pass's list of {} entries overflows its buffer",
+                ids.len()
+            );
+        }
         self.ctx
             .queue
             .write_buffer(&state.pixels, 0, bytemuck::cast_slice(plan));
@@ -947,11 +989,20 @@ impl<'a> Renderer<'a> {
         let per = self.per_dispatch();
         let n = spp.div_ceil(per).max(1);
         let all: Vec<Params> = (0..n)
-            .map(|i| Params {
-                spp: (spp - (i * per).min(spp)).min(per),
-                sample_base: base + i * per,
-                row_offset: first,
-                ..self.base_params
+            .map(|i| {
+                let [plan_full, plan_partial_first, plan_partial_count] = match &self.plan {
+                    Some(plan) => plan.dispatches.get(i as usize).copied().unwrap_or_default(),
+                    None => [0; 3],
+                };
+                Params {
+                    spp: (spp - (i * per).min(spp)).min(per),
+                    sample_base: base + i * per,
+                    row_offset: first,
+                    plan_full,
+                    plan_partial_first,
+                    plan_partial_count,
+                    ..self.base_params
+                }
             })
             .collect();
         self.ctx
@@ -1002,12 +1053,13 @@ impl<'a> Renderer<'a> {
                 (DISPATCH_SPP, p.spp.div_ceil(DISPATCH_SPP).max(1))
             };
             match &self.plan {
-                // A planned pass runs the workgroups with samples left, from the group list.
-                Some(plan) if spp > 0 => {
-                    let groups = plan.active.get(i as usize).copied().unwrap_or(0);
+                // A planned pass runs the workgroups with samples left, from the group list:
+                // every slice of the first runs, then single slices of the others.
+                Some(_) if spp > 0 => {
+                    let groups = p.plan_full * slices + p.plan_partial_count;
                     if groups > 0 {
                         let x = groups.min(MAX_GROUPS_X);
-                        pass.dispatch_workgroups(x, groups.div_ceil(x), slices);
+                        pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
                     }
                 }
                 _ => {
@@ -1224,5 +1276,108 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
         resource: buffer.as_entire_binding(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{planned_dispatches, DISPATCH_SPP, MAX_GROUPS_X};
+
+    /// `planned_workgroup` of shaders/render/entry.wgsl: workgroup `i` of a dispatch of `spp`
+    /// dispatch samples as (entry of the list, slice).
+    fn planned_workgroup(ids: &[u32], d: [u32; 3], spp: u32, i: u32) -> (u32, u32) {
+        let zd = spp.div_ceil(DISPATCH_SPP).max(1);
+        let full = d[0] * zd;
+        if i < full {
+            (1 + i / zd, i % zd)
+        } else if i - full < d[2] {
+            let e = ids[(d[1] + i - full) as usize];
+            (e & 0xffff, e >> 16)
+        } else {
+            (0, 0)
+        }
+    }
+
+    /// Runs every dispatch of the list as `Renderer::submit` sizes it (rows of at most 65 535
+    /// workgroups) and checks that each run's slices below its dispatch samples / 8 are taken
+    /// once each, in the dispatch that covers them, and that no other workgroup names a run.
+    fn check(most: &[u32], per: u32) {
+        let mut runs: Vec<(u32, u32)> = most
+            .iter()
+            .enumerate()
+            .map(|(i, &m)| (m, i as u32))
+            .collect();
+        runs.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let (ids, dispatches) = planned_dispatches(&runs, per).unwrap();
+        assert_eq!(ids[0], u32::MAX);
+        let spp = runs.first().map_or(0, |r| r.0);
+        assert_eq!(dispatches.len() as u32, spp.div_ceil(per));
+        let mut taken = vec![vec![0u32; (spp.div_ceil(DISPATCH_SPP)) as usize]; most.len()];
+        for (k, &d) in dispatches.iter().enumerate() {
+            let k = k as u32;
+            let dspp = (spp - k * per).min(per);
+            let zd = dspp.div_ceil(DISPATCH_SPP);
+            let groups = d[0] * zd + d[2];
+            assert!(groups > 0, "dispatch {k} of {dispatches:?} is empty");
+            let x = groups.min(MAX_GROUPS_X);
+            for i in 0..x * groups.div_ceil(x) {
+                let (entry, z) = planned_workgroup(&ids, d, dspp, i);
+                if entry == 0 {
+                    assert!(i >= groups, "workgroup {i} of {groups} names no run");
+                    continue;
+                }
+                assert!(i < groups);
+                assert!(z < zd);
+                let run = ids[entry as usize] as usize;
+                let slice = k * per / DISPATCH_SPP + z;
+                assert!(
+                    slice < most[run].div_ceil(DISPATCH_SPP),
+                    "run {run} slice {slice}"
+                );
+                taken[run][slice as usize] += 1;
+            }
+        }
+        for (run, &m) in most.iter().enumerate() {
+            let want = m.div_ceil(DISPATCH_SPP) as usize;
+            assert!(
+                taken[run][..want].iter().all(|&t| t == 1),
+                "run {run}: {:?}",
+                &taken[run]
+            );
+            assert!(
+                taken[run][want..].iter().all(|&t| t == 0),
+                "run {run}: {:?}",
+                &taken[run]
+            );
+        }
+    }
+
+    #[test]
+    fn a_planned_pass_takes_every_runs_slices_once_and_launches_no_empty_workgroup() {
+        let mut x = 12345u64;
+        let mut next = |n: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 33) % n) as u32
+        };
+        for slices in [1u32, 2, 3, 16, 1024] {
+            let per = DISPATCH_SPP * slices;
+            for runs in [1usize, 7, 300] {
+                // Ragged counts: most runs small, a few far larger, some at slice boundaries.
+                let most: Vec<u32> = (0..runs)
+                    .map(|_| match next(4) {
+                        0 => 1 + next(16),
+                        1 => per * (1 + next(3)),
+                        2 => 1 + next(4 * per as u64),
+                        _ => 8 * (1 + next(40)),
+                    })
+                    .collect();
+                check(&most, per);
+            }
+            check(&[per; 5], per);
+        }
+        // More runs than a dispatch row holds (one slice: every run is a full one).
+        check(&vec![24; 70_000], DISPATCH_SPP);
     }
 }
