@@ -199,9 +199,8 @@ struct Plan {
     /// 0 names no run, then the runs of 8 pixels of a row (`x | row << 16`) that take samples,
     /// most first, then each dispatch's entries for the runs that take only some of its slices.
     groups: wgpu::Buffer,
-    /// Per dispatch of the pass: (runs that take every slice, first entry and number of the
-    /// entries that name one run's slice), as `Params::plan_full` and the two after it.
-    dispatches: Vec<[u32; 3]>,
+    /// The pass's dispatches, in order.
+    dispatches: Vec<PlannedDispatch>,
     /// Each pixel's samples in the GPU's sums not yet folded.
     pending: Vec<u64>,
     /// The refill layout's lanes share a run's samples in chunks of eight (`lane_chunk` in
@@ -221,16 +220,29 @@ fn plan_group_entries(width: u32, height: u32, slices: u32) -> usize {
     1 + width.div_ceil(DISPATCH_SPP) as usize * height as usize * slices as usize
 }
 
+/// One dispatch of a planned pass: which entries of the workgroup list it runs
+/// (`Params::plan_full`, `plan_partial_first`, `plan_partial_count`) and how many workgroups
+/// that is, every one with samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct PlannedDispatch {
+    /// Runs that take every slice of the dispatch: entries 1 ..= full, each `slices` workgroups.
+    pub full: u32,
+    /// First and number of the entries that name one run and one slice each.
+    pub partial_first: u32,
+    pub partial_count: u32,
+    /// full × slices + partial_count: the workgroups `Renderer::submit` launches.
+    pub workgroups: u32,
+}
+
 /// A planned pass's workgroup list and its dispatches (`planned_workgroup` in
 /// shaders/render/entry.wgsl), from its runs `(dispatch samples, x | row << 16)`, most samples
 /// first, in dispatches of `per` dispatch samples (8 per slice). Entry 0 names no run, entries
 /// 1 ..= runs the runs; then, for each dispatch, one entry (run index | slice << 16) for each
-/// slice of a run that reaches the dispatch but not its last slice. Per dispatch:
-/// (runs that take every slice, first and number of its single-slice entries).
+/// slice of a run that reaches the dispatch but not its last slice.
 pub(crate) fn planned_dispatches(
     runs: &[(u32, u32)],
     per: u32,
-) -> Result<(Vec<u32>, Vec<[u32; 3]>)> {
+) -> Result<(Vec<u32>, Vec<PlannedDispatch>)> {
     let spp = runs.first().map_or(0, |r| r.0);
     let mut ids: Vec<u32> = Vec::with_capacity(1 + runs.len());
     ids.push(u32::MAX);
@@ -255,7 +267,13 @@ pub(crate) fn planned_dispatches(
             }
             ids.extend((0..taken).map(|z| index | z << 16));
         }
-        dispatches.push([full as u32, first as u32, (ids.len() - first) as u32]);
+        let partial_count = (ids.len() - first) as u32;
+        dispatches.push(PlannedDispatch {
+            full: full as u32,
+            partial_first: first as u32,
+            partial_count,
+            workgroups: full as u32 * zd + partial_count,
+        });
     }
     Ok((ids, dispatches))
 }
@@ -825,6 +843,15 @@ impl<'a> Renderer<'a> {
         }
     }
 
+    /// Dispatch `i` of the planned pass in flight (none without a plan, or past its last
+    /// dispatch, as for the compile dispatch).
+    fn planned(&self, i: usize) -> PlannedDispatch {
+        self.plan
+            .as_ref()
+            .and_then(|plan| plan.dispatches.get(i).copied())
+            .unwrap_or_default()
+    }
+
     /// Submits one pass of `spp` samples per pixel (0 runs the kernel without sampling): one
     /// dispatch per [`DISPATCH_SPP`] × slices samples, each after a copy of its own parameters.
     fn dispatch(&mut self, spp: u32) -> Result<()> {
@@ -990,17 +1017,14 @@ impl<'a> Renderer<'a> {
         let n = spp.div_ceil(per).max(1);
         let all: Vec<Params> = (0..n)
             .map(|i| {
-                let [plan_full, plan_partial_first, plan_partial_count] = match &self.plan {
-                    Some(plan) => plan.dispatches.get(i as usize).copied().unwrap_or_default(),
-                    None => [0; 3],
-                };
+                let d = self.planned(i as usize);
                 Params {
                     spp: (spp - (i * per).min(spp)).min(per),
                     sample_base: base + i * per,
                     row_offset: first,
-                    plan_full,
-                    plan_partial_first,
-                    plan_partial_count,
+                    plan_full: d.full,
+                    plan_partial_first: d.partial_first,
+                    plan_partial_count: d.partial_count,
                     ..self.base_params
                 }
             })
@@ -1055,8 +1079,8 @@ impl<'a> Renderer<'a> {
             match &self.plan {
                 // A planned pass runs the workgroups with samples left, from the group list:
                 // every slice of the first runs, then single slices of the others.
-                Some(_) if spp > 0 => {
-                    let groups = p.plan_full * slices + p.plan_partial_count;
+                Some(plan) if spp > 0 => {
+                    let groups = plan.dispatches.get(i as usize).map_or(0, |d| d.workgroups);
                     if groups > 0 {
                         let x = groups.min(MAX_GROUPS_X);
                         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
@@ -1281,17 +1305,17 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::{planned_dispatches, DISPATCH_SPP, MAX_GROUPS_X};
+    use super::{planned_dispatches, PlannedDispatch, DISPATCH_SPP, MAX_GROUPS_X};
 
     /// `planned_workgroup` of shaders/render/entry.wgsl: workgroup `i` of a dispatch of `spp`
     /// dispatch samples as (entry of the list, slice).
-    fn planned_workgroup(ids: &[u32], d: [u32; 3], spp: u32, i: u32) -> (u32, u32) {
+    fn planned_workgroup(ids: &[u32], d: PlannedDispatch, spp: u32, i: u32) -> (u32, u32) {
         let zd = spp.div_ceil(DISPATCH_SPP).max(1);
-        let full = d[0] * zd;
+        let full = d.full * zd;
         if i < full {
             (1 + i / zd, i % zd)
-        } else if i - full < d[2] {
-            let e = ids[(d[1] + i - full) as usize];
+        } else if i - full < d.partial_count {
+            let e = ids[(d.partial_first + i - full) as usize];
             (e & 0xffff, e >> 16)
         } else {
             (0, 0)
@@ -1317,7 +1341,8 @@ mod tests {
             let k = k as u32;
             let dspp = (spp - k * per).min(per);
             let zd = dspp.div_ceil(DISPATCH_SPP);
-            let groups = d[0] * zd + d[2];
+            let groups = d.workgroups;
+            assert_eq!(groups, d.full * zd + d.partial_count);
             assert!(groups > 0, "dispatch {k} of {dispatches:?} is empty");
             let x = groups.min(MAX_GROUPS_X);
             for i in 0..x * groups.div_ceil(x) {
